@@ -1,0 +1,1 @@
+# filled in by the firmware_demo work

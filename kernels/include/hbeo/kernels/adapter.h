@@ -1,0 +1,69 @@
+// Input adapter: a segmented depth image of any size (up to the bound) and
+// its camera -> the network's fixed square crop. Removes unknown translation
+// and scale. The training pipeline calls this very function on its rendered
+// views, so train and runtime inputs agree.
+//
+// Rule (shared with raycast_ortho_fitted): take the mask's pixel bounding box
+// [x0, x1] x [y0, y1] (inclusive), w = x1 - x0 + 1, h = y1 - y0 + 1; square
+// side S = max(w, h) * (1 + 2 * margin) pixels, centred at
+// ((x0 + x1 + 1) / 2, (y0 + y1 + 1) / 2) in pixel-edge coordinates. Crop pixel
+// (u, v) takes the source pixel containing
+// centre + ((u + 0.5) / crop - 0.5, (v + 0.5) / crop - 0.5) * S
+// (nearest neighbour; outside the image counts as background).
+// Crop value: masked pixel -> (d - d_min) / W_metric, where d_min is the least
+// masked depth and W_metric the crop's metric width (S / fx * d_mean for a
+// pinhole camera, S / fx for an orthographic one, fx in pixels per metre);
+// background -> params.background.
+#pragma once
+#include <cstdint>
+
+#include "hbeo/kernels/status.h"
+
+namespace hbeo::kernels {
+
+constexpr int kAdapterMaxWidth = 1280;
+constexpr int kAdapterMaxHeight = 1024;
+constexpr int kAdapterMaxCrop = 128;
+
+struct Camera {
+  float fx, fy, cx, cy;  // pixels; for orthographic: pixels per metre, cx/cy ignored
+  int orthographic;      // 0: pinhole, 1: orthographic
+};
+
+// Exactly one of depth_m / depth_mm is non-null. Row-major, stride = width.
+// mask != 0 marks the object. depth_mm == 0 inside the mask is bad depth.
+struct DepthImage {
+  int width = 0, height = 0;
+  const float* depth_m = nullptr;
+  const uint16_t* depth_mm = nullptr;
+  const uint8_t* mask = nullptr;
+};
+
+struct AdapterParams {
+  int crop = 64;
+  float margin = 0.1f;
+  float background = -1.0f;
+  int min_bbox = 2;  // bounding box must be at least this wide and tall
+};
+
+struct AdapterInfo {
+  int bbox[4];           // x0, y0, x1, y1 (inclusive)
+  float center_px[2];    // crop centre, pixel-edge coordinates
+  float side_px;         // S
+  float d_min, d_mean;   // metres
+  float metric_width;    // W_metric, metres
+  // Rotation from the virtual camera that looks through the crop centre to
+  // the real camera (minimal rotation taking +Z to the centre ray; identity
+  // for orthographic). Pose in the real camera = ray_R * pose in the crop.
+  float ray_R[9];
+  int mask_pixels;
+};
+
+// crop_depth: crop*crop floats; crop_mask: crop*crop bytes (0/1).
+// Errors: kInvalidArgument, kSizeTooLarge (image or crop), kEmptyMask,
+// kMaskTooSmall, kBadDepth (NaN/Inf/<=0 inside the mask).
+Status adapt_view(const DepthImage& img, const Camera& cam,
+                  const AdapterParams& params, float* crop_depth,
+                  uint8_t* crop_mask, AdapterInfo* info);
+
+}  // namespace hbeo::kernels

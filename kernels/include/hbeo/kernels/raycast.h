@@ -1,0 +1,73 @@
+// Voxel raycaster: renders a G^3 occupancy grid under a rotation R.
+// Grid frame: voxel (x,y,z), x fastest, covers [-0.5,0.5]^3 of the object
+// frame; voxel centre = ((i + 0.5) / g - 0.5) per axis.
+// Camera: +X right, +Y down, looks along +Z (OpenCV). p_cam = R p_obj.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "hbeo/kernels/status.h"
+
+namespace hbeo::kernels {
+
+constexpr int kMaxGrid = 64;         // g must be a multiple of 4, 4..64
+constexpr int kBrick = 4;            // empty-space-skipping brick edge
+constexpr int kRaycastMaxDim = 1024; // pinhole image bound
+constexpr int kRaycastMaxCrop = 256; // fitted ortho crop bound
+
+// Occupancy bits plus a coarse brick level. Fixed size (lives in an arena).
+struct VoxelGrid {
+  int g = 0;
+  // rows[z*g + y], bit x set = voxel (x, y, z) occupied.
+  uint64_t rows[kMaxGrid * kMaxGrid];
+  // brick_rows[bz*(g/4) + by], bit bx set = some voxel of brick occupied.
+  uint64_t brick_rows[(kMaxGrid / kBrick) * (kMaxGrid / kBrick)];
+  int occupied = 0;  // number of occupied voxels
+};
+
+// occ[(z*g + y)*g + x] != 0 means occupied.
+Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out);
+// values[...] > threshold means occupied (decoded shapes).
+Status voxel_grid_build_f32(const float* values, int g, float threshold,
+                            VoxelGrid* out);
+
+// Where a fitted ortho render put the object (object units).
+struct OrthoFit {
+  float center[2];  // centre of the projected bounding box, camera x/y
+  float side;       // side of the square crop = max extent * (1 + 2 margin)
+};
+
+// (a) Orthographic render whose square crop is fitted to the silhouette's own
+// bounding box with the same rule as the input adapter (adapter.h): pixel
+// (u, v) of a size x size image looks at camera (x, y) =
+// center + ((u + 0.5) / size - 0.5, (v + 0.5) / size - 0.5) * side.
+// silhouette[v*size+u] = 1 where the ray hits an occupied voxel, else 0.
+// depth (optional, may be null): camera z of the first hit, object units,
+// 0 where there is no hit.
+// Empty grid -> kEmptyMask.
+Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
+                            float margin, float* depth, uint8_t* silhouette,
+                            OrthoFit* fit);
+
+struct Intrinsics {
+  float fx, fy, cx, cy;
+};
+
+// (b) Pinhole render: p_cam = R (scale * p_obj) + t, metres. Pixel (u, v)
+// centre ray through ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy, 1).
+// depth (optional): z_cam of the first hit in metres, 0 for no hit.
+Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
+                       const float t[3], float scale, const Intrinsics& K,
+                       int width, int height, float* depth,
+                       uint8_t* silhouette);
+
+// Brute-force references (dense per-voxel projection / sampling), for tests.
+Status raycast_ortho_fitted_ref(const VoxelGrid& grid, const float R[9],
+                                int size, float margin, float* depth,
+                                uint8_t* silhouette, OrthoFit* fit);
+Status raycast_pinhole_ref(const VoxelGrid& grid, const float R[9],
+                           const float t[3], float scale, const Intrinsics& K,
+                           int width, int height, float* depth,
+                           uint8_t* silhouette);
+
+}  // namespace hbeo::kernels

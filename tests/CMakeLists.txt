@@ -1,0 +1,53 @@
+# Catch2 v2, header-only everywhere (the packaged Catch2WithMain is amd64-only,
+# TOOLCHAIN.md), one main per executable. Each folder is one executable; every
+# *_test.cpp in it is picked up.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(hbeo_test_main STATIC catch_main.cpp)
+target_link_libraries(hbeo_test_main PUBLIC Catch2::Catch2)
+target_include_directories(hbeo_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(hbeo_test_main PUBLIC
+  HBEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HBEO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# One executable per *_test.cpp (test_<dir>_<stem>), so a unit's test builds
+# and fails on its own.
+function(hbeo_test_suite dir)
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
+  foreach(src IN LISTS _srcs)
+    get_filename_component(stem ${src} NAME_WE)
+    set(name test_${dir}_${stem})
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE hbeo_test_main ${ARGN})
+    target_compile_options(${name} PRIVATE -ffp-contract=off)
+    catch_discover_tests(${name} TEST_PREFIX "${dir}/${stem}/"
+                         PROPERTIES TIMEOUT 900)
+  endforeach()
+endfunction()
+
+hbeo_test_suite(kernels hbeo::kernels)
+
+if(TARGET hbeo_runtime)
+  hbeo_test_suite(runtime hbeo::runtime)
+endif()
+
+if(TARGET hbeo_kernels_xnnpack)
+  hbeo_test_suite(xnnpack hbeo::kernels hbeo::kernels_xnnpack)
+endif()
+
+if(HBEO_WITH_OPENCV_TESTS AND NOT CMAKE_CROSSCOMPILING)
+  find_package(OpenCV 4 QUIET COMPONENTS core imgproc)
+  if(OpenCV_FOUND)
+    include_directories(${OpenCV_INCLUDE_DIRS})
+    hbeo_test_suite(opencv hbeo::kernels ${OpenCV_LIBS})
+  else()
+    message(STATUS "hbeo: OpenCV not found, OpenCV comparison tests skipped")
+  endif()
+endif()
+
+foreach(extra training codegen install)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/CMakeLists.txt)
+    add_subdirectory(${extra})
+  endif()
+endforeach()
