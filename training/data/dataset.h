@@ -1,0 +1,76 @@
+// The binary dataset written by `hbeo-data build` and read by `hbeo-train`.
+// Little-endian, versioned, checksummed; byte-identical for the same manifest,
+// meshes and seed. Host only.
+//
+//   offset 0  char[8]  magic "HBEODS01"
+//             u32      version (= 1)
+//             u32      crop            (network crop edge, e.g. 64)
+//             u32      grid            (voxel grid edge, e.g. 32)
+//             u32      num_classes
+//             u32      num_objects
+//             u32      num_views
+//             u64      seed
+//             f32      adapter_margin, adapter_background
+//   then      num_classes x char[32]   class names (NUL padded)
+//   then      num_objects x Object     (see below, fixed size for a grid)
+//   then      num_views   x View       (fixed size for a crop)
+//   then      u64      FNV-1a 64 of every byte before it
+//
+// Object: char name[64]; u32 class_id; u32 split (0 train, 1 val, 2 test);
+//         u32 source (0 real mesh, 1 procedural); f32 metric_size[3] (metres,
+//         x/y/z extents in the canonical frame); u8 voxels[grid^3 / 8]
+//         (solid occupancy, bit (x + g*(y + g*z)) at byte i/8, bit i%8).
+// View:   u32 object; f32 axis_angle[3] (pose R, object -> camera, |r|<=pi);
+//         u16 depth[crop*crop]: the adapter's crop value x stored as
+//         round((x + 1) * 16384) clamped to [0, 65535]; background (x = -1)
+//         is stored as 0, so mask = (depth != 0).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hbeo::data {
+
+constexpr char kDatasetMagic[9] = "HBEODS01";
+constexpr uint32_t kDatasetVersion = 1;
+
+enum class Split : uint32_t { kTrain = 0, kVal = 1, kTest = 2 };
+enum class Source : uint32_t { kReal = 0, kProcedural = 1 };
+
+struct Object {
+  std::string name;
+  uint32_t class_id = 0;
+  Split split = Split::kTrain;
+  Source source = Source::kReal;
+  float metric_size[3] = {0, 0, 0};
+  std::vector<uint8_t> voxels;  // grid^3 / 8 bytes, packed as above
+  bool voxel(int g, int x, int y, int z) const {
+    const int i = x + g * (y + g * z);
+    return (voxels[i >> 3] >> (i & 7)) & 1;
+  }
+};
+
+struct View {
+  uint32_t object = 0;
+  float axis_angle[3] = {0, 0, 0};
+  std::vector<uint16_t> depth;  // crop*crop
+};
+
+inline float decode_depth(uint16_t q) { return q == 0 ? -1.0f : q / 16384.0f - 1.0f; }
+uint16_t encode_depth(float x);
+
+struct Dataset {
+  uint32_t crop = 64, grid = 32;
+  uint64_t seed = 0;
+  float adapter_margin = 0.1f, adapter_background = -1.0f;
+  std::vector<std::string> classes;
+  std::vector<Object> objects;
+  std::vector<View> views;
+};
+
+// Both return false and set *error (one line, names the file) on failure:
+// unreadable file, bad magic, version, truncation, checksum mismatch.
+bool write_dataset(const std::string& path, const Dataset& ds, std::string* error);
+bool read_dataset(const std::string& path, Dataset* ds, std::string* error);
+
+}  // namespace hbeo::data
