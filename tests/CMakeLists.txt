@@ -56,7 +56,7 @@ if(TARGET hbeo_codegen_lib)
   hbeo_test_suite(codegen hbeo_codegen_lib)
 endif()
 
-foreach(extra install)
+foreach(extra install)  # install: find_package consumer
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/CMakeLists.txt)
     add_subdirectory(${extra})
   endif()
