@@ -1,0 +1,182 @@
+// Shared body of the SIMD conv2d / fc variants (XNNPACK-style: one template,
+// one traits struct per ISA). Included only by the *__<isa>.cpp files; its
+// contents have internal linkage so that each ISA's copy, compiled with its
+// own flags, can never be merged with another one by the linker.
+//
+// Every output keeps the reference order of nn.h: acc = bias, then
+// acc = acc + in * w over ky, kx, ci with padded taps skipped. Vectors run
+// across output channels (or outputs of fc), never across the sum.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "hbeo/kernels/nn.h"
+#include "nn_check.h"
+
+namespace hbeo::kernels {
+namespace {
+
+// Scalar fallback for channel tails; the same statements as conv2d_f32_ref.
+inline float conv_one(const Conv2dShape& s, const float* in, const float* w,
+                      const float* bias, Act act, int oy, int ox, int co) {
+  float acc = bias != nullptr ? bias[co] : 0.0f;
+  for (int ky = 0; ky < s.kernel; ++ky) {
+    const int iy = oy * s.stride + ky - s.pad;
+    if (iy < 0 || iy >= s.in_h) continue;
+    for (int kx = 0; kx < s.kernel; ++kx) {
+      const int ix = ox * s.stride + kx - s.pad;
+      if (ix < 0 || ix >= s.in_w) continue;
+      const float* ip = in + (static_cast<ptrdiff_t>(iy) * s.in_w + ix) * s.in_c;
+      const float* wp = w + static_cast<ptrdiff_t>(ky * s.kernel + kx) * s.in_c * s.out_c + co;
+      for (int ci = 0; ci < s.in_c; ++ci) {
+        acc = acc + ip[ci] * wp[static_cast<ptrdiff_t>(ci) * s.out_c];
+      }
+    }
+  }
+  return act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
+}
+
+// P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from c0.
+// Taps: ky in [ky0, ky1), kx in [kx0, kx1), the same for all P pixels.
+template <class V, int P, int NB>
+inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
+                      const float* bias, Act act, float* out, int oy, int ox0,
+                      int c0, int ky0, int ky1, int kx0, int kx1) {
+  using R = typename V::reg;
+  R acc[P][NB];
+  for (int nb = 0; nb < NB; ++nb) {
+    const R b = bias != nullptr ? V::load(bias + c0 + nb * V::W) : V::zero();
+    for (int p = 0; p < P; ++p) acc[p][nb] = b;
+  }
+  const ptrdiff_t oc = s.out_c;
+  const ptrdiff_t pix_step = static_cast<ptrdiff_t>(s.stride) * s.in_c;
+  for (int ky = ky0; ky < ky1; ++ky) {
+    const int iy = oy * s.stride + ky - s.pad;
+    for (int kx = kx0; kx < kx1; ++kx) {
+      const int ix = ox0 * s.stride + kx - s.pad;
+      const float* ip = in + (static_cast<ptrdiff_t>(iy) * s.in_w + ix) * s.in_c;
+      const float* wp = w + static_cast<ptrdiff_t>(ky * s.kernel + kx) * s.in_c * oc + c0;
+      for (int ci = 0; ci < s.in_c; ++ci) {
+        R wv[NB];
+        for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
+        for (int p = 0; p < P; ++p) {
+          const R x = V::set1(ip[p * pix_step + ci]);
+          for (int nb = 0; nb < NB; ++nb) {
+            acc[p][nb] = V::add(acc[p][nb], V::mul(x, wv[nb]));
+          }
+        }
+        wp += oc;
+      }
+    }
+  }
+  for (int p = 0; p < P; ++p) {
+    float* op = out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0 + p) * oc + c0;
+    for (int nb = 0; nb < NB; ++nb) {
+      R r = acc[p][nb];
+      if (act == Act::kRelu) r = V::relu(r);
+      V::store(op + nb * V::W, r);
+    }
+  }
+}
+
+// One channel block [c0, c0 + NB*W) over a whole output row: P-pixel tiles
+// where no tap is padded horizontally, single pixels at the borders.
+template <class V, int P, int NB>
+inline void conv_row_block(const Conv2dShape& s, const float* in,
+                           const float* w, const float* bias, Act act,
+                           float* out, int oy, int c0, int ky0, int ky1) {
+  const int ow = s.out_w();
+  // Interior columns: ox * stride - pad >= 0 and ox * stride - pad + k <= in_w.
+  const int ox_lo = (s.pad + s.stride - 1) / s.stride;
+  const int hi_num = s.in_w - s.kernel + s.pad;
+  const int ox_hi = hi_num >= 0 ? hi_num / s.stride : -1;  // inclusive
+  int ox = 0;
+  while (ox < ow) {
+    if (ox >= ox_lo && ox + P - 1 <= ox_hi) {
+      conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1, 0,
+                          s.kernel);
+      ox += P;
+    } else {
+      const int base = ox * s.stride - s.pad;
+      const int kx0 = base < 0 ? -base : 0;
+      const int kx1 = base + s.kernel > s.in_w ? s.in_w - base : s.kernel;
+      conv_tile<V, 1, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1, kx0,
+                          kx1);
+      ox += 1;
+    }
+  }
+}
+
+template <class V, int P, int NB>
+inline void conv2d_simd(const Conv2dShape& s, const float* in, const float* w,
+                        const float* bias, Act act, float* out) {
+  if (!conv2d_args_ok(s, in, w, out)) return;
+  const int oh = s.out_h();
+  const int ow = s.out_w();
+  constexpr int kBig = NB * V::W;
+  const int big_end = s.out_c / kBig * kBig;
+  const int vec_end = s.out_c / V::W * V::W;
+  for (int oy = 0; oy < oh; ++oy) {
+    const int base = oy * s.stride - s.pad;
+    const int ky0 = base < 0 ? -base : 0;
+    const int ky1 = base + s.kernel > s.in_h ? s.in_h - base : s.kernel;
+    for (int c0 = 0; c0 < big_end; c0 += kBig) {
+      conv_row_block<V, P, NB>(s, in, w, bias, act, out, oy, c0, ky0, ky1);
+    }
+    for (int c0 = big_end; c0 < vec_end; c0 += V::W) {
+      conv_row_block<V, P, 1>(s, in, w, bias, act, out, oy, c0, ky0, ky1);
+    }
+    if (vec_end < s.out_c) {
+      for (int ox = 0; ox < ow; ++ox) {
+        float* op = out + (static_cast<ptrdiff_t>(oy) * ow + ox) * s.out_c;
+        for (int co = vec_end; co < s.out_c; ++co) {
+          op[co] = conv_one(s, in, w, bias, act, oy, ox, co);
+        }
+      }
+    }
+  }
+}
+
+template <class V, int NB>
+inline void fc_block(int in, int out, const float* x, const float* w,
+                     const float* b, Act act, float* y, int o0) {
+  using R = typename V::reg;
+  R acc[NB];
+  for (int nb = 0; nb < NB; ++nb) {
+    acc[nb] = b != nullptr ? V::load(b + o0 + nb * V::W) : V::zero();
+  }
+  const float* wp = w + o0;
+  for (int i = 0; i < in; ++i) {
+    const R xv = V::set1(x[i]);
+    for (int nb = 0; nb < NB; ++nb) {
+      acc[nb] = V::add(acc[nb], V::mul(xv, V::load(wp + nb * V::W)));
+    }
+    wp += out;
+  }
+  for (int nb = 0; nb < NB; ++nb) {
+    R r = acc[nb];
+    if (act == Act::kRelu) r = V::relu(r);
+    V::store(y + o0 + nb * V::W, r);
+  }
+}
+
+template <class V, int NB>
+inline void fc_simd(int in, int out, const float* x, const float* w,
+                    const float* b, Act act, float* y) {
+  if (!fc_args_ok(in, out, x, w, y)) return;
+  constexpr int kBig = NB * V::W;
+  const int big_end = out / kBig * kBig;
+  const int vec_end = out / V::W * V::W;
+  for (int o = 0; o < big_end; o += kBig) fc_block<V, NB>(in, out, x, w, b, act, y, o);
+  for (int o = big_end; o < vec_end; o += V::W) fc_block<V, 1>(in, out, x, w, b, act, y, o);
+  for (int o = vec_end; o < out; ++o) {
+    float acc = b != nullptr ? b[o] : 0.0f;
+    for (int i = 0; i < in; ++i) {
+      acc = acc + x[i] * w[static_cast<ptrdiff_t>(i) * out + o];
+    }
+    y[o] = act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
+  }
+}
+
+}  // namespace
+}  // namespace hbeo::kernels
