@@ -1,0 +1,132 @@
+// Input adapter (adapter.h): mask bounding box -> square crop, nearest
+// sampling, depth normalised by the crop's metric width. One pass to measure
+// the mask, one pass over the crop; no allocation.
+#include "hbeo/kernels/adapter.h"
+
+namespace hbeo::kernels {
+namespace {
+
+inline bool finitef(float x) { return x - x == 0.0f; }
+
+inline int floor_i(float x) {  // bounded inputs only (|x| < 2^31); no libm
+  int i = static_cast<int>(x);
+  return (static_cast<float>(i) > x) ? i - 1 : i;
+}
+
+// Depth of pixel i in metres; <= 0 means invalid (also for NaN/Inf).
+inline float depth_at(const DepthImage& img, int i) {
+  if (img.depth_m) {
+    const float d = img.depth_m[i];
+    return (finitef(d) && d > 0.0f) ? d : -1.0f;
+  }
+  const uint16_t mm = img.depth_mm[i];
+  return mm ? static_cast<float>(mm) * 0.001f : -1.0f;
+}
+
+// Minimal rotation taking +Z to the unit vector n (Rodrigues with axis
+// z x n, cos = n_z): R = I + [v]x + [v]x^2 / (1 + n_z). n_z > 0 here.
+void rotation_z_to(const float n[3], float R[9]) {
+  const float k = 1.0f / (1.0f + n[2]);
+  R[0] = 1.0f - n[0] * n[0] * k;
+  R[1] = -(n[0] * n[1] * k);
+  R[2] = n[0];
+  R[3] = R[1];
+  R[4] = 1.0f - n[1] * n[1] * k;
+  R[5] = n[1];
+  R[6] = -n[0];
+  R[7] = -n[1];
+  R[8] = n[2];
+}
+
+}  // namespace
+
+Status adapt_view(const DepthImage& img, const Camera& cam,
+                  const AdapterParams& params, float* crop_depth,
+                  uint8_t* crop_mask, AdapterInfo* info) {
+  if (!crop_depth || !crop_mask || !info || !img.mask)
+    return Status::kInvalidArgument;
+  if ((img.depth_m == nullptr) == (img.depth_mm == nullptr))
+    return Status::kInvalidArgument;  // exactly one depth source
+  if (img.width <= 0 || img.height <= 0 || params.crop <= 0 ||
+      params.min_bbox < 1 || !finitef(params.margin) || params.margin < 0.0f ||
+      params.margin > 16.0f ||
+      !finitef(params.background))
+    return Status::kInvalidArgument;
+  if (!finitef(cam.fx) || !(cam.fx > 0.0f) || !finitef(cam.fy) ||
+      !(cam.fy > 0.0f) || !finitef(cam.cx) || !finitef(cam.cy) ||
+      (cam.orthographic != 0 && cam.orthographic != 1))
+    return Status::kInvalidArgument;
+  if (img.width > kAdapterMaxWidth || img.height > kAdapterMaxHeight ||
+      params.crop > kAdapterMaxCrop)
+    return Status::kSizeTooLarge;
+
+  const int W = img.width, H = img.height;
+  int x0 = W, y0 = H, x1 = -1, y1 = -1, count = 0;
+  float d_min = 0.0f;
+  double d_sum = 0.0;  // fixed order, IEEE double: the same bits everywhere
+  for (int y = 0; y < H; ++y) {
+    const uint8_t* m = img.mask + static_cast<long>(y) * W;
+    for (int x = 0; x < W; ++x) {
+      if (!m[x]) continue;
+      const float d = depth_at(img, y * W + x);
+      if (!(d > 0.0f)) return Status::kBadDepth;
+      if (count == 0 || d < d_min) d_min = d;
+      d_sum += static_cast<double>(d);
+      ++count;
+      if (x < x0) x0 = x;
+      if (x > x1) x1 = x;
+      if (y < y0) y0 = y;
+      if (y > y1) y1 = y;
+    }
+  }
+  if (count == 0) return Status::kEmptyMask;
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  if (bw < params.min_bbox || bh < params.min_bbox) return Status::kMaskTooSmall;
+
+  const float S = static_cast<float>(bw > bh ? bw : bh) * (1.0f + 2.0f * params.margin);
+  const float ccx = 0.5f * static_cast<float>(x0 + x1 + 1);
+  const float ccy = 0.5f * static_cast<float>(y0 + y1 + 1);
+  const float d_mean = static_cast<float>(d_sum / static_cast<double>(count));
+  const float metric = cam.orthographic ? S / cam.fx : S / cam.fx * d_mean;
+  const float inv_metric = 1.0f / metric;
+
+  const int n = params.crop;
+  const float nf = static_cast<float>(n);
+  for (int v = 0; v < n; ++v) {
+    const float sy = ccy + ((static_cast<float>(v) + 0.5f) / nf - 0.5f) * S;
+    const int py = floor_i(sy);
+    const bool row_in = sy >= 0.0f && py < H;
+    for (int u = 0; u < n; ++u) {
+      const float sx = ccx + ((static_cast<float>(u) + 0.5f) / nf - 0.5f) * S;
+      const int px = floor_i(sx);
+      const int o = v * n + u;
+      crop_mask[o] = 0;
+      crop_depth[o] = params.background;
+      if (!row_in || sx < 0.0f || px >= W) continue;
+      const int i = py * W + px;
+      if (!img.mask[i]) continue;
+      crop_mask[o] = 1;
+      crop_depth[o] = (depth_at(img, i) - d_min) * inv_metric;
+    }
+  }
+
+  info->bbox[0] = x0; info->bbox[1] = y0; info->bbox[2] = x1; info->bbox[3] = y1;
+  info->center_px[0] = ccx;
+  info->center_px[1] = ccy;
+  info->side_px = S;
+  info->d_min = d_min;
+  info->d_mean = d_mean;
+  info->metric_width = metric;
+  info->mask_pixels = count;
+  if (cam.orthographic) {
+    for (int k = 0; k < 9; ++k) info->ray_R[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+  } else {
+    const float r[3] = {(ccx - cam.cx) / cam.fx, (ccy - cam.cy) / cam.fy, 1.0f};
+    const float inv = 1.0f / __builtin_sqrtf(r[0] * r[0] + r[1] * r[1] + 1.0f);
+    const float nrm[3] = {r[0] * inv, r[1] * inv, inv};
+    rotation_z_to(nrm, info->ray_R);
+  }
+  return Status::kOk;
+}
+
+}  // namespace hbeo::kernels

@@ -1,0 +1,329 @@
+// Voxel raycaster (raycast.h). Each ray is traced as a 2-D Amanatides–Woo walk
+// over the (y, z) rows of the grid, clipped to the occupied bounding box;
+// inside a row cell the ray's x span becomes a bit range, so one AND tests a
+// whole run of voxels and the first hit is a count-trailing/leading-zeros.
+// Empty 4x4 brick columns are skipped with the brick level. Plain scalar float
+// ops in a fixed order: the same bits on every build.
+#include <cstring>
+
+#include "hbeo/kernels/raycast.h"
+#include "raycast_common.h"
+
+namespace hbeo::kernels {
+namespace {
+
+using namespace raycast_detail;
+
+constexpr float kInf = 3.0e38f;
+constexpr float kMaxMargin = 16.0f;  // keeps every crop coordinate bounded
+
+// floor without libm; saturates so that no float->int cast overflows.
+inline int floor_i(float x) {
+  if (!(x > -1.0e9f)) return -1000000000;  // also NaN
+  if (x > 1.0e9f) return 1000000000;
+  int i = static_cast<int>(x);
+  return (static_cast<float>(i) > x) ? i - 1 : i;
+}
+
+inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+inline uint64_t bit_range(int lo, int hi) {  // bits lo..hi, 0 <= lo <= hi <= 63
+  const uint64_t upper = (hi >= 63) ? ~uint64_t{0} : ((uint64_t{1} << (hi + 1)) - 1);
+  return upper & ~((uint64_t{1} << lo) - 1);
+}
+
+// Occupied bounding box in voxel indices (inclusive); false when empty.
+struct Box {
+  int lo[3], hi[3];
+};
+
+bool occupied_box(const VoxelGrid& grid, Box* b) {
+  const int g = grid.g;
+  uint64_t any = 0;
+  int ylo = g, yhi = -1, zlo = g, zhi = -1;
+  for (int z = 0; z < g; ++z) {
+    for (int y = 0; y < g; ++y) {
+      const uint64_t r = grid.rows[z * g + y];
+      if (!r) continue;
+      any |= r;
+      if (y < ylo) ylo = y;
+      if (y > yhi) yhi = y;
+      if (z < zlo) zlo = z;
+      if (z > zhi) zhi = z;
+    }
+  }
+  if (!any) return false;
+  b->lo[0] = __builtin_ctzll(any);
+  b->hi[0] = 63 - __builtin_clzll(any);
+  b->lo[1] = ylo; b->hi[1] = yhi;
+  b->lo[2] = zlo; b->hi[2] = zhi;
+  return true;
+}
+
+// Per-render constants of the walk.
+struct Tracer {
+  const uint64_t* rows;
+  const uint64_t* bricks;
+  int g, gb;
+  Box box;
+};
+
+// Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
+// Returns true on a hit and the entry parameter of the first occupied voxel.
+bool trace(const Tracer& T, const float o[3], const float d[3], float tlo,
+           float* t_hit) {
+  float thi = kInf;
+  float inv[3];
+  // Clip to the occupied box (slab test); axes with d == 0 must start inside.
+  for (int a = 0; a < 3; ++a) {
+    const float lo = static_cast<float>(T.box.lo[a]);
+    const float hi = static_cast<float>(T.box.hi[a] + 1);
+    if (d[a] == 0.0f) {
+      inv[a] = 0.0f;
+      if (o[a] < lo || o[a] > hi) return false;
+      continue;
+    }
+    inv[a] = 1.0f / d[a];
+    float t1 = (lo - o[a]) * inv[a];
+    float t2 = (hi - o[a]) * inv[a];
+    if (t1 > t2) { const float s = t1; t1 = t2; t2 = s; }
+    tlo = maxf(tlo, t1);
+    thi = minf(thi, t2);
+  }
+  if (!(tlo <= thi)) return false;
+
+  const int g = T.g;
+  int iy = clampi(floor_i(o[1] + tlo * d[1]), T.box.lo[1], T.box.hi[1]);
+  int iz = clampi(floor_i(o[2] + tlo * d[2]), T.box.lo[2], T.box.hi[2]);
+  const int sy = d[1] > 0.0f ? 1 : -1, sz = d[2] > 0.0f ? 1 : -1;
+  const int ey = d[1] > 0.0f ? 1 : 0, ez = d[2] > 0.0f ? 1 : 0;
+  auto next_y = [&](int y) {
+    return d[1] == 0.0f ? kInf : (static_cast<float>(y + ey) - o[1]) * inv[1];
+  };
+  auto next_z = [&](int z) {
+    return d[2] == 0.0f ? kInf : (static_cast<float>(z + ez) - o[2]) * inv[2];
+  };
+  float tmy = next_y(iy), tmz = next_z(iz);
+  float ta = tlo;
+  const int xlo = T.box.lo[0], xhi = T.box.hi[0];
+  for (;;) {
+    const float tb = minf(minf(tmy, tmz), thi);
+    // Skip whole brick cells whose bricks are empty along the ray's x span.
+    const uint64_t row = T.rows[iz * g + iy];
+    if (row) {
+      const float xa = o[0] + ta * d[0];
+      const float xb = o[0] + tb * d[0];
+      const int ia = clampi(floor_i(minf(xa, xb)), xlo, xhi);
+      const int ib = clampi(floor_i(maxf(xa, xb)), xlo, xhi);
+      const uint64_t m = row & bit_range(ia, ib);
+      if (m) {
+        float t = ta;
+        if (d[0] > 0.0f) {
+          const int x = __builtin_ctzll(m);
+          if (x > ia) t = maxf(ta, (static_cast<float>(x) - o[0]) * inv[0]);
+        } else if (d[0] < 0.0f) {
+          const int x = 63 - __builtin_clzll(m);
+          if (x < ib) t = maxf(ta, (static_cast<float>(x + 1) - o[0]) * inv[0]);
+        }
+        *t_hit = t;
+        return true;
+      }
+    }
+    if (tb >= thi) return false;
+    if (tmy < tmz) {
+      iy += sy;
+      if (iy < T.box.lo[1] || iy > T.box.hi[1]) return false;
+      ta = tmy;
+      tmy = next_y(iy);
+    } else {
+      iz += sz;
+      if (iz < T.box.lo[2] || iz > T.box.hi[2]) return false;
+      ta = tmz;
+      tmz = next_z(iz);
+    }
+  }
+}
+
+void clear_grid(VoxelGrid* out, int g) {
+  out->g = g;
+  out->occupied = 0;
+  std::memset(out->rows, 0, sizeof(out->rows));
+  std::memset(out->brick_rows, 0, sizeof(out->brick_rows));
+}
+
+}  // namespace
+
+Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out) {
+  if (!occ || !out) return Status::kInvalidArgument;
+  if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
+  if (g > kMaxGrid) return Status::kSizeTooLarge;
+  clear_grid(out, g);
+  const int gb = g / kBrick;
+  int count = 0;
+  for (int z = 0; z < g; ++z) {
+    for (int y = 0; y < g; ++y) {
+      const uint8_t* p = occ + (static_cast<size_t>(z) * g + y) * g;
+      uint64_t r = 0;
+      for (int x = 0; x < g; ++x)
+        if (p[x]) r |= uint64_t{1} << x;
+      out->rows[z * g + y] = r;
+      count += __builtin_popcountll(r);
+      uint64_t br = 0;
+      for (int bx = 0; bx < gb; ++bx)
+        if ((r >> (bx * kBrick)) & 0xFu) br |= uint64_t{1} << bx;
+      out->brick_rows[(z / kBrick) * gb + y / kBrick] |= br;
+    }
+  }
+  out->occupied = count;
+  return Status::kOk;
+}
+
+Status voxel_grid_build_f32(const float* values, int g, float threshold,
+                            VoxelGrid* out) {
+  if (!values || !out) return Status::kInvalidArgument;
+  if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
+  if (g > kMaxGrid) return Status::kSizeTooLarge;
+  if (!finitef(threshold)) return Status::kInvalidArgument;
+  clear_grid(out, g);
+  const int gb = g / kBrick;
+  int count = 0;
+  for (int z = 0; z < g; ++z) {
+    for (int y = 0; y < g; ++y) {
+      const float* p = values + (static_cast<size_t>(z) * g + y) * g;
+      uint64_t r = 0;
+      for (int x = 0; x < g; ++x)
+        if (p[x] > threshold) r |= uint64_t{1} << x;  // NaN -> empty
+      out->rows[z * g + y] = r;
+      count += __builtin_popcountll(r);
+      uint64_t br = 0;
+      for (int bx = 0; bx < gb; ++bx)
+        if ((r >> (bx * kBrick)) & 0xFu) br |= uint64_t{1} << bx;
+      out->brick_rows[(z / kBrick) * gb + y / kBrick] |= br;
+    }
+  }
+  out->occupied = count;
+  return Status::kOk;
+}
+
+Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
+                            float margin, float* depth, uint8_t* silhouette,
+                            OrthoFit* fit) {
+  if (!R || !silhouette || !grid_valid(grid)) return Status::kInvalidArgument;
+  if (size <= 0 || !finitef(margin) || margin < 0.0f || margin > kMaxMargin ||
+      !rotation_finite(R))
+    return Status::kInvalidArgument;
+  if (size > kRaycastMaxCrop) return Status::kSizeTooLarge;
+  Tracer T;
+  T.rows = grid.rows;
+  T.bricks = grid.brick_rows;
+  T.g = grid.g;
+  T.gb = grid.g / kBrick;
+  if (!occupied_box(grid, &T.box)) return Status::kEmptyMask;
+  const int g = grid.g;
+  const float h = 1.0f / static_cast<float>(g);
+
+  // Projected box: a row's projection is monotone in x, so its extremes sit
+  // at the row's first and last occupied voxel.
+  float xmin = kInf, xmax = -kInf, ymin = kInf, ymax = -kInf;
+  for (int z = T.box.lo[2]; z <= T.box.hi[2]; ++z) {
+    const float cz = voxel_centre(z, g);
+    for (int y = T.box.lo[1]; y <= T.box.hi[1]; ++y) {
+      const uint64_t r = grid.rows[z * g + y];
+      if (!r) continue;
+      const float cy = voxel_centre(y, g);
+      const float c0 = voxel_centre(__builtin_ctzll(r), g);
+      const float c1 = voxel_centre(63 - __builtin_clzll(r), g);
+      const float px0 = project_row(R, c0, cy, cz), px1 = project_row(R, c1, cy, cz);
+      const float py0 = project_row(R + 3, c0, cy, cz), py1 = project_row(R + 3, c1, cy, cz);
+      xmin = minf(xmin, minf(px0, px1));
+      xmax = maxf(xmax, maxf(px0, px1));
+      ymin = minf(ymin, minf(py0, py1));
+      ymax = maxf(ymax, maxf(py0, py1));
+    }
+  }
+  const float ex = cube_half_extent(R, h), ey = cube_half_extent(R + 3, h);
+  OrthoFit f;
+  fit_from_box(xmin - ex, xmax + ex, ymin - ey, ymax + ey, margin, &f);
+  if (fit) *fit = f;
+
+  // Ray of pixel (u, v): o_obj = x R_row0 + y R_row1 (R^T of a camera point
+  // on z = 0), direction R_row2; voxel coords p_v = (p_obj + 0.5) g.
+  const float gf = static_cast<float>(g);
+  const float d[3] = {R[6] * gf, R[7] * gf, R[8] * gf};
+  float ux[kRaycastMaxCrop][3];
+  for (int u = 0; u < size; ++u) {
+    const float x = crop_coord(f, 0, u, size);
+    ux[u][0] = x * R[0]; ux[u][1] = x * R[1]; ux[u][2] = x * R[2];
+  }
+  for (int v = 0; v < size; ++v) {
+    const float y = crop_coord(f, 1, v, size);
+    const float vy[3] = {y * R[3], y * R[4], y * R[5]};
+    uint8_t* srow = silhouette + static_cast<size_t>(v) * size;
+    float* drow = depth ? depth + static_cast<size_t>(v) * size : nullptr;
+    for (int u = 0; u < size; ++u) {
+      const float o[3] = {(ux[u][0] + vy[0] + 0.5f) * gf,
+                          (ux[u][1] + vy[1] + 0.5f) * gf,
+                          (ux[u][2] + vy[2] + 0.5f) * gf};
+      float t = 0.0f;
+      const bool hit = trace(T, o, d, -kInf, &t);
+      srow[u] = hit ? 1 : 0;
+      if (drow) drow[u] = hit ? t : 0.0f;
+    }
+  }
+  return Status::kOk;
+}
+
+Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
+                       const float t[3], float scale, const Intrinsics& K,
+                       int width, int height, float* depth,
+                       uint8_t* silhouette) {
+  if (!R || !t || !silhouette || !grid_valid(grid))
+    return Status::kInvalidArgument;
+  if (width <= 0 || height <= 0 || !rotation_finite(R))
+    return Status::kInvalidArgument;
+  if (!finitef(scale) || !(scale > 0.0f) || !finitef(K.fx) || !finitef(K.fy) ||
+      !finitef(K.cx) || !finitef(K.cy) || K.fx == 0.0f || K.fy == 0.0f ||
+      !finitef(t[0]) || !finitef(t[1]) || !finitef(t[2]))
+    return Status::kInvalidArgument;
+  if (width > kRaycastMaxDim || height > kRaycastMaxDim)
+    return Status::kSizeTooLarge;
+  Tracer T;
+  T.rows = grid.rows;
+  T.bricks = grid.brick_rows;
+  T.g = grid.g;
+  T.gb = grid.g / kBrick;
+  const bool any = occupied_box(grid, &T.box);
+  const size_t n = static_cast<size_t>(width) * height;
+  if (!any) {  // an empty grid renders as an empty image, not an error
+    std::memset(silhouette, 0, n);
+    if (depth)
+      for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
+    return Status::kOk;
+  }
+  const float gf = static_cast<float>(grid.g);
+  const float is = 1.0f / scale;
+  // p_obj(l) = R^T (l (a, b, 1) - t) / scale; the parameter l is z_cam.
+  float o[3];
+  for (int a = 0; a < 3; ++a) {
+    const float rt = R[a] * t[0] + R[3 + a] * t[1] + R[6 + a] * t[2];
+    o[a] = (-rt * is + 0.5f) * gf;
+  }
+  for (int v = 0; v < height; ++v) {
+    const float b = (static_cast<float>(v) + 0.5f - K.cy) / K.fy;
+    uint8_t* srow = silhouette + static_cast<size_t>(v) * width;
+    float* drow = depth ? depth + static_cast<size_t>(v) * width : nullptr;
+    for (int u = 0; u < width; ++u) {
+      const float a = (static_cast<float>(u) + 0.5f - K.cx) / K.fx;
+      float d[3];
+      for (int k = 0; k < 3; ++k)
+        d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * is * gf;
+      float th = 0.0f;
+      const bool hit = trace(T, o, d, 0.0f, &th);
+      srow[u] = hit ? 1 : 0;
+      if (drow) drow[u] = hit ? th : 0.0f;
+    }
+  }
+  return Status::kOk;
+}
+
+}  // namespace hbeo::kernels
