@@ -1,0 +1,293 @@
+// EDT / SDF against an O(n^2) brute force, every SIMD variant bit for bit
+// against the reference, the error codes, and the Frobenius error's fixed
+// summation order.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "hbeo/kernels/isa.h"
+#include "hbeo/kernels/sdf.h"
+
+using namespace hbeo;
+using namespace hbeo::kernels;
+
+namespace {
+
+const Isa kAllIsa[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon};
+
+// Squared distance to the nearest pixel with (mask != 0) == target, by trying
+// every pixel; kEdtInfSq when there is none.
+std::vector<int32_t> brute_sq(const std::vector<uint8_t>& m, int w, int h, bool target) {
+  std::vector<int32_t> out(std::size_t(w) * h, kEdtInfSq);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      int32_t best = kEdtInfSq;
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u)
+          if ((m[v * w + u] != 0) == target) {
+            const int32_t d = (x - u) * (x - u) + (y - v) * (y - v);
+            if (d < best) best = d;
+          }
+      out[y * w + x] = best;
+    }
+  return out;
+}
+
+struct Case {
+  int w, h;
+  std::vector<uint8_t> mask;
+};
+
+// Masks of several kinds: random densities, blobs, single pixels, full rows
+// and columns, 1-pixel-wide images; mask values other than 0/1 too.
+Case random_case(std::mt19937& rng, int max_dim) {
+  std::uniform_int_distribution<int> dim(1, max_dim);
+  Case c;
+  const int shape = int(rng() % 8);
+  c.w = shape == 6 ? 1 : dim(rng);
+  c.h = shape == 7 ? 1 : dim(rng);
+  c.mask.assign(std::size_t(c.w) * c.h, 0);
+  const uint8_t on = uint8_t(1 + rng() % 255);
+  const int kind = int(rng() % 6);
+  if (kind == 0) {  // single pixel
+    c.mask[rng() % c.mask.size()] = on;
+  } else if (kind == 1) {  // full rows or columns
+    const int n = 1 + int(rng() % 3);
+    for (int k = 0; k < n; ++k) {
+      if (rng() & 1) {
+        const int y = int(rng() % c.h);
+        for (int x = 0; x < c.w; ++x) c.mask[y * c.w + x] = on;
+      } else {
+        const int x = int(rng() % c.w);
+        for (int y = 0; y < c.h; ++y) c.mask[y * c.w + x] = on;
+      }
+    }
+  } else if (kind == 2) {  // a filled ellipse, like a silhouette
+    const float cx = float(rng() % c.w), cy = float(rng() % c.h);
+    const float rx = 0.5f + float(rng() % (c.w + 1)) / 2, ry = 0.5f + float(rng() % (c.h + 1)) / 2;
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) {
+        const float dx = (x - cx) / rx, dy = (y - cy) / ry;
+        if (dx * dx + dy * dy <= 1.0f) c.mask[y * c.w + x] = on;
+      }
+  } else {  // random density
+    const double p[] = {0.02, 0.3, 0.7, 0.98};
+    std::bernoulli_distribution b(p[kind - 3 + (rng() % 2)]);
+    for (auto& v : c.mask) v = b(rng) ? on : 0;
+  }
+  return c;
+}
+
+std::vector<uint8_t> scratch_for(int w, int h) {
+  return std::vector<uint8_t>(sdf_scratch_bytes(w, h));
+}
+
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+using SdfFn = Status (*)(const uint8_t*, int, int, float*, void*, std::size_t);
+
+SdfFn variant(Isa isa) {
+  switch (isa) {
+    case Isa::kSse2: return sdf_f32_u8__sse2;
+    case Isa::kAvx2: return sdf_f32_u8__avx2;
+    case Isa::kNeon: return sdf_f32_u8__neon;
+    default: return sdf_f32_u8_ref;
+  }
+}
+
+}  // namespace
+
+TEST_CASE("edt_sq_u8 equals brute force on random masks", "[sdf]") {
+  std::mt19937 rng(12345);
+  int checked = 0;
+  for (int t = 0; t < 1200; ++t) {
+    const Case c = random_case(rng, t < 1000 ? 40 : 70);
+    auto scratch = scratch_for(c.w, c.h);
+    for (int target = 0; target < 2; ++target) {
+      std::vector<int32_t> got(c.mask.size(), -7);
+      REQUIRE(edt_sq_u8(c.mask.data(), c.w, c.h, uint8_t(target * 200), got.data(),
+                        scratch.data(), scratch.size()) == Status::kOk);
+      const auto want = brute_sq(c.mask, c.w, c.h, target != 0);
+      INFO("case " << t << " " << c.w << "x" << c.h << " target " << target);
+      REQUIRE(got == want);
+      ++checked;
+    }
+  }
+  CHECK(checked == 2400);
+}
+
+TEST_CASE("sdf_f32_u8: sign convention and brute force, every variant bit-identical",
+          "[sdf]") {
+  std::mt19937 rng(777);
+  int signed_cases = 0;
+  for (int t = 0; t < 1500; ++t) {
+    Case c = random_case(rng, t < 1200 ? 40 : 70);
+    const auto d_out = brute_sq(c.mask, c.w, c.h, true);
+    const auto d_in = brute_sq(c.mask, c.w, c.h, false);
+    const bool no_obj = d_out[0] == kEdtInfSq, no_bg = d_in[0] == kEdtInfSq;
+    const Status want_status =
+        no_obj ? Status::kEmptyMask : (no_bg ? Status::kDegenerateMask : Status::kOk);
+    auto scratch = scratch_for(c.w, c.h);
+    std::vector<float> ref(c.mask.size(), 0.0f);
+    INFO("case " << t << " " << c.w << "x" << c.h);
+    REQUIRE(sdf_f32_u8_ref(c.mask.data(), c.w, c.h, ref.data(), scratch.data(), scratch.size()) ==
+            want_status);
+    if (want_status != Status::kOk) continue;
+    ++signed_cases;
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      const bool obj = c.mask[i] != 0;
+      const float want = obj ? -std::sqrt(float(d_in[i])) : std::sqrt(float(d_out[i]));
+      REQUIRE(std::memcmp(&ref[i], &want, 4) == 0);
+      REQUIRE(std::fabs(ref[i]) >= 1.0f);
+      REQUIRE((ref[i] < 0) == obj);
+    }
+    for (Isa isa : kAllIsa) {
+      if (!isa_available(isa)) continue;
+      // Dirty scratch and output: a variant must not rely on zeroed memory.
+      std::fill(scratch.begin(), scratch.end(), uint8_t(0xA5));
+      std::vector<float> got(c.mask.size() + 1, 12345.0f);
+      REQUIRE(variant(isa)(c.mask.data(), c.w, c.h, got.data(), scratch.data(),
+                           scratch.size()) == Status::kOk);
+      CHECK(got.back() == 12345.0f);  // nothing written past w*h
+      got.pop_back();
+      INFO("isa " << isa_name(isa));
+      REQUIRE(same_bits(got, ref));
+      REQUIRE(isa_force(isa));
+      std::vector<float> disp(c.mask.size(), 0.0f);
+      REQUIRE(sdf_f32_u8(c.mask.data(), c.w, c.h, disp.data(), scratch.data(), scratch.size()) ==
+              Status::kOk);
+      REQUIRE(same_bits(disp, ref));
+    }
+  }
+  isa_force(Isa::kScalar);
+  CHECK(signed_cases > 1000);
+}
+
+TEST_CASE("sdf_f32_u8 on the crop size and the bound", "[sdf]") {
+  // 64x64 silhouettes (the estimator's case) and the largest allowed image.
+  std::mt19937 rng(99);
+  const int sizes[][2] = {{64, 64}, {63, 65}, {128, 128}, {kSdfMaxDim, kSdfMaxDim}, {kSdfMaxDim, 1}};
+  for (const auto& s : sizes) {
+    const int w = s[0], h = s[1];
+    std::vector<uint8_t> m(std::size_t(w) * h, 0);
+    for (int k = 0; k < 3; ++k) {  // a few random rectangles
+      const int x0 = int(rng() % w), y0 = int(rng() % h);
+      const int x1 = x0 + int(rng() % (w - x0)) / 2, y1 = y0 + int(rng() % (h - y0)) / 2;
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) m[y * w + x] = 1;
+    }
+    m[0] = 0;
+    m[m.size() - 1] = 1;
+    auto scratch = scratch_for(w, h);
+    std::vector<float> ref(m.size());
+    REQUIRE(sdf_f32_u8_ref(m.data(), w, h, ref.data(), scratch.data(), scratch.size()) ==
+            Status::kOk);
+    std::vector<int32_t> d_out(m.size()), d_in(m.size());
+    REQUIRE(edt_sq_u8(m.data(), w, h, 1, d_out.data(), scratch.data(), scratch.size()) ==
+            Status::kOk);
+    REQUIRE(edt_sq_u8(m.data(), w, h, 0, d_in.data(), scratch.data(), scratch.size()) ==
+            Status::kOk);
+    if (w * h <= 128 * 128) {
+      REQUIRE(d_out == brute_sq(m, w, h, true));
+      REQUIRE(d_in == brute_sq(m, w, h, false));
+    }
+    for (Isa isa : kAllIsa) {
+      if (!isa_available(isa)) continue;
+      std::vector<float> got(m.size());
+      REQUIRE(variant(isa)(m.data(), w, h, got.data(), scratch.data(), scratch.size()) ==
+              Status::kOk);
+      INFO(w << "x" << h << " isa " << isa_name(isa));
+      REQUIRE(same_bits(got, ref));
+    }
+  }
+}
+
+TEST_CASE("sdf error codes", "[sdf]") {
+  const int w = 9, h = 7;
+  std::vector<uint8_t> m(w * h, 0);
+  m[20] = 1;
+  std::vector<float> out(w * h);
+  std::vector<int32_t> sq(w * h);
+  auto scratch = scratch_for(w, h);
+  const std::size_t n = scratch.size();
+  CHECK(sdf_scratch_bytes(0, 5) == 0);
+  CHECK(sdf_scratch_bytes(5, kSdfMaxDim + 1) == 0);
+  CHECK(sdf_scratch_bytes(1, 1) > 0);
+  for (Isa isa : kAllIsa) {
+    if (!isa_available(isa)) continue;
+    SdfFn f = variant(isa);
+    INFO("isa " << isa_name(isa));
+    CHECK(f(nullptr, w, h, out.data(), scratch.data(), n) == Status::kInvalidArgument);
+    CHECK(f(m.data(), w, h, nullptr, scratch.data(), n) == Status::kInvalidArgument);
+    CHECK(f(m.data(), 0, h, out.data(), scratch.data(), n) == Status::kInvalidArgument);
+    CHECK(f(m.data(), w, -3, out.data(), scratch.data(), n) == Status::kInvalidArgument);
+    CHECK(f(m.data(), kSdfMaxDim + 1, h, out.data(), scratch.data(), n) == Status::kSizeTooLarge);
+    CHECK(f(m.data(), w, kSdfMaxDim + 1, out.data(), scratch.data(), n) == Status::kSizeTooLarge);
+    CHECK(f(m.data(), w, h, out.data(), nullptr, n) == Status::kScratchTooSmall);
+    CHECK(f(m.data(), w, h, out.data(), scratch.data(), n - 1) == Status::kScratchTooSmall);
+    std::vector<uint8_t> empty(w * h, 0), full(w * h, 3);
+    CHECK(f(empty.data(), w, h, out.data(), scratch.data(), n) == Status::kEmptyMask);
+    CHECK(f(full.data(), w, h, out.data(), scratch.data(), n) == Status::kDegenerateMask);
+    CHECK(f(m.data(), w, h, out.data(), scratch.data(), n) == Status::kOk);
+  }
+  CHECK(edt_sq_u8(nullptr, w, h, 1, sq.data(), scratch.data(), n) == Status::kInvalidArgument);
+  CHECK(edt_sq_u8(m.data(), w, h, 1, nullptr, scratch.data(), n) == Status::kInvalidArgument);
+  CHECK(edt_sq_u8(m.data(), w, 0, 1, sq.data(), scratch.data(), n) == Status::kInvalidArgument);
+  CHECK(edt_sq_u8(m.data(), 300, h, 1, sq.data(), scratch.data(), n) == Status::kSizeTooLarge);
+  CHECK(edt_sq_u8(m.data(), w, h, 1, sq.data(), scratch.data(), n - 1) == Status::kScratchTooSmall);
+  // No target pixel at all: every distance is kEdtInfSq, not an error.
+  std::vector<uint8_t> empty(w * h, 0);
+  REQUIRE(edt_sq_u8(empty.data(), w, h, 1, sq.data(), scratch.data(), n) == Status::kOk);
+  for (int32_t v : sq) CHECK(v == kEdtInfSq);
+  // A misaligned scratch pointer of the stated size still suffices.
+  std::vector<uint8_t> big(n + 1);
+  CHECK(sdf_f32_u8_ref(m.data(), w, h, out.data(), big.data() + 1, n) == Status::kOk);
+}
+
+TEST_CASE("sdf_error_frobenius: fixed order, every variant bit-identical", "[sdf]") {
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<float> val(-60.0f, 60.0f);
+  for (int t = 0; t < 1500; ++t) {
+    const int n = t < 100 ? t : int(rng() % 5000);
+    std::vector<float> a(n + 1), b(n + 1);
+    for (int i = 0; i < n; ++i) {
+      a[i] = val(rng);
+      b[i] = (rng() & 3) == 0 ? a[i] : val(rng);
+    }
+    // Odd offsets: the variants must not need aligned inputs.
+    const float* pa = a.data() + (n > 0 && (t & 1) ? 1 : 0);
+    const float* pb = b.data();
+    const int m = n > 0 && (t & 1) ? n - 1 : n;
+    float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    double exact = 0.0;
+    for (int i = 0; i < m; ++i) {
+      const float d = pa[i] - pb[i];
+      s[i % 8] = s[i % 8] + d * d;
+      exact += double(pa[i] - pb[i]) * double(pa[i] - pb[i]);
+    }
+    const float want =
+        std::sqrt(((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])));
+    for (Isa isa : kAllIsa) {
+      if (!isa_force(isa)) continue;
+      const float got = sdf_error_frobenius(pa, pb, m);
+      INFO("n " << m << " isa " << isa_name(isa));
+      REQUIRE(std::memcmp(&got, &want, 4) == 0);
+    }
+    REQUIRE(std::fabs(double(want) - std::sqrt(exact)) <= 1e-4 * std::sqrt(exact) + 1e-6);
+  }
+  for (Isa isa : kAllIsa) {
+    if (!isa_force(isa)) continue;
+    float x = 1.0f;
+    CHECK(sdf_error_frobenius(nullptr, &x, 1) < 0.0f);
+    CHECK(sdf_error_frobenius(&x, nullptr, 1) < 0.0f);
+    CHECK(sdf_error_frobenius(&x, &x, -1) < 0.0f);
+    CHECK(sdf_error_frobenius(&x, &x, 0) == 0.0f);
+  }
+  isa_force(Isa::kScalar);
+}
