@@ -1,0 +1,375 @@
+// Raycaster against its brute-force references: fitted box bit for bit,
+// silhouettes exact except tie pixels (rays within kEps of a voxel face or
+// edge, counted and bounded), depth within kDepthTol, every ISA variant equal
+// bit for bit to the scalar path.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "hbeo/kernels/isa.h"
+#include "hbeo/kernels/raycast.h"
+
+using namespace hbeo;
+using namespace hbeo::kernels;
+
+namespace {
+
+constexpr float kEps = 2e-5f;       // tie band around voxel faces, object units
+constexpr float kDepthTol = 1e-4f;  // depth tolerance, object units / metres
+
+void random_rotation(std::mt19937& rng, float R[9]) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  double q[4], s = 0;
+  for (double& v : q) { v = n(rng); s += v * v; }
+  s = std::sqrt(s);
+  const double w = q[0] / s, x = q[1] / s, y = q[2] / s, z = q[3] / s;
+  const double M[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                       2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                       2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+  for (int i = 0; i < 9; ++i) R[i] = static_cast<float>(M[i]);
+}
+
+// Random occupancy: solid ellipsoid/box blobs, sparse noise, or axis-aligned
+// slabs (many rays then run exactly along faces).
+std::vector<uint8_t> random_grid(std::mt19937& rng, int g) {
+  std::vector<uint8_t> occ(static_cast<size_t>(g) * g * g, 0);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int kind = static_cast<int>(U(rng) * 3.f);
+  if (kind == 0) {
+    const int blobs = 1 + static_cast<int>(U(rng) * 4);
+    for (int b = 0; b < blobs; ++b) {
+      float c[3], r[3];
+      for (int a = 0; a < 3; ++a) { c[a] = U(rng) - 0.5f; r[a] = 0.05f + 0.4f * U(rng); }
+      const bool box = U(rng) < 0.5f;
+      for (int z = 0; z < g; ++z)
+        for (int y = 0; y < g; ++y)
+          for (int x = 0; x < g; ++x) {
+            const float p[3] = {(x + 0.5f) / g - 0.5f, (y + 0.5f) / g - 0.5f, (z + 0.5f) / g - 0.5f};
+            float s = 0, m = 0;
+            for (int a = 0; a < 3; ++a) {
+              const float q = (p[a] - c[a]) / r[a];
+              s += q * q;
+              m = std::max(m, std::fabs(q));
+            }
+            if (box ? m <= 1.f : s <= 1.f) occ[(static_cast<size_t>(z) * g + y) * g + x] = 1;
+          }
+    }
+  } else if (kind == 1) {
+    const float p = 0.002f + 0.2f * U(rng) * U(rng);
+    for (auto& v : occ) v = U(rng) < p;
+  } else {
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = static_cast<int>(U(rng) * g);
+      hi[a] = std::min(g - 1, lo[a] + static_cast<int>(U(rng) * g));
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) occ[(static_cast<size_t>(z) * g + y) * g + x] = 1;
+  }
+  return occ;
+}
+
+// Brute force with every voxel grown (eps > 0) or shrunk (eps < 0) by eps:
+// first entry t along o + t d, t >= tmin. Independent of the kernels' code.
+bool brute_ray(const std::vector<uint8_t>& occ, int g, const double o[3],
+               const double d[3], double tmin, double eps, double* t_hit) {
+  bool any = false;
+  double best = 1e300;
+  const double h = 1.0 / g;
+  for (int z = 0; z < g; ++z)
+    for (int y = 0; y < g; ++y)
+      for (int x = 0; x < g; ++x) {
+        if (!occ[(static_cast<size_t>(z) * g + y) * g + x]) continue;
+        const int idx[3] = {x, y, z};
+        double t0 = tmin, t1 = 1e300;
+        bool ok = true;
+        for (int a = 0; a < 3 && ok; ++a) {
+          const double lo = idx[a] * h - 0.5 - eps, hi = (idx[a] + 1) * h - 0.5 + eps;
+          if (d[a] == 0) {
+            ok = o[a] >= lo && o[a] <= hi;
+            continue;
+          }
+          double ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+        }
+        if (ok && t0 <= t1) {
+          any = true;
+          best = std::min(best, t0);
+        }
+      }
+  *t_hit = best;
+  return any;
+}
+
+struct Stats {
+  long pixels = 0, hits = 0, sil_ties = 0, depth_ties = 0;
+};
+
+// Checks one rendered image against the reference; rays come from ray(i, o, d).
+template <class RayFn>
+void compare_images(const std::vector<uint8_t>& occ, int g, int n,
+                    const uint8_t* sil, const float* dep, const uint8_t* sil_ref,
+                    const float* dep_ref, double tmin, double scale_eps,
+                    RayFn ray, Stats* st) {
+  for (int i = 0; i < n; ++i) {
+    ++st->pixels;
+    st->hits += sil_ref[i];
+    double o[3], d[3];
+    if (sil[i] != sil_ref[i]) {
+      ray(i, o, d);
+      double tg, ts;
+      const bool grown = brute_ray(occ, g, o, d, tmin, kEps * scale_eps, &tg);
+      const bool shrunk = brute_ray(occ, g, o, d, tmin, -kEps * scale_eps, &ts);
+      INFO("pixel " << i << " fast " << int(sil[i]) << " ref " << int(sil_ref[i]));
+      REQUIRE(grown);    // a real hit nearby
+      REQUIRE(!shrunk);  // and not a clear one: a tie
+      ++st->sil_ties;
+      continue;
+    }
+    if (!sil[i]) {
+      REQUIRE(dep[i] == 0.0f);
+      REQUIRE(dep_ref[i] == 0.0f);
+      continue;
+    }
+    if (std::fabs(dep[i] - dep_ref[i]) <= kDepthTol) continue;
+    // A ray grazing an edge may enter a nearer voxel by a hair: the depth
+    // must still lie between the grown and the shrunk brute-force depths.
+    ray(i, o, d);
+    double tg, ts = 1e300;
+    REQUIRE(brute_ray(occ, g, o, d, tmin, kEps * scale_eps, &tg));
+    brute_ray(occ, g, o, d, tmin, -kEps * scale_eps, &ts);
+    INFO("pixel " << i << " depth " << dep[i] << " ref " << dep_ref[i] << " grown "
+                  << tg << " shrunk " << ts);
+    REQUIRE(dep[i] >= tg - kDepthTol);
+    REQUIRE(dep[i] <= ts + kDepthTol);
+    ++st->depth_ties;
+  }
+}
+
+std::vector<Isa> isas() {
+  std::vector<Isa> v;
+  for (Isa i : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon})
+    if (isa_available(i)) v.push_back(i);
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("voxel_grid_build: bits, bricks and count match the dense grid", "[raycast]") {
+  std::mt19937 rng(11);
+  for (int it = 0; it < 200; ++it) {
+    const int g = 4 * (1 + static_cast<int>(rng() % 16));
+    auto occ = random_grid(rng, g);
+    std::vector<float> val(occ.size());
+    std::uniform_real_distribution<float> U(0.f, 1.f);
+    for (size_t i = 0; i < occ.size(); ++i) val[i] = occ[i] ? 0.5f + U(rng) : 0.5f - U(rng) * 0.5f;
+    static VoxelGrid a, b;
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &a) == Status::kOk);
+    REQUIRE(voxel_grid_build_f32(val.data(), g, 0.5f, &b) == Status::kOk);
+    REQUIRE(a.g == g);
+    int count = 0;
+    for (int z = 0; z < g; ++z)
+      for (int y = 0; y < g; ++y)
+        for (int x = 0; x < g; ++x) {
+          const bool o = occ[(static_cast<size_t>(z) * g + y) * g + x];
+          count += o;
+          REQUIRE(((a.rows[z * g + y] >> x) & 1u) == o);
+          REQUIRE(((a.brick_rows[(z / 4) * (g / 4) + y / 4] >> (x / 4)) & 1u) >= o);
+        }
+    REQUIRE(a.occupied == count);
+    REQUIRE(b.occupied == count);
+    REQUIRE(std::memcmp(a.rows, b.rows, sizeof(a.rows)) == 0);
+    REQUIRE(std::memcmp(a.brick_rows, b.brick_rows, sizeof(a.brick_rows)) == 0);
+    // A brick bit is set only for a brick that holds a voxel.
+    const int gb = g / 4;
+    for (int bz = 0; bz < gb; ++bz)
+      for (int by = 0; by < gb; ++by)
+        for (int bx = 0; bx < gb; ++bx) {
+          bool any = false;
+          for (int z = 0; z < 4; ++z)
+            for (int y = 0; y < 4; ++y)
+              any |= ((a.rows[(bz * 4 + z) * g + by * 4 + y] >> (bx * 4)) & 0xFu) != 0;
+          REQUIRE(((a.brick_rows[bz * gb + by] >> bx) & 1u) == any);
+        }
+  }
+}
+
+TEST_CASE("raycast_ortho_fitted matches the brute-force reference", "[raycast]") {
+  std::mt19937 rng(1234);
+  const int grids[] = {4, 8, 12, 16, 20, 24, 32, 32, 36, 48, 64};
+  const int sizes[] = {1, 7, 16, 33, 64, 64, 100};
+  Stats st;
+  int cases = 0;
+  static VoxelGrid grid;
+  std::vector<uint8_t> sil, sil_ref, sil_v;
+  std::vector<float> dep, dep_ref, dep_v;
+  for (int it = 0; it < 1100; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    const int size = sizes[rng() % (sizeof(sizes) / sizeof(int))];
+    const float margin = (rng() % 4) * 0.07f;
+    auto occ = random_grid(rng, g);
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    if (it % 10 == 0) {  // axis-aligned views: rays run along voxel faces
+      const float P[3][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 1, 1, 0, 0, 0, 1, 0}, {0, -1, 0, 0, 0, -1, 1, 0, 0}};
+      std::memcpy(R, P[rng() % 3], sizeof(R));
+    }
+    const int np = size * size;
+    sil.assign(np, 7); sil_ref.assign(np, 7); dep.assign(np, -7.f); dep_ref.assign(np, -7.f);
+    OrthoFit fit, fit_ref;
+    const Status s = raycast_ortho_fitted(grid, R, size, margin, dep.data(), sil.data(), &fit);
+    const Status sr = raycast_ortho_fitted_ref(grid, R, size, margin, dep_ref.data(), sil_ref.data(), &fit_ref);
+    REQUIRE(s == sr);
+    if (grid.occupied == 0) {
+      REQUIRE(s == Status::kEmptyMask);
+      continue;
+    }
+    REQUIRE(s == Status::kOk);
+    ++cases;
+    // The fitted box is computed from the first/last voxel of each row; it
+    // must equal the dense one bit for bit.
+    REQUIRE(std::memcmp(&fit, &fit_ref, sizeof(fit)) == 0);
+    auto ray = [&](int i, double o[3], double d[3]) {
+      const int u = i % size, v = i / size;
+      const float x = fit.center[0] + ((u + 0.5f) / size - 0.5f) * fit.side;
+      const float y = fit.center[1] + ((v + 0.5f) / size - 0.5f) * fit.side;
+      for (int a = 0; a < 3; ++a) {
+        o[a] = double(x) * R[a] + double(y) * R[3 + a];
+        d[a] = R[6 + a];
+      }
+    };
+    compare_images(occ, g, np, sil.data(), dep.data(), sil_ref.data(), dep_ref.data(), -1e300, 1.0, ray, &st);
+    // Silhouette-only path and every ISA variant: the same bits.
+    for (Isa isa : isas()) {
+      REQUIRE(isa_force(isa));
+      sil_v.assign(np, 9); dep_v.assign(np, 9.f);
+      REQUIRE(raycast_ortho_fitted(grid, R, size, margin, dep_v.data(), sil_v.data(), nullptr) == Status::kOk);
+      REQUIRE(std::memcmp(sil_v.data(), sil.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep.data(), np * sizeof(float)) == 0);
+      sil_v.assign(np, 9);
+      REQUIRE(raycast_ortho_fitted(grid, R, size, margin, nullptr, sil_v.data(), nullptr) == Status::kOk);
+      REQUIRE(std::memcmp(sil_v.data(), sil.data(), np) == 0);
+    }
+    isa_force(isas().back());
+  }
+  WARN("ortho: " << cases << " cases, " << st.pixels << " pixels, " << st.hits
+                 << " hits, silhouette ties " << st.sil_ties << ", depth ties " << st.depth_ties);
+  REQUIRE(cases >= 1000);
+  REQUIRE(st.sil_ties * 1000 <= st.pixels);    // ties stay below 0.1 % of pixels
+  REQUIRE(st.depth_ties * 1000 <= st.hits);
+}
+
+TEST_CASE("raycast_pinhole matches the brute-force reference", "[raycast]") {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int grids[] = {4, 8, 16, 24, 32, 32, 48, 64};
+  Stats st;
+  int cases = 0;
+  static VoxelGrid grid;
+  std::vector<uint8_t> sil, sil_ref, sil_v;
+  std::vector<float> dep, dep_ref, dep_v;
+  for (int it = 0; it < 1000; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    const int W = 1 + static_cast<int>(rng() % 80), H = 1 + static_cast<int>(rng() % 80);
+    auto occ = random_grid(rng, g);
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    const float scale = 0.3f + 1.2f * U(rng);
+    float t[3] = {(U(rng) - 0.5f) * 0.6f, (U(rng) - 0.5f) * 0.6f, scale * (1.0f + 3.0f * U(rng))};
+    if (it % 20 == 0) t[2] = scale * 0.2f * U(rng);  // camera inside the grid's box
+    const Intrinsics K{W * (0.5f + U(rng)), H * (0.5f + U(rng)), W * (0.3f + 0.4f * U(rng)),
+                       H * (0.3f + 0.4f * U(rng))};
+    const int np = W * H;
+    sil.assign(np, 7); sil_ref.assign(np, 7); dep.assign(np, -7.f); dep_ref.assign(np, -7.f);
+    REQUIRE(raycast_pinhole(grid, R, t, scale, K, W, H, dep.data(), sil.data()) == Status::kOk);
+    REQUIRE(raycast_pinhole_ref(grid, R, t, scale, K, W, H, dep_ref.data(), sil_ref.data()) == Status::kOk);
+    ++cases;
+    auto ray = [&](int i, double o[3], double d[3]) {
+      const int u = i % W, v = i / W;
+      const double a = (u + 0.5 - K.cx) / K.fx, b = (v + 0.5 - K.cy) / K.fy;
+      for (int k = 0; k < 3; ++k) {
+        o[k] = -(double(R[k]) * t[0] + double(R[3 + k]) * t[1] + double(R[6 + k]) * t[2]) / scale;
+        d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) / scale;
+      }
+    };
+    // Depth is in metres: the tie band scales with the object.
+    compare_images(occ, g, np, sil.data(), dep.data(), sil_ref.data(), dep_ref.data(), 0.0, 1.0, ray, &st);
+    for (Isa isa : isas()) {
+      REQUIRE(isa_force(isa));
+      sil_v.assign(np, 9); dep_v.assign(np, 9.f);
+      REQUIRE(raycast_pinhole(grid, R, t, scale, K, W, H, dep_v.data(), sil_v.data()) == Status::kOk);
+      REQUIRE(std::memcmp(sil_v.data(), sil.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep.data(), np * sizeof(float)) == 0);
+    }
+    isa_force(isas().back());
+  }
+  WARN("pinhole: " << cases << " cases, " << st.pixels << " pixels, " << st.hits
+                   << " hits, silhouette ties " << st.sil_ties << ", depth ties " << st.depth_ties);
+  REQUIRE(st.sil_ties * 1000 <= st.pixels);
+  REQUIRE(st.depth_ties * 1000 <= st.hits);
+}
+
+TEST_CASE("raycast: error codes", "[raycast]") {
+  static VoxelGrid grid;
+  std::vector<uint8_t> occ(32 * 32 * 32, 0);
+  std::vector<float> val(32 * 32 * 32, 0.f);
+  REQUIRE(voxel_grid_build_u8(nullptr, 32, &grid) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_u8(occ.data(), 32, nullptr) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_u8(occ.data(), 0, &grid) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_u8(occ.data(), 6, &grid) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_u8(occ.data(), -4, &grid) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_u8(occ.data(), 68, &grid) == Status::kSizeTooLarge);
+  REQUIRE(voxel_grid_build_f32(val.data(), 32, NAN, &grid) == Status::kInvalidArgument);
+  REQUIRE(voxel_grid_build_f32(nullptr, 32, 0.5f, &grid) == Status::kInvalidArgument);
+
+  const float I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  uint8_t sil[256 * 256];
+  float dep[256 * 256];
+  OrthoFit fit;
+  REQUIRE(voxel_grid_build_u8(occ.data(), 32, &grid) == Status::kOk);
+  REQUIRE(raycast_ortho_fitted(grid, I, 64, 0.1f, dep, sil, &fit) == Status::kEmptyMask);
+  REQUIRE(raycast_ortho_fitted_ref(grid, I, 64, 0.1f, dep, sil, &fit) == Status::kEmptyMask);
+  occ[(16 * 32 + 16) * 32 + 16] = 1;
+  REQUIRE(voxel_grid_build_u8(occ.data(), 32, &grid) == Status::kOk);
+  REQUIRE(raycast_ortho_fitted(grid, I, 64, 0.1f, dep, sil, &fit) == Status::kOk);
+  // One voxel seen face-on fills the crop's inner 1/(1+2 margin).
+  REQUIRE(fit.side == Approx(1.2f / 32));
+  REQUIRE(raycast_ortho_fitted(grid, nullptr, 64, 0.1f, dep, sil, &fit) == Status::kInvalidArgument);
+  REQUIRE(raycast_ortho_fitted(grid, I, 64, 0.1f, dep, nullptr, &fit) == Status::kInvalidArgument);
+  REQUIRE(raycast_ortho_fitted(grid, I, 0, 0.1f, dep, sil, &fit) == Status::kInvalidArgument);
+  REQUIRE(raycast_ortho_fitted(grid, I, 257, 0.1f, dep, sil, &fit) == Status::kSizeTooLarge);
+  REQUIRE(raycast_ortho_fitted(grid, I, 64, -0.1f, dep, sil, &fit) == Status::kInvalidArgument);
+  REQUIRE(raycast_ortho_fitted(grid, I, 64, NAN, dep, sil, &fit) == Status::kInvalidArgument);
+  const float Rn[9] = {1, 0, 0, 0, NAN, 0, 0, 0, 1};
+  REQUIRE(raycast_ortho_fitted(grid, Rn, 64, 0.1f, dep, sil, &fit) == Status::kInvalidArgument);
+  VoxelGrid* bad = &grid;
+  bad->g = 7;
+  REQUIRE(raycast_ortho_fitted(*bad, I, 64, 0.1f, dep, sil, &fit) == Status::kInvalidArgument);
+  bad->g = 32;
+
+  const float t[3] = {0, 0, 2};
+  const Intrinsics K{100, 100, 32, 32};
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, K, 64, 64, dep, sil) == Status::kOk);
+  REQUIRE(raycast_pinhole(grid, I, nullptr, 1.f, K, 64, 64, dep, sil) == Status::kInvalidArgument);
+  REQUIRE(raycast_pinhole(grid, I, t, 0.f, K, 64, 64, dep, sil) == Status::kInvalidArgument);
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, Intrinsics{0, 100, 32, 32}, 64, 64, dep, sil) == Status::kInvalidArgument);
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, K, 0, 64, dep, sil) == Status::kInvalidArgument);
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, K, 1025, 1, dep, sil) == Status::kSizeTooLarge);
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, K, 64, 64, dep, nullptr) == Status::kInvalidArgument);
+  // An empty grid renders an empty image (no error: nothing is in view).
+  occ[(16 * 32 + 16) * 32 + 16] = 0;
+  REQUIRE(voxel_grid_build_u8(occ.data(), 32, &grid) == Status::kOk);
+  sil[0] = 5;
+  dep[0] = 5.f;
+  REQUIRE(raycast_pinhole(grid, I, t, 1.f, K, 64, 64, dep, sil) == Status::kOk);
+  REQUIRE(sil[0] == 0);
+  REQUIRE(dep[0] == 0.f);
+}
