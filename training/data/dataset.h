@@ -25,6 +25,7 @@
 //         round((x + 1) * 16384) clamped to [0, 65535]; background (x = -1)
 //         is stored as 0, so mask = (depth != 0).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -72,5 +73,33 @@ struct Dataset {
 // unreadable file, bad magic, version, truncation, checksum mismatch.
 bool write_dataset(const std::string& path, const Dataset& ds, std::string* error);
 bool read_dataset(const std::string& path, Dataset* ds, std::string* error);
+
+// Record sizes of the format above, in bytes.
+size_t object_record_bytes(uint32_t grid);
+size_t view_record_bytes(uint32_t crop);
+
+// Streams a dataset to disk without holding its views in memory: the header
+// (classes, objects, the announced view count) first, then one view at a
+// time, then the checksum. Same bytes as write_dataset.
+class DatasetWriter {
+ public:
+  DatasetWriter() = default;
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+  ~DatasetWriter();
+  // header.views is ignored; num_views views must follow.
+  bool open(const std::string& path, const Dataset& header, uint32_t num_views,
+            std::string* error);
+  bool add_view(const View& v, std::string* error);
+  bool close(std::string* error);
+
+ private:
+  bool emit(const uint8_t* p, size_t n, std::string* error);
+  void* f_ = nullptr;
+  std::string path_;
+  uint32_t crop_ = 0, grid_ = 0, num_objects_ = 0;
+  uint32_t expected_views_ = 0, written_views_ = 0;
+  uint64_t hash_ = 0;
+};
 
 }  // namespace hbeo::data

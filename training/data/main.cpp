@@ -1,0 +1,151 @@
+// hbeo-data: fetch mesh packages, build the training dataset, inspect it.
+//   hbeo-data fetch --cache DIR
+//   hbeo-data build --manifest M --cache DIR --out FILE [options]
+//   hbeo-data info FILE
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include "dataset.h"
+#include "pipeline.h"
+
+using namespace hbeo::data;
+
+namespace {
+
+int usage() {
+  std::fprintf(stderr,
+               "usage:\n"
+               "  hbeo-data fetch --cache DIR\n"
+               "  hbeo-data build --manifest M --cache DIR --out FILE [--seed S] [--grid 32] [--crop 64]\n"
+               "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
+               "      [--procedural 300] [--views-per-procedural 120] [--classes car,airplane,...]\n"
+               "      [--threads 2] [--skip-bad] [--quiet]\n"
+               "  hbeo-data info FILE\n");
+  return 2;
+}
+
+bool to_int(const std::string& s, long lo, long hi, long* v) {
+  char* end = nullptr;
+  const long x = std::strtol(s.c_str(), &end, 10);
+  if (s.empty() || *end || x < lo || x > hi) return false;
+  *v = x;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return usage();
+  const std::string cmd = argv[1];
+  std::map<std::string, std::string> kv;
+  std::vector<std::string> pos;
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--skip-bad" || a == "--quiet") {
+      kv[a] = "1";
+    } else if (a.rfind("--", 0) == 0) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "hbeo-data: %s needs a value\n", a.c_str());
+        return 2;
+      }
+      kv[a] = argv[++i];
+    } else {
+      pos.push_back(a);
+    }
+  }
+  std::string error;
+  if (cmd == "fetch") {
+    FetchOptions o;
+    o.cache = kv["--cache"];
+    if (!fetch_packages(o, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    return 0;
+  }
+  if (cmd == "info") {
+    if (pos.size() != 1) return usage();
+    Dataset ds;
+    if (!read_dataset(pos[0], &ds, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("crop %u grid %u seed %llu classes %zu objects %zu views %zu\n", ds.crop, ds.grid,
+                (unsigned long long)ds.seed, ds.classes.size(), ds.objects.size(), ds.views.size());
+    std::map<std::string, std::pair<size_t, size_t>> c;
+    std::vector<size_t> per(ds.objects.size(), 0);
+    for (const auto& v : ds.views) per[v.object]++;
+    const char* sp[3] = {"train", "val", "test"};
+    const char* so[2] = {"real", "procedural"};
+    for (size_t i = 0; i < ds.objects.size(); ++i) {
+      const auto& o = ds.objects[i];
+      auto& e = c[ds.classes[o.class_id] + " " + sp[uint32_t(o.split)] + " " + so[uint32_t(o.source)]];
+      e.first++;
+      e.second += per[i];
+    }
+    for (const auto& e : c) std::printf("%-28s %6zu objects %8zu views\n", e.first.c_str(), e.second.first, e.second.second);
+    return 0;
+  }
+  if (cmd != "build") return usage();
+  BuildOptions o;
+  o.manifest = kv["--manifest"];
+  o.cache = kv["--cache"];
+  o.out = kv["--out"];
+  o.skip_bad = kv.count("--skip-bad") > 0;
+  o.quiet = kv.count("--quiet") > 0;
+  struct IntOpt { const char* name; int* dst; long lo, hi; };
+  const IntOpt ints[] = {{"--grid", &o.grid, 4, 64},
+                         {"--crop", &o.crop, 8, 128},
+                         {"--render-res", &o.render_res, 16, 1024},
+                         {"--views-per-object", &o.views_per_object, 0, 100000},
+                         {"--test-views", &o.test_views, 0, 100000},
+                         {"--procedural", &o.procedural_per_class, 0, 100000},
+                         {"--views-per-procedural", &o.views_per_procedural, 0, 100000},
+                         {"--threads", &o.threads, 1, 64}};
+  for (const auto& io : ints) {
+    if (!kv.count(io.name)) continue;
+    long v;
+    if (!to_int(kv[io.name], io.lo, io.hi, &v)) {
+      std::fprintf(stderr, "hbeo-data: %s must be an integer in %ld..%ld\n", io.name, io.lo, io.hi);
+      return 2;
+    }
+    *io.dst = int(v);
+  }
+  if (kv.count("--seed")) o.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
+  if (kv.count("--margin")) o.margin = std::strtof(kv["--margin"].c_str(), nullptr);
+  if (kv.count("--classes")) {
+    o.classes.clear();
+    std::string s = kv["--classes"], cur;
+    for (char ch : s + ",") {
+      if (ch == ',') {
+        if (!cur.empty()) o.classes.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+  }
+  for (const auto& k : kv) {
+    static const char* known[] = {"--manifest", "--cache", "--out", "--seed", "--margin", "--classes",
+                                  "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
+                                  "--views-per-object", "--test-views", "--procedural",
+                                  "--views-per-procedural", "--threads"};
+    bool ok = false;
+    for (const char* n : known) ok |= k.first == n;
+    if (!ok) {
+      std::fprintf(stderr, "hbeo-data: unknown option %s\n", k.first.c_str());
+      return 2;
+    }
+  }
+  BuildReport rep;
+  if (!build_dataset(o, &rep, &error)) {
+    std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+    return 1;
+  }
+  std::printf("wrote %s: %zu objects, %zu views, %zu skipped, %.1f s\n", o.out.c_str(), rep.objects, rep.views,
+              rep.skipped, rep.seconds);
+  for (const auto& l : rep.lines) std::printf("  %s\n", l.c_str());
+  return 0;
+}

@@ -1,0 +1,260 @@
+#include "manifest.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/stat.h>
+
+namespace hbeo::data {
+namespace {
+
+std::vector<std::string> split_on(const std::string& s, char c) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == c) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur.push_back(ch);
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+bool parse_numbers(const std::string& s, size_t n, double* out) {
+  std::string t = s;
+  for (char& c : t)
+    if (c == ',') c = ' ';
+  std::istringstream in(t);
+  for (size_t i = 0; i < n; ++i)
+    if (!(in >> out[i]) || !std::isfinite(out[i])) return false;
+  std::string rest;
+  return !(in >> rest);
+}
+
+bool file_exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+}  // namespace
+
+bool parse_axis_map(const std::string& s, std::array<double, 9>* M, std::string* error) {
+  const auto parts = split_on(s, ',');
+  if (parts.size() != 3) {
+    *error = "axis map '" + s + "' must have three entries like '-x,y,-z'";
+    return false;
+  }
+  M->fill(0);
+  bool used[3] = {false, false, false};
+  for (int r = 0; r < 3; ++r) {
+    std::string p = parts[r];
+    double sign = 1;
+    if (!p.empty() && (p[0] == '-' || p[0] == '+')) {
+      sign = p[0] == '-' ? -1 : 1;
+      p = p.substr(1);
+    }
+    if (p.size() != 1 || p[0] < 'x' || p[0] > 'z' || used[p[0] - 'x']) {
+      *error = "axis map '" + s + "' is not a signed permutation of x,y,z";
+      return false;
+    }
+    used[p[0] - 'x'] = true;
+    (*M)[3 * r + (p[0] - 'x')] = sign;
+  }
+  // A mirror would flip the object's handedness (front/left swap).
+  const auto& m = *M;
+  const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                     m[2] * (m[3] * m[7] - m[4] * m[6]);
+  if (det < 0) {
+    *error = "axis map '" + s + "' is a reflection (determinant -1)";
+    return false;
+  }
+  return true;
+}
+
+bool parse_manifest_line(const std::string& raw, int line_no, ManifestEntry* e, std::string* error) {
+  std::string line = raw;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  const auto c = split_on(line, '\t');
+  const std::string where = "line " + std::to_string(line_no) + ": ";
+  if (c.size() != 9) {
+    *error = where + "expected 9 tab-separated columns, got " + std::to_string(c.size());
+    return false;
+  }
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c[i].empty()) {
+      *error = where + "column " + std::to_string(i + 1) + " is empty (use '-' for none)";
+      return false;
+    }
+  ManifestEntry m;
+  m.line = line_no;
+  m.name = c[0];
+  m.cls = c[1];
+  m.family = c[3];
+  m.source = c[4];
+  m.mesh = c[5];
+  if (m.name.size() > 63) {
+    *error = where + "name longer than 63 bytes";
+    return false;
+  }
+  if (m.cls.size() > 31) {
+    *error = where + "class name longer than 31 bytes";
+    return false;
+  }
+  if (c[2] == "train") m.split = Split::kTrain;
+  else if (c[2] == "val") m.split = Split::kVal;
+  else if (c[2] == "test") m.split = Split::kTest;
+  else {
+    *error = where + "split '" + c[2] + "' is not train, val or test";
+    return false;
+  }
+  if (m.source.rfind("pkg:", 0) != 0 && m.source.rfind("dir:", 0) != 0) {
+    *error = where + "source '" + m.source + "' must start with pkg: or dir:";
+    return false;
+  }
+  std::string err;
+  if (!parse_axis_map(c[6], &m.axis, &err)) {
+    *error = where + err;
+    return false;
+  }
+  if (c[7] != "-") {
+    if (!parse_numbers(c[7], 9, m.rotation.data())) {
+      *error = where + "rotation must be '-' or 9 numbers (row-major)";
+      return false;
+    }
+    m.has_rotation = true;
+  }
+  if (c[8] == "auto") {
+    m.size_mode = SizeMode::kAuto;
+  } else {
+    std::string s = c[8];
+    m.size_mode = SizeMode::kGiven;
+    if (s.rfind("fit:", 0) == 0) {
+      m.size_mode = SizeMode::kFit;
+      s = s.substr(4);
+    }
+    if (!parse_numbers(s, 3, m.size) || !(m.size[0] > 0 && m.size[1] > 0 && m.size[2] > 0)) {
+      *error = where + "size must be 'auto', 'x,y,z' or 'fit:x,y,z' (positive metres)";
+      return false;
+    }
+  }
+  *e = std::move(m);
+  return true;
+}
+
+bool read_manifest(const std::string& path, std::vector<ManifestEntry>* out, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = path + ": cannot open manifest";
+    return false;
+  }
+  std::string line;
+  int no = 0;
+  bool header = false;
+  out->clear();
+  while (std::getline(in, line)) {
+    ++no;
+    if (line.empty() || line[0] == '#' || line == "\r") continue;
+    if (!header) {  // the column header line
+      if (line.rfind("name\tclass", 0) != 0) {
+        *error = path + ": line " + std::to_string(no) + ": expected the header 'name<TAB>class<TAB>...'";
+        return false;
+      }
+      header = true;
+      continue;
+    }
+    ManifestEntry e;
+    std::string err;
+    if (!parse_manifest_line(line, no, &e, &err)) {
+      *error = path + ": " + err;
+      return false;
+    }
+    for (const auto& o : *out)
+      if (o.name == e.name) {
+        *error = path + ": line " + std::to_string(no) + ": duplicate name '" + e.name + "'";
+        return false;
+      }
+    out->push_back(std::move(e));
+  }
+  if (!header) {
+    *error = path + ": no header line";
+    return false;
+  }
+  // A family on both sides of a split would leak a design into evaluation.
+  for (size_t i = 0; i < out->size(); ++i)
+    for (size_t j = i + 1; j < out->size(); ++j) {
+      const auto& a = (*out)[i];
+      const auto& b = (*out)[j];
+      if (a.family == b.family && a.cls == b.cls && a.split != b.split) {
+        *error = path + ": family '" + a.family + "' is in two splits (lines " + std::to_string(a.line) +
+                 ", " + std::to_string(b.line) + ")";
+        return false;
+      }
+    }
+  return true;
+}
+
+bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std::string& base_dir,
+                     Mesh* out, float metric_size[3], std::string* error) {
+  std::string root;
+  if (e.source.rfind("pkg:", 0) == 0) {
+    if (cache.empty()) {
+      *error = e.name + ": needs the package cache (--cache)";
+      return false;
+    }
+    root = cache + "/" + e.source.substr(4);
+    if (!file_exists(root)) {
+      *error = e.name + ": package folder " + root + " missing (run 'hbeo-data fetch --cache " + cache + "')";
+      return false;
+    }
+  } else {
+    root = e.source.substr(4);
+    if (root.empty() || root[0] != '/') root = base_dir + "/" + root;
+  }
+  Mesh m;
+  std::string err;
+  const size_t bang = e.mesh.find('!');
+  if (bang != std::string::npos) {
+    const std::string zip = root + "/" + e.mesh.substr(0, bang);
+    if (!file_exists(zip)) {
+      *error = e.name + ": archive " + zip + " not found";
+      return false;
+    }
+    if (!load_mesh_zip(zip, e.mesh.substr(bang + 1), &m, &err)) {
+      *error = e.name + ": " + err;
+      return false;
+    }
+  } else {
+    const std::string p = root + "/" + e.mesh;
+    if (!file_exists(p)) {
+      *error = e.name + ": mesh file " + p + " not found";
+      return false;
+    }
+    if (!load_mesh_file(p, &m, &err)) {
+      *error = e.name + ": " + err;
+      return false;
+    }
+  }
+  if (e.has_rotation) apply_linear(&m, e.rotation);
+  apply_linear(&m, e.axis);
+  Aabb b;
+  if (!mesh_bounds(m, &b, &err)) {
+    *error = e.name + ": " + err;
+    return false;
+  }
+  if (e.size_mode == SizeMode::kFit) {
+    if (!fit_extents(&m, e.size, &err)) {
+      *error = e.name + ": " + err;
+      return false;
+    }
+  }
+  for (int k = 0; k < 3; ++k)
+    metric_size[k] = e.size_mode == SizeMode::kAuto ? float(b.hi[k] - b.lo[k]) : float(e.size[k]);
+  *out = std::move(m);
+  return true;
+}
+
+}  // namespace hbeo::data

@@ -1,0 +1,56 @@
+// The two commands of hbeo-data: fetch (Debian packages into a cache folder)
+// and build (manifest + procedural shapes -> dataset file, dataset.h).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dataset.h"
+#include "mesh.h"
+
+namespace hbeo::data {
+
+struct FetchOptions {
+  std::string cache;
+  std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai"};
+};
+// Resumable: a package whose folder holds the .hbeo-extracted marker is skipped,
+// a downloaded .deb is not downloaded again.
+bool fetch_packages(const FetchOptions& o, std::string* error);
+
+struct BuildOptions {
+  std::string manifest, cache, out;
+  uint64_t seed = 1;
+  int grid = 32, crop = 64;
+  int render_res = 160;          // pixels across the ortho window
+  double window = 1.8;           // object units; the unit cube's diagonal is 1.73
+  float margin = 0.1f;
+  int views_per_object = 200;    // real train/val objects
+  int test_views = 100;          // real test objects
+  int procedural_per_class = 300;
+  int views_per_procedural = 120;
+  double procedural_val_fraction = 0.1;
+  std::vector<std::string> classes = {"car", "airplane", "sofa", "chair", "table", "bed"};
+  int threads = 2;
+  bool skip_bad = false;         // skip real meshes that fail to load instead of failing
+  bool quiet = false;
+};
+
+struct BuildReport {
+  size_t objects = 0, views = 0, skipped = 0;
+  double seconds = 0;
+  std::vector<std::string> lines;  // per class and split counts
+};
+
+bool build_dataset(const BuildOptions& o, BuildReport* report, std::string* error);
+
+// One object, end to end (mesh already in canonical axes): normalise,
+// voxelize, render n views with seeds from rng_seed. Exposed for tests.
+struct ObjectResult {
+  Object object;
+  std::vector<View> views;
+};
+bool render_object(const Mesh& canonical_axes_mesh, const BuildOptions& o, uint64_t rng_seed, int n_views,
+                   ObjectResult* r, std::string* error);
+
+}  // namespace hbeo::data
