@@ -1,0 +1,21 @@
+// Internal seam between the estimator and its optional XNNPACK network.
+#pragma once
+#include <cstddef>
+
+#include "hbeo/kernels/status.h"
+#include "hbeo/model.h"
+
+namespace hbeo::detail {
+
+// Bytes the XNNPACK network needs in the arena (an upper bound: XNNPACK's
+// packing is CPU-dependent); 0 when this build has no XNNPACK.
+std::size_t xnn_net_bytes(const ModelDesc& m);
+// Creates and sets up one operator per layer in mem, bound to the fixed
+// buffers (input -> act ping-pong -> head). *net points into mem.
+Status xnn_net_init(void* mem, std::size_t bytes, const ModelDesc& m,
+                    const float* input, float* act0, float* act1, float* head,
+                    void** net, std::size_t* used);
+Status xnn_net_run(void* net);
+void xnn_net_release(void* net);
+
+}  // namespace hbeo::detail
