@@ -68,22 +68,38 @@ struct Tracer {
   Box box;
 };
 
+// Ray direction constants, computed once per render for parallel rays.
+struct RayDir {
+  float d[3], inv[3];  // inv = 1/d, 0 where d == 0 (then unused)
+  int sy, sz, ey, ez;  // step and "next boundary is the upper face" per axis
+};
+
+inline void make_dir(const float d[3], RayDir* r) {
+  for (int a = 0; a < 3; ++a) {
+    r->d[a] = d[a];
+    r->inv[a] = d[a] == 0.0f ? 0.0f : 1.0f / d[a];
+  }
+  r->sy = d[1] > 0.0f ? 1 : -1;
+  r->sz = d[2] > 0.0f ? 1 : -1;
+  r->ey = d[1] > 0.0f ? 1 : 0;
+  r->ez = d[2] > 0.0f ? 1 : 0;
+}
+
 // Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
 // Returns true on a hit and the entry parameter of the first occupied voxel.
-bool trace(const Tracer& T, const float o[3], const float d[3], float tlo,
+bool trace(const Tracer& T, const float o[3], const RayDir& D, float tlo,
            float* t_hit) {
+  const float* d = D.d;
+  const float* inv = D.inv;
   float thi = kInf;
-  float inv[3];
   // Clip to the occupied box (slab test); axes with d == 0 must start inside.
   for (int a = 0; a < 3; ++a) {
     const float lo = static_cast<float>(T.box.lo[a]);
     const float hi = static_cast<float>(T.box.hi[a] + 1);
     if (d[a] == 0.0f) {
-      inv[a] = 0.0f;
       if (o[a] < lo || o[a] > hi) return false;
       continue;
     }
-    inv[a] = 1.0f / d[a];
     float t1 = (lo - o[a]) * inv[a];
     float t2 = (hi - o[a]) * inv[a];
     if (t1 > t2) { const float s = t1; t1 = t2; t2 = s; }
@@ -95,20 +111,16 @@ bool trace(const Tracer& T, const float o[3], const float d[3], float tlo,
   const int g = T.g;
   int iy = clampi(floor_i(o[1] + tlo * d[1]), T.box.lo[1], T.box.hi[1]);
   int iz = clampi(floor_i(o[2] + tlo * d[2]), T.box.lo[2], T.box.hi[2]);
-  const int sy = d[1] > 0.0f ? 1 : -1, sz = d[2] > 0.0f ? 1 : -1;
-  const int ey = d[1] > 0.0f ? 1 : 0, ez = d[2] > 0.0f ? 1 : 0;
-  auto next_y = [&](int y) {
-    return d[1] == 0.0f ? kInf : (static_cast<float>(y + ey) - o[1]) * inv[1];
-  };
-  auto next_z = [&](int z) {
-    return d[2] == 0.0f ? kInf : (static_cast<float>(z + ez) - o[2]) * inv[2];
-  };
-  float tmy = next_y(iy), tmz = next_z(iz);
+  const int sy = D.sy, sz = D.sz, ey = D.ey, ez = D.ez;
+  // Only called for an axis that steps, i.e. d != 0 there.
+  auto next_y = [&](int y) { return (static_cast<float>(y + ey) - o[1]) * inv[1]; };
+  auto next_z = [&](int z) { return (static_cast<float>(z + ez) - o[2]) * inv[2]; };
+  float tmy = d[1] == 0.0f ? kInf : next_y(iy);
+  float tmz = d[2] == 0.0f ? kInf : next_z(iz);
   float ta = tlo;
   const int xlo = T.box.lo[0], xhi = T.box.hi[0];
   for (;;) {
     const float tb = minf(minf(tmy, tmz), thi);
-    // Skip whole brick cells whose bricks are empty along the ray's x span.
     const uint64_t row = T.rows[iz * g + iy];
     if (row) {
       const float xa = o[0] + ta * d[0];
@@ -249,23 +261,36 @@ Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
   // Ray of pixel (u, v): o_obj = x R_row0 + y R_row1 (R^T of a camera point
   // on z = 0), direction R_row2; voxel coords p_v = (p_obj + 0.5) g.
   const float gf = static_cast<float>(g);
-  const float d[3] = {R[6] * gf, R[7] * gf, R[8] * gf};
+  const float dv[3] = {R[6] * gf, R[7] * gf, R[8] * gf};
+  RayDir D;
+  make_dir(dv, &D);
+  // Pixels outside the projected box (the margin) cannot hit: not traced.
+  const float bx0 = xmin - ex, bx1 = xmax + ex, by0 = ymin - ey, by1 = ymax + ey;
   float ux[kRaycastMaxCrop][3];
+  int u_lo = size, u_hi = -1;
   for (int u = 0; u < size; ++u) {
     const float x = crop_coord(f, 0, u, size);
     ux[u][0] = x * R[0]; ux[u][1] = x * R[1]; ux[u][2] = x * R[2];
+    if (x >= bx0 && x <= bx1) {
+      if (u < u_lo) u_lo = u;
+      u_hi = u;
+    }
   }
+  std::memset(silhouette, 0, static_cast<size_t>(size) * size);
+  if (depth)
+    for (int i = 0; i < size * size; ++i) depth[i] = 0.0f;
   for (int v = 0; v < size; ++v) {
     const float y = crop_coord(f, 1, v, size);
+    if (!(y >= by0 && y <= by1)) continue;
     const float vy[3] = {y * R[3], y * R[4], y * R[5]};
     uint8_t* srow = silhouette + static_cast<size_t>(v) * size;
     float* drow = depth ? depth + static_cast<size_t>(v) * size : nullptr;
-    for (int u = 0; u < size; ++u) {
+    for (int u = u_lo; u <= u_hi; ++u) {
       const float o[3] = {(ux[u][0] + vy[0] + 0.5f) * gf,
                           (ux[u][1] + vy[1] + 0.5f) * gf,
                           (ux[u][2] + vy[2] + 0.5f) * gf};
       float t = 0.0f;
-      const bool hit = trace(T, o, d, -kInf, &t);
+      const bool hit = trace(T, o, D, -kInf, &t);
       srow[u] = hit ? 1 : 0;
       if (drow) drow[u] = hit ? t : 0.0f;
     }
@@ -317,8 +342,10 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
       float d[3];
       for (int k = 0; k < 3; ++k)
         d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * is * gf;
+      RayDir D;
+      make_dir(d, &D);
       float th = 0.0f;
-      const bool hit = trace(T, o, d, 0.0f, &th);
+      const bool hit = trace(T, o, D, 0.0f, &th);
       srow[u] = hit ? 1 : 0;
       if (drow) drow[u] = hit ? th : 0.0f;
     }
