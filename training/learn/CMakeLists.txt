@@ -1,0 +1,28 @@
+# hbeo-train: VBPCA shape subspace, libtorch network, .hbw export. Host only.
+find_package(Torch REQUIRED)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(CLI11 REQUIRED)
+
+add_library(hbeo_training_learn STATIC
+  vbpca.cpp
+  subspace.cpp
+  net.cpp
+  fit.cpp
+  hbw.cpp)
+target_include_directories(hbeo_training_learn PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/training)
+target_link_libraries(hbeo_training_learn PUBLIC Eigen3::Eigen ${TORCH_LIBRARIES})
+# The dataset reader lives in training/data; link it when that library exists.
+if(TARGET hbeo_training_data)
+  target_link_libraries(hbeo_training_learn PUBLIC hbeo_training_data)
+  target_compile_definitions(hbeo_training_learn PUBLIC HBEO_HAVE_TRAINING_DATA=1)
+endif()
+# The .hbw container is written by codegen's writer when that library exists.
+if(TARGET hbeo_codegen_lib)
+  target_link_libraries(hbeo_training_learn PUBLIC hbeo_codegen_lib)
+  target_compile_definitions(hbeo_training_learn PUBLIC HBEO_HAVE_CODEGEN_LIB=1)
+endif()
+target_compile_options(hbeo_training_learn PRIVATE -Wall -Wextra)
+
+add_executable(hbeo-train main.cpp)
+target_link_libraries(hbeo-train PRIVATE hbeo_training_learn CLI11::CLI11)

@@ -1,0 +1,63 @@
+// The trainer: Adam on lambda_p pose + lambda_s shape + lambda_c class
+// (paper eq. 9, all lambda = 1), checkpoints each epoch, bit-exact resume,
+// a wall-clock budget, validation each epoch. Host only.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "data/dataset.h"
+#include "hbw.h"
+#include "net.h"
+#include "subspace.h"
+
+namespace hbeo::learn {
+
+struct FitOptions {
+  Head head = Head::kMdn;
+  int epochs = 20;
+  int batch = 64;
+  int threads = 1;
+  uint64_t seed = 1;
+  double minutes = 0;        // 0: no budget
+  int views_per_epoch = 0;   // 0: all training views
+  int val_views = 2000;      // cap, evenly strided over the held-out views
+  double lr = 1e-3;
+  std::vector<int> channels{16, 32, 64, 128, 64};
+  int fc = 256;
+  bool resume = false;
+  bool verbose = true;
+  std::string command;        // provenance
+  std::string dataset_checksum;
+};
+
+struct EpochStats {
+  int epoch = 0;
+  double loss = 0, pose = 0, shape = 0, cls = 0;  // training means
+  double val_acc = 0, val_iou = 0;
+  double val_mean_deg = 0, val_median_deg = 0, val_gross = 0;  // > 15 deg rate
+  double img_per_s = 0, seconds = 0;
+};
+
+struct FitResult {
+  std::vector<EpochStats> history;
+  int epochs_done = 0;
+  bool stopped_by_budget = false;
+  double wall_s = 0;  // over all resumed runs
+  double img_per_s = 0;
+};
+
+// Trains into out_dir (checkpoint.pt, optimizer.pt, state.txt, model.hbw).
+// Returns false with *error on bad input.
+bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
+         const std::string& out_dir, FitResult* result, std::string* error);
+
+// Writes the .hbw of the checkpoint in run_dir.
+bool export_run(const std::string& run_dir, const Subspace& sub, const std::string& out_path,
+                std::string* error);
+
+// Validation of a network on a set of views (eval mode).
+EpochStats evaluate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub,
+                    const std::vector<int>& views, const std::vector<float>& tmean,
+                    const std::vector<float>& tstd);
+
+}  // namespace hbeo::learn

@@ -1,0 +1,151 @@
+// hbeo-train: subspace | fit | export (docs/training.md).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "fit.h"
+#include "subspace.h"
+
+namespace {
+
+using namespace hbeo;
+
+bool load_dataset(const std::string& path, data::Dataset* ds) {
+#ifdef HBEO_HAVE_TRAINING_DATA
+  std::string err;
+  if (!data::read_dataset(path, ds, &err)) {
+    std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+    return false;
+  }
+  return true;
+#else
+  (void)ds;
+  std::fprintf(stderr, "hbeo-train: built without hbeo_training_data, cannot read %s\n", path.c_str());
+  return false;
+#endif
+}
+
+// The dataset file ends with its own FNV-1a 64 (dataset.h): that is its checksum.
+std::string dataset_checksum(const std::string& path) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f || f.tellg() < 8) return "unknown";
+  f.seekg(-8, std::ios::end);
+  uint64_t h = 0;
+  f.read(reinterpret_cast<char*>(&h), 8);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", (unsigned long long)h);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+
+  CLI::App app{"hbeo-train: shape subspace (VBPCA), CNN training (libtorch), .hbw export"};
+  app.require_subcommand(1);
+
+  auto* sub = app.add_subcommand("subspace", "per-class VBPCA + combined SVD basis");
+  std::string s_dataset, s_out;
+  learn::SubspaceOptions so;
+  sub->add_option("--dataset", s_dataset, "dataset file (hbeo-data build)")->required();
+  sub->add_option("--out", s_out, "subspace file to write")->required();
+  sub->add_option("--dim", so.dim, "basis dimension d");
+  sub->add_option("--per-class-dim", so.per_class_dim, "VBPCA latent dimension q per class (0: ceil(d/m)-1)");
+  sub->add_option("--max-iters", so.max_iters, "VBPCA iteration cap");
+
+  auto* fit = app.add_subcommand("fit", "train the network");
+  std::string f_dataset, f_sub, f_out, f_head = "mdn", f_channels = "16,32,64,128,64";
+  learn::FitOptions fo;
+  fit->add_option("--dataset", f_dataset)->required();
+  fit->add_option("--subspace", f_sub)->required();
+  fit->add_option("--head", f_head, "mdn | regression");
+  fit->add_option("--out", f_out, "run directory (checkpoints, state, model.hbw)")->required();
+  fit->add_option("--epochs", fo.epochs);
+  fit->add_option("--batch", fo.batch);
+  fit->add_option("--threads", fo.threads);
+  fit->add_option("--seed", fo.seed);
+  fit->add_option("--minutes", fo.minutes, "wall-clock budget; stops after a checkpoint");
+  fit->add_option("--views-per-epoch", fo.views_per_epoch, "0: all training views");
+  fit->add_option("--val-views", fo.val_views);
+  fit->add_option("--lr", fo.lr);
+  fit->add_option("--channels", f_channels, "conv widths (default network: 16,32,64,128,64)");
+  fit->add_option("--fc", fo.fc);
+  fit->add_flag("--resume", fo.resume, "continue from the run directory's last checkpoint");
+
+  auto* exp = app.add_subcommand("export", "write the .hbw file of a run");
+  std::string e_run, e_sub, e_out;
+  exp->add_option("--run", e_run, "run directory of hbeo-train fit")->required();
+  exp->add_option("--subspace", e_sub)->required();
+  exp->add_option("--out", e_out, ".hbw file")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  std::string err;
+
+  if (*sub) {
+    data::Dataset ds;
+    if (!load_dataset(s_dataset, &ds)) return 1;
+    std::vector<learn::ClassReport> rep;
+    const learn::Subspace s = learn::build_subspace(ds, so, &rep);
+    if (!learn::save_subspace(s_out, s, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("subspace: d=%d over %d^3 voxels, written to %s\n", s.dim, s.grid, s_out.c_str());
+    std::printf("%-12s %6s %6s %6s %5s |", "class", "train", "heldout", "active", "iters");
+    if (!rep.empty())
+      for (int k : rep[0].dims) std::printf(" IoU@%d f32 / s8 |", k);
+    std::printf("\n");
+    for (const auto& r : rep) {
+      std::printf("%-12s %6d %6d %6d %5d |", r.name.c_str(), r.train_objects, r.heldout_objects,
+                  r.active_components, r.vbpca_iters);
+      for (size_t t = 0; t < r.dims.size(); ++t) std::printf("  %.3f / %.3f   |", r.iou_f32[t], r.iou_s8[t]);
+      std::printf("\n");
+    }
+    return 0;
+  }
+  if (*fit) {
+    if (!learn::parse_head(f_head, &fo.head)) {
+      std::fprintf(stderr, "hbeo-train: --head must be mdn or regression\n");
+      return 2;
+    }
+    fo.channels.clear();
+    for (size_t p = 0; p < f_channels.size();) {
+      const size_t q = f_channels.find(',', p);
+      fo.channels.push_back(std::stoi(f_channels.substr(p, q - p)));
+      p = q == std::string::npos ? f_channels.size() : q + 1;
+    }
+    data::Dataset ds;
+    learn::Subspace s;
+    if (!load_dataset(f_dataset, &ds)) return 1;
+    if (!learn::load_subspace(f_sub, &s, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::filesystem::create_directories(f_out);
+    fo.command = command;
+    fo.dataset_checksum = dataset_checksum(f_dataset);
+    learn::FitResult res;
+    if (!learn::fit(ds, s, fo, f_out, &res, &err) ||
+        !learn::export_run(f_out, s, f_out + "/model.hbw", &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("fit: %d epochs, %.0f s, %.1f img/s, %s/model.hbw%s\n", res.epochs_done, res.wall_s,
+                res.img_per_s, f_out.c_str(), res.stopped_by_budget ? " (budget)" : "");
+    return 0;
+  }
+  if (*exp) {
+    learn::Subspace s;
+    if (!learn::load_subspace(e_sub, &s, &err) || !learn::export_run(e_run, s, e_out, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("export: %s\n", e_out.c_str());
+    return 0;
+  }
+  return 0;
+}
