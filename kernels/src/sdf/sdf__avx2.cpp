@@ -35,6 +35,9 @@ struct VAvx2 {
     const __m256i z = _mm256_setzero_si256();
     return _mm256_castsi256_ps(_mm256_xor_si256(_mm256_cmpeq_epi32(v, z), _mm256_set1_epi32(-1)));
   }
+  static bool all_le(T a, T b) {
+    return _mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_LE_OQ)) == 0xFF;
+  }
   static float hmax(T v) {
     __m128 m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
     m = _mm_max_ps(m, _mm_movehl_ps(m, m));

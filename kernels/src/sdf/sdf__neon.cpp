@@ -43,6 +43,7 @@ struct VNeon {
     const uint32x4_t v = vmovl_u16(vget_low_u16(vmovl_u8(b)));
     return f(vtstq_u32(v, v));
   }
+  static bool all_le(T a, T b) { return vminvq_u32(vcleq_f32(a, b)) != 0; }
   static float hmax(T v) { return vmaxvq_f32(v); }
 };
 

@@ -37,6 +37,7 @@ struct VSse2 {
     v = _mm_unpacklo_epi16(v, z);
     return _mm_castsi128_ps(_mm_xor_si128(_mm_cmpeq_epi32(v, z), _mm_set1_epi32(-1)));
   }
+  static bool all_le(T a, T b) { return _mm_movemask_ps(_mm_cmple_ps(a, b)) == 0xF; }
   static float hmax(T v) {
     v = _mm_max_ps(v, _mm_movehl_ps(v, v));
     v = _mm_max_ss(v, _mm_shuffle_ps(v, v, 1));

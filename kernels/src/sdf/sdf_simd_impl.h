@@ -5,14 +5,42 @@
 // min/add/mul on it are exact and the result equals the reference's bit for
 // bit whatever the search order. The row pass is therefore not the reference's
 // lower envelope but a vectorised exact minimum over a pruned window: with
-// lanes across x, D(x) = min_i (x-i)^2 + g(i)^2 and D(x) <= g(x)^2, so only
-// |x - i| <= max_lanes g(x) can win.
+// lanes across x, D(x) = min_i (x-i)^2 + g(i)^2, searched outwards from each
+// block of lanes until no farther column can beat the lanes' current best.
 #pragma once
 #include <cstring>
 
 #include "sdf_internal.h"
 
 namespace hbeo::kernels::sdf_detail {
+
+// min_i (x-i)^2 + f[i] for the L lanes x = x0.., searching outwards from the
+// block: once every lane's best d <= r^2, no i at distance >= r can win. d
+// starts at f(x), the i = x candidate.
+template <class V>
+typename V::T row_min(const float* f, int w, int x0, typename V::T xv, typename V::T d) {
+  using T = typename V::T;
+  constexpr int L = V::kLanes;
+  const int in_hi = x0 + L - 1 < w - 1 ? x0 + L - 1 : w - 1;
+  for (int i = x0; i <= in_hi; ++i) {
+    const T dx = V::sub(xv, V::set1(float(i)));
+    d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[i])));
+  }
+  for (int r = 1;; ++r) {
+    const int left = x0 - r, right = x0 + L - 1 + r;
+    if (left < 0 && right > w - 1) break;
+    if (V::all_le(d, V::set1(float(r * r)))) break;
+    if (left >= 0) {
+      const T dx = V::sub(xv, V::set1(float(left)));
+      d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[left])));
+    }
+    if (right <= w - 1) {
+      const T dx = V::sub(xv, V::set1(float(right)));
+      d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[right])));
+    }
+  }
+  return d;
+}
 
 template <class V>
 Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
@@ -73,27 +101,10 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
       const T fo = V::load(f_obj + x0);  // > 0 exactly on background lanes
       const T fb = V::load(f_bg + x0);   // > 0 exactly on object lanes
       const T is_bg = V::gt(fo, zero);
-      T d_out = fo, d_in = fb;
-      const float bo = V::hmax(fo);
-      if (bo > 0.0f) {
-        const int r = int(__builtin_sqrtf(bo));  // bo is a perfect square
-        const int lo = x0 - r < 0 ? 0 : x0 - r;
-        const int hi = x0 + L - 1 + r > w - 1 ? w - 1 : x0 + L - 1 + r;
-        for (int i = lo; i <= hi; ++i) {
-          const T dx = V::sub(xv, V::set1(float(i)));
-          d_out = V::min(d_out, V::add(V::mul(dx, dx), V::set1(f_obj[i])));
-        }
-      }
-      const float bi = V::hmax(fb);
-      if (bi > 0.0f) {
-        const int r = int(__builtin_sqrtf(bi));
-        const int lo = x0 - r < 0 ? 0 : x0 - r;
-        const int hi = x0 + L - 1 + r > w - 1 ? w - 1 : x0 + L - 1 + r;
-        for (int i = lo; i <= hi; ++i) {
-          const T dx = V::sub(xv, V::set1(float(i)));
-          d_in = V::min(d_in, V::add(V::mul(dx, dx), V::set1(f_bg[i])));
-        }
-      }
+      // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
+      // and never holds the search open.
+      const T d_out = V::hmax(fo) > 0.0f ? row_min<V>(f_obj, w, x0, xv, fo) : fo;
+      const T d_in = V::hmax(fb) > 0.0f ? row_min<V>(f_bg, w, x0, xv, fb) : fb;
       // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
       // exact, so a sign flip gives the reference's bits.
       const T s = V::sqrt(V::select(is_bg, d_out, d_in));
