@@ -17,19 +17,15 @@ using namespace raycast_detail;
 constexpr float kInf = 3.0e38f;
 constexpr float kMaxMargin = 16.0f;  // keeps every crop coordinate bounded
 
-// floor without libm; saturates so that no float->int cast overflows.
-inline int floor_i(float x) {
-  if (!(x > -1.0e9f)) return -1000000000;  // also NaN
-  if (x > 1.0e9f) return 1000000000;
-  int i = static_cast<int>(x);
-  return (static_cast<float>(i) > x) ? i - 1 : i;
+inline uint64_t bit_range(int lo, int hi) {  // bits lo..hi, 0 <= lo <= hi <= 63
+  return (~uint64_t{0} >> (63 - hi)) & (~uint64_t{0} << lo);
 }
 
-inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
-
-inline uint64_t bit_range(int lo, int hi) {  // bits lo..hi, 0 <= lo <= hi <= 63
-  const uint64_t upper = (hi >= 63) ? ~uint64_t{0} : ((uint64_t{1} << (hi + 1)) - 1);
-  return upper & ~((uint64_t{1} << lo) - 1);
+// clamp(floor(x), lo, hi) for integer-valued lo <= hi >= 0, branch-free: the
+// clamp is done in float first (NaN -> lo), so the truncation is a floor and
+// never overflows.
+inline int cell_index(float x, float lo, float hi) {
+  return static_cast<int>(minf(hi, maxf(lo, x)));
 }
 
 // Occupied bounding box in voxel indices (inclusive); false when empty.
@@ -66,7 +62,21 @@ struct Tracer {
   const uint64_t* bricks;
   int g, gb;
   Box box;
+  float lo[3], hi[3];  // box faces, voxel coordinates
+  float cell_hi[3];    // last cell index per axis, as float
 };
+
+void tracer_init(const VoxelGrid& grid, Tracer* T) {
+  T->rows = grid.rows;
+  T->bricks = grid.brick_rows;
+  T->g = grid.g;
+  T->gb = grid.g / kBrick;
+  for (int a = 0; a < 3; ++a) {
+    T->lo[a] = static_cast<float>(T->box.lo[a]);
+    T->hi[a] = static_cast<float>(T->box.hi[a] + 1);
+    T->cell_hi[a] = static_cast<float>(T->box.hi[a]);
+  }
+}
 
 // Ray direction constants, computed once per render for parallel rays.
 struct RayDir {
@@ -94,8 +104,7 @@ bool trace(const Tracer& T, const float o[3], const RayDir& D, float tlo,
   float thi = kInf;
   // Clip to the occupied box (slab test); axes with d == 0 must start inside.
   for (int a = 0; a < 3; ++a) {
-    const float lo = static_cast<float>(T.box.lo[a]);
-    const float hi = static_cast<float>(T.box.hi[a] + 1);
+    const float lo = T.lo[a], hi = T.hi[a];
     if (d[a] == 0.0f) {
       if (o[a] < lo || o[a] > hi) return false;
       continue;
@@ -109,8 +118,8 @@ bool trace(const Tracer& T, const float o[3], const RayDir& D, float tlo,
   if (!(tlo <= thi)) return false;
 
   const int g = T.g;
-  int iy = clampi(floor_i(o[1] + tlo * d[1]), T.box.lo[1], T.box.hi[1]);
-  int iz = clampi(floor_i(o[2] + tlo * d[2]), T.box.lo[2], T.box.hi[2]);
+  int iy = cell_index(o[1] + tlo * d[1], T.lo[1], T.cell_hi[1]);
+  int iz = cell_index(o[2] + tlo * d[2], T.lo[2], T.cell_hi[2]);
   const int sy = D.sy, sz = D.sz, ey = D.ey, ez = D.ez;
   // Only called for an axis that steps, i.e. d != 0 there.
   auto next_y = [&](int y) { return (static_cast<float>(y + ey) - o[1]) * inv[1]; };
@@ -118,15 +127,15 @@ bool trace(const Tracer& T, const float o[3], const RayDir& D, float tlo,
   float tmy = d[1] == 0.0f ? kInf : next_y(iy);
   float tmz = d[2] == 0.0f ? kInf : next_z(iz);
   float ta = tlo;
-  const int xlo = T.box.lo[0], xhi = T.box.hi[0];
+  const float xlo = T.lo[0], xhi = T.cell_hi[0];
   for (;;) {
     const float tb = minf(minf(tmy, tmz), thi);
     const uint64_t row = T.rows[iz * g + iy];
     if (row) {
       const float xa = o[0] + ta * d[0];
       const float xb = o[0] + tb * d[0];
-      const int ia = clampi(floor_i(minf(xa, xb)), xlo, xhi);
-      const int ib = clampi(floor_i(maxf(xa, xb)), xlo, xhi);
+      const int ia = cell_index(minf(xa, xb), xlo, xhi);
+      const int ib = cell_index(maxf(xa, xb), xlo, xhi);
       const uint64_t m = row & bit_range(ia, ib);
       if (m) {
         float t = ta;
@@ -226,11 +235,8 @@ Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
     return Status::kInvalidArgument;
   if (size > kRaycastMaxCrop) return Status::kSizeTooLarge;
   Tracer T;
-  T.rows = grid.rows;
-  T.bricks = grid.brick_rows;
-  T.g = grid.g;
-  T.gb = grid.g / kBrick;
   if (!occupied_box(grid, &T.box)) return Status::kEmptyMask;
+  tracer_init(grid, &T);
   const int g = grid.g;
   const float h = 1.0f / static_cast<float>(g);
 
@@ -313,11 +319,8 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
   if (width > kRaycastMaxDim || height > kRaycastMaxDim)
     return Status::kSizeTooLarge;
   Tracer T;
-  T.rows = grid.rows;
-  T.bricks = grid.brick_rows;
-  T.g = grid.g;
-  T.gb = grid.g / kBrick;
   const bool any = occupied_box(grid, &T.box);
+  if (any) tracer_init(grid, &T);
   const size_t n = static_cast<size_t>(width) * height;
   if (!any) {  // an empty grid renders as an empty image, not an error
     std::memset(silhouette, 0, n);
