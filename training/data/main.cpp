@@ -2,10 +2,16 @@
 //   hbeo-data fetch --cache DIR
 //   hbeo-data build --manifest M --cache DIR --out FILE [options]
 //   hbeo-data info FILE
+//   hbeo-data preview FILE OUT.png [--objects N] [--views 8]
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <algorithm>
+#include <vector>
+
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb/stb_image_write.h>
 
 #include "dataset.h"
 #include "pipeline.h"
@@ -20,9 +26,11 @@ int usage() {
                "  hbeo-data fetch --cache DIR\n"
                "  hbeo-data build --manifest M --cache DIR --out FILE [--seed S] [--grid 32] [--crop 64]\n"
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
-               "      [--procedural 300] [--views-per-procedural 120] [--classes car,airplane,...]\n"
+               "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
+               "      [--classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet]\n"
-               "  hbeo-data info FILE\n");
+               "  hbeo-data info FILE\n"
+               "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8]\n");
   return 2;
 }
 
@@ -88,6 +96,54 @@ int main(int argc, char** argv) {
     for (const auto& e : c) std::printf("%-28s %6zu objects %8zu views\n", e.first.c_str(), e.second.first, e.second.second);
     return 0;
   }
+  if (cmd == "preview") {
+    // A montage for eyeballing axes and crops: one row per object (spread
+    // over the file), its first views left to right; nearer is brighter.
+    if (pos.size() != 2) return usage();
+    Dataset ds;
+    if (!read_dataset(pos[0], &ds, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    long nobj = 24, nview = 8;
+    if (kv.count("--objects") && !to_int(kv["--objects"], 1, 1000, &nobj)) return usage();
+    if (kv.count("--views") && !to_int(kv["--views"], 1, 100, &nview)) return usage();
+    std::vector<std::vector<size_t>> by(ds.objects.size());
+    for (size_t i = 0; i < ds.views.size(); ++i) by[ds.views[i].object].push_back(i);
+    const int c = int(ds.crop);
+    nobj = std::min<long>(nobj, long(ds.objects.size()));
+    std::vector<uint8_t> img(size_t(nobj) * c * nview * c, 40);
+    for (long r = 0; r < nobj; ++r) {
+      const size_t oi = size_t(r) * ds.objects.size() / size_t(nobj);
+      std::printf("row %ld: %s\n", r, ds.objects[oi].name.c_str());
+      // Column 0: the voxels seen from the object's right side (+X front to
+      // the right, +Y up), to check the canonical axes at a glance.
+      const Object& ob = ds.objects[oi];
+      const int g = int(ds.grid);
+      for (int y = 0; y < c; ++y)
+        for (int x = 0; x < c; ++x) {
+          const int vx = x * g / c, vy = g - 1 - y * g / c;
+          int hit = 0;
+          for (int vz = 0; vz < g && !hit; ++vz) hit = ob.voxel(g, vx, vy, vz);
+          img[(size_t(r) * c + y) * size_t(nview * c) + x] = hit ? 200 : 0;
+        }
+      for (long k = 1; k < nview && size_t(k - 1) < by[oi].size(); ++k) {
+        const View& v = ds.views[by[oi][size_t(k - 1)]];
+        for (int y = 0; y < c; ++y)
+          for (int x = 0; x < c; ++x) {
+            const uint16_t q = v.depth[size_t(y) * c + x];
+            const float d = decode_depth(q);
+            const int g = q ? std::max(60, std::min(255, int(255 - d * 180))) : 0;
+            img[(size_t(r) * c + y) * size_t(nview * c) + size_t(k) * c + x] = uint8_t(g);
+          }
+      }
+    }
+    if (!stbi_write_png(pos[1].c_str(), int(nview * c), int(nobj * c), 1, img.data(), int(nview * c))) {
+      std::fprintf(stderr, "hbeo-data: cannot write %s\n", pos[1].c_str());
+      return 1;
+    }
+    return 0;
+  }
   if (cmd != "build") return usage();
   BuildOptions o;
   o.manifest = kv["--manifest"];
@@ -115,6 +171,23 @@ int main(int argc, char** argv) {
   }
   if (kv.count("--seed")) o.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
   if (kv.count("--margin")) o.margin = std::strtof(kv["--margin"].c_str(), nullptr);
+  if (kv.count("--procedural-counts")) {  // e.g. table=150,bed=150
+    std::string s = kv["--procedural-counts"] + ",", cur;
+    for (char ch : s) {
+      if (ch != ',') {
+        cur += ch;
+        continue;
+      }
+      const size_t eq = cur.find('=');
+      long n;
+      if (eq == std::string::npos || !to_int(cur.substr(eq + 1), 0, 100000, &n)) {
+        std::fprintf(stderr, "hbeo-data: --procedural-counts wants class=N,class=N\n");
+        return 2;
+      }
+      o.procedural_counts.emplace_back(cur.substr(0, eq), int(n));
+      cur.clear();
+    }
+  }
   if (kv.count("--classes")) {
     o.classes.clear();
     std::string s = kv["--classes"], cur;
@@ -131,7 +204,7 @@ int main(int argc, char** argv) {
     static const char* known[] = {"--manifest", "--cache", "--out", "--seed", "--margin", "--classes",
                                   "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
                                   "--views-per-object", "--test-views", "--procedural",
-                                  "--views-per-procedural", "--threads"};
+                                  "--views-per-procedural", "--threads", "--procedural-counts"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;
     if (!ok) {

@@ -219,13 +219,15 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
   }
   for (const auto& c : o.classes) {
     if (!has_generator(c)) continue;
-    const int nval = int(o.procedural_per_class * o.procedural_val_fraction + 0.5);
-    for (int i = 0; i < o.procedural_per_class; ++i) {
+    int count = o.procedural_per_class;
+    for (const auto& pc : o.procedural_counts)
+      if (pc.first == c) count = pc.second;
+    const int nval = int(count * o.procedural_val_fraction + 0.5);
+    for (int i = 0; i < count; ++i) {
       char nm[64];
       std::snprintf(nm, sizeof nm, "proc-%s-%04d", c.c_str(), i);
       // Every k-th shape goes to validation; procedural shapes are never test objects.
-      const bool val = nval > 0 && (i % (o.procedural_per_class / nval)) == 0 &&
-                       i / (o.procedural_per_class / nval) < nval;
+      const bool val = nval > 0 && (i % (count / nval)) == 0 && i / (count / nval) < nval;
       jobs.push_back(Job{nm, c, cid[c], val ? Split::kVal : Split::kTrain, Source::kProcedural, nullptr,
                          mix_seed(o.seed, 0xABCDull + cid[c], uint64_t(i)), o.views_per_procedural});
     }

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dataset.h"
@@ -28,6 +29,7 @@ struct BuildOptions {
   int views_per_object = 200;    // real train/val objects
   int test_views = 100;          // real test objects
   int procedural_per_class = 300;
+  std::vector<std::pair<std::string, int>> procedural_counts;  // per-class overrides
   int views_per_procedural = 120;
   double procedural_val_fraction = 0.1;
   std::vector<std::string> classes = {"car", "airplane", "sofa", "chair", "table", "bed"};

@@ -41,7 +41,7 @@ void car(SplitMix* r, Mesh* m) {
   const double wy = std::max(wr, clear + 0.02);
   const double ww = U(r, 0.04, 0.09);
   for (int i = 0; i < 4; ++i) {
-    const double c[3] = {wx + ((i & 1) ? wb / 2 : -wb / 2), wy, ((i & 2) ? 1 : -1) * (W / 2 - ww * 0.6)};
+    const double c[3] = {wx + ((i & 1) ? wb / 2 : -wb / 2), wy, ((i & 2) ? 1 : -1) * (W / 2 + ww * 0.15)};
     add_cylinder(m, 2, c, wr, ww / 2, 14);
   }
   if (coin(r, 0.25)) {  // spoiler
