@@ -1,6 +1,14 @@
 # hbeo_codegen_lib: reader and writer of the weights file (docs/weights-format.md),
-# shared by hbeo-codegen, the trainer's export and the tests. Host only.
-add_library(hbeo_codegen_lib STATIC weights_file.cpp)
+# shared by hbeo-codegen, the trainer's export and the tests; plus the source
+# generator and the random default model. Host tool: links the runtime only to
+# compute the arena size with the runtime's own planner.
+add_library(hbeo_codegen_lib STATIC weights_file.cpp codegen.cpp)
 target_include_directories(hbeo_codegen_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(hbeo_codegen_lib PUBLIC cxx_std_17)
-target_compile_options(hbeo_codegen_lib PRIVATE -Wall -Wextra)
+# -ffp-contract=off: the random model must come out the same on every host.
+target_compile_options(hbeo_codegen_lib PRIVATE -Wall -Wextra -ffp-contract=off)
+target_link_libraries(hbeo_codegen_lib PUBLIC hbeo_runtime)
+
+add_executable(hbeo-codegen main.cpp)
+target_link_libraries(hbeo-codegen PRIVATE hbeo_codegen_lib)
+target_compile_options(hbeo-codegen PRIVATE -Wall -Wextra)

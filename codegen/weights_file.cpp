@@ -290,14 +290,16 @@ bool serialize_weights(const WeightsFile& wf, std::vector<uint8_t>* out,
     data_bytes += t.data.size();
   }
   std::vector<uint8_t>& v = *out;
-  v.clear();
-  v.insert(v.end(), kWeightsMagic, kWeightsMagic + 8);
+  v.assign(8, 0);
+  std::memcpy(v.data(), kWeightsMagic, 8);
   wr32(&v, kWeightsVersion);
   wr32(&v, static_cast<uint32_t>(meta.size()));
   wr32(&v, static_cast<uint32_t>(wf.tensors.size()));
   wr32(&v, 0);
   wr64(&v, data_bytes);
-  v.insert(v.end(), meta.begin(), meta.end());
+  std::size_t meta_at = v.size();
+  v.resize(meta_at + meta.size());
+  if (!meta.empty()) std::memcpy(&v[meta_at], meta.data(), meta.size());
   for (std::size_t i = 0; i < wf.tensors.size(); ++i) {
     const Tensor& t = wf.tensors[i];
     std::size_t at = v.size();
