@@ -97,7 +97,8 @@ inline void make_dir(const float d[3], RayDir* r) {
 
 // Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
 // Returns true on a hit and the entry parameter of the first occupied voxel.
-bool trace(const Tracer& T, const float o[3], const RayDir& D, float tlo,
+__attribute__((always_inline)) inline bool trace(const Tracer& T, const float o[3],
+                                                const RayDir& D, float tlo,
            float* t_hit) {
   const float* d = D.d;
   const float* inv = D.inv;
