@@ -291,3 +291,47 @@ TEST_CASE("sdf_error_frobenius: fixed order, every variant bit-identical", "[sdf
   }
   isa_force(Isa::kScalar);
 }
+
+namespace {
+
+// A fixed 64x64 silhouette from integer arithmetic only (no libm, no <random>
+// distributions), so it is the same mask on every platform.
+std::vector<uint8_t> golden_mask(int shift) {
+  std::vector<uint8_t> m(64 * 64, 0);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const int dx = x - 30 - shift, dy = y - 34;
+      const bool ellipse = 4 * dx * dx + 9 * dy * dy <= 4 * 9 * 140;
+      const bool bar = y >= 40 && y < 48 && x >= 6 + shift && x < 58;
+      m[y * 64 + x] = (ellipse || bar) ? 1 : 0;
+    }
+  return m;
+}
+
+uint64_t fnv1a(const void* p, std::size_t n) {
+  uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<const uint8_t*>(p)[i]) * 1099511628211ull;
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("sdf golden bits: the same on every build and architecture", "[sdf]") {
+  // Values recorded on x86-64; the aarch64 build under qemu must reproduce them.
+  const auto m0 = golden_mask(0), m1 = golden_mask(3);
+  auto scratch = scratch_for(64, 64);
+  for (Isa isa : kAllIsa) {
+    if (!isa_force(isa)) continue;
+    std::vector<float> a(64 * 64), b(64 * 64);
+    REQUIRE(sdf_f32_u8(m0.data(), 64, 64, a.data(), scratch.data(), scratch.size()) == Status::kOk);
+    REQUIRE(sdf_f32_u8(m1.data(), 64, 64, b.data(), scratch.data(), scratch.size()) == Status::kOk);
+    const float e = sdf_error_frobenius(a.data(), b.data(), 64 * 64);
+    uint32_t e_bits;
+    std::memcpy(&e_bits, &e, 4);
+    INFO("isa " << isa_name(isa) << " e " << e);
+    CHECK(fnv1a(a.data(), a.size() * 4) == 0xad470c4dceedb59cull);
+    CHECK(fnv1a(b.data(), b.size() * 4) == 0x5e3864091ae149d4ull);
+    CHECK(e_bits == 0x42c52ba8u);
+  }
+  isa_force(Isa::kScalar);
+}
