@@ -82,6 +82,7 @@ void tracer_init(const VoxelGrid& grid, Tracer* T) {
 struct RayDir {
   float d[3], inv[3];  // inv = 1/d, 0 where d == 0 (then unused)
   int sy, sz, ey, ez;  // step and "next boundary is the upper face" per axis
+  bool any_zero;       // some d == 0: the slab test needs its special case
 };
 
 inline void make_dir(const float d[3], RayDir* r) {
@@ -93,6 +94,7 @@ inline void make_dir(const float d[3], RayDir* r) {
   r->sz = d[2] > 0.0f ? 1 : -1;
   r->ey = d[1] > 0.0f ? 1 : 0;
   r->ez = d[2] > 0.0f ? 1 : 0;
+  r->any_zero = d[0] == 0.0f || d[1] == 0.0f || d[2] == 0.0f;
 }
 
 // Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
@@ -104,17 +106,23 @@ __attribute__((always_inline)) inline bool trace(const Tracer& T, const float o[
   const float* inv = D.inv;
   float thi = kInf;
   // Clip to the occupied box (slab test); axes with d == 0 must start inside.
-  for (int a = 0; a < 3; ++a) {
-    const float lo = T.lo[a], hi = T.hi[a];
-    if (d[a] == 0.0f) {
-      if (o[a] < lo || o[a] > hi) return false;
-      continue;
+  if (D.any_zero) {
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0.0f) {
+        if (o[a] < T.lo[a] || o[a] > T.hi[a]) return false;
+        continue;
+      }
+      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
+      tlo = maxf(tlo, minf(t1, t2));
+      thi = minf(thi, maxf(t1, t2));
     }
-    float t1 = (lo - o[a]) * inv[a];
-    float t2 = (hi - o[a]) * inv[a];
-    if (t1 > t2) { const float s = t1; t1 = t2; t2 = s; }
-    tlo = maxf(tlo, t1);
-    thi = minf(thi, t2);
+  } else {
+#pragma GCC unroll 3
+    for (int a = 0; a < 3; ++a) {
+      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
+      tlo = maxf(tlo, minf(t1, t2));
+      thi = minf(thi, maxf(t1, t2));
+    }
   }
   if (!(tlo <= thi)) return false;
 
