@@ -1,7 +1,7 @@
-// Signed field of a silhouette: hbeo's dispatched kernel against the same field
-// from OpenCV (two precise distanceTransforms and a subtraction), and the
-// Frobenius error of eq. 7 (e_R). One thread; the silhouette is a fixed
-// bbox-fitted blob like the input adapter's crops.
+// Signed field of a silhouette: hbeo's dispatched kernel against the same
+// field from OpenCV (two precise distanceTransforms and a subtraction), and
+// the Frobenius error e_R (paper eq. 5, eq:depth_error). One thread; the
+// silhouette is a fixed bbox-fitted blob like the input adapter's crops.
 #include <benchmark/benchmark.h>
 
 #include <cstdint>

@@ -16,7 +16,8 @@ namespace hbeo::kernels {
 
 constexpr int kSdfMaxDim = 256;  // width and height bound
 
-// Scratch bytes the transforms below need for a w x h image.
+// Scratch bytes the transforms below need for a w x h image (any alignment;
+// 0 when w or h is outside 1..kSdfMaxDim). About 8*w*h + 3 KiB.
 std::size_t sdf_scratch_bytes(int w, int h);
 
 // out_sq[y*w+x] = squared distance to the nearest pixel with
@@ -31,8 +32,11 @@ Status sdf_f32_u8(const uint8_t* mask, int w, int h, float* out, void* scratch,
                   std::size_t scratch_bytes);
 
 // e_R of the paper's eq. 5: Frobenius norm of (a - b) over n values.
-// Fixed summation order (8 interleaved partial sums, combined pairwise), the
-// same in every variant.
+// (In hbeo-mdn.tex this is \label{eq:depth_error}, printed as eq. 7.)
+// Fixed summation order, the same in every variant: partial sum j (0..7)
+// accumulates (a[i]-b[i])^2 for i = j mod 8 in increasing i, combined as
+// ((s0+s1)+(s2+s3))+((s4+s5)+(s6+s7)), then IEEE sqrt. Returns -1 for a null
+// pointer or n < 0, 0 for n == 0.
 float sdf_error_frobenius(const float* a, const float* b, int n);
 
 // Variants, for tests and benchmarks (dispatch picks one).
