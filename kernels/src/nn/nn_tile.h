@@ -36,12 +36,14 @@ inline float conv_one(const Conv2dShape& s, const float* in, const float* w,
   return act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
 }
 
-// P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from c0.
-// Taps: ky in [ky0, ky1), kx in [kx0, kx1), the same for all P pixels.
+// P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from
+// c0; taps ky in [ky0, ky1). Horizontal padding is handled per tap: pixels
+// whose tap falls outside the input skip it (their accumulator is left
+// alone), exactly like the reference, so border pixels need no slow path.
 template <class V, int P, int NB>
 inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
                       const float* bias, Act act, float* out, int oy, int ox0,
-                      int c0, int ky0, int ky1, int kx0, int kx1) {
+                      int c0, int ky0, int ky1) {
   using R = typename V::reg;
   R acc[P][NB];
   for (int nb = 0; nb < NB; ++nb) {
@@ -52,20 +54,42 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
   const ptrdiff_t pix_step = static_cast<ptrdiff_t>(s.stride) * s.in_c;
   for (int ky = ky0; ky < ky1; ++ky) {
     const int iy = oy * s.stride + ky - s.pad;
-    for (int kx = kx0; kx < kx1; ++kx) {
-      const int ix = ox0 * s.stride + kx - s.pad;
-      const float* ip = in + (static_cast<ptrdiff_t>(iy) * s.in_w + ix) * s.in_c;
+    for (int kx = 0; kx < s.kernel; ++kx) {
+      // Pixel p reads column ix0 + p * stride; valid p form one range.
+      const int ix0 = ox0 * s.stride + kx - s.pad;
+      const int p_lo = ix0 >= 0 ? 0 : (-ix0 + s.stride - 1) / s.stride;
+      const int last = s.in_w - 1 - ix0;
+      const int p_hi_raw = last >= 0 ? last / s.stride : -1;
+      const int p_hi = p_hi_raw < P - 1 ? p_hi_raw : P - 1;
+      if (p_lo > p_hi) continue;
+      const ptrdiff_t off0 = (static_cast<ptrdiff_t>(iy) * s.in_w + ix0) * s.in_c;
       const float* wp = w + static_cast<ptrdiff_t>(ky * s.kernel + kx) * s.in_c * oc + c0;
-      for (int ci = 0; ci < s.in_c; ++ci) {
-        R wv[NB];
-        for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
-        for (int p = 0; p < P; ++p) {
-          const R x = V::set1(ip[p * pix_step + ci]);
-          for (int nb = 0; nb < NB; ++nb) {
-            acc[p][nb] = V::add(acc[p][nb], V::mul(x, wv[nb]));
+      if (p_lo == 0 && p_hi == P - 1) {
+        const float* ip = in + off0;
+        for (int ci = 0; ci < s.in_c; ++ci) {
+          R wv[NB];
+          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
+          for (int p = 0; p < P; ++p) {
+            const R x = V::set1(ip[p * pix_step + ci]);
+            for (int nb = 0; nb < NB; ++nb) {
+              acc[p][nb] = V::add(acc[p][nb], V::mul(x, wv[nb]));
+            }
           }
+          wp += oc;
         }
-        wp += oc;
+      } else {
+        for (int ci = 0; ci < s.in_c; ++ci) {
+          R wv[NB];
+          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
+          for (int p = 0; p < P; ++p) {
+            if (p < p_lo || p > p_hi) continue;  // padded tap: skipped
+            const R x = V::set1(in[off0 + p * pix_step + ci]);
+            for (int nb = 0; nb < NB; ++nb) {
+              acc[p][nb] = V::add(acc[p][nb], V::mul(x, wv[nb]));
+            }
+          }
+          wp += oc;
+        }
       }
     }
   }
@@ -79,31 +103,23 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
   }
 }
 
-// One channel block [c0, c0 + NB*W) over a whole output row: P-pixel tiles
-// where no tap is padded horizontally, single pixels at the borders.
+// One channel block [c0, c0 + NB*W) over a whole output row, in tiles of P
+// pixels and one shorter tile for the rest of the row.
 template <class V, int P, int NB>
 inline void conv_row_block(const Conv2dShape& s, const float* in,
                            const float* w, const float* bias, Act act,
                            float* out, int oy, int c0, int ky0, int ky1) {
+  static_assert(P >= 1 && P <= 4, "remainder switch covers P <= 4");
   const int ow = s.out_w();
-  // Interior columns: ox * stride - pad >= 0 and ox * stride - pad + k <= in_w.
-  const int ox_lo = (s.pad + s.stride - 1) / s.stride;
-  const int hi_num = s.in_w - s.kernel + s.pad;
-  const int ox_hi = hi_num >= 0 ? hi_num / s.stride : -1;  // inclusive
   int ox = 0;
-  while (ox < ow) {
-    if (ox >= ox_lo && ox + P - 1 <= ox_hi) {
-      conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1, 0,
-                          s.kernel);
-      ox += P;
-    } else {
-      const int base = ox * s.stride - s.pad;
-      const int kx0 = base < 0 ? -base : 0;
-      const int kx1 = base + s.kernel > s.in_w ? s.in_w - base : s.kernel;
-      conv_tile<V, 1, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1, kx0,
-                          kx1);
-      ox += 1;
-    }
+  for (; ox + P <= ow; ox += P) {
+    conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+  }
+  switch (ow - ox) {
+    case 3: conv_tile<V, 3, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 2: conv_tile<V, 2, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 1: conv_tile<V, 1, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    default: break;
   }
 }
 
