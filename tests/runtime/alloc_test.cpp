@@ -1,0 +1,128 @@
+// No heap after init: malloc and friends are interposed and counted while
+// 1000+ estimates run (both backends where available).
+#include <catch2/catch.hpp>
+
+#include <cstddef>
+#include <cstdlib>
+
+#include "runtime_test_util.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+volatile bool g_counting = false;
+volatile long g_calls = 0;
+inline void count() {
+  if (g_counting) g_calls = g_calls + 1;
+}
+}  // namespace
+
+// operator new/delete of libstdc++ go through these too.
+extern "C" void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(std::size_t a, std::size_t b) {
+  count();
+  return __libc_calloc(a, b);
+}
+extern "C" void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+extern "C" void free(void* p) {
+  if (p != nullptr) count();
+  __libc_free(p);
+}
+extern "C" void* memalign(std::size_t a, std::size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+extern "C" void* aligned_alloc(std::size_t a, std::size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+extern "C" int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  count();
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : 12;
+}
+void* operator new(std::size_t n) {
+  count();
+  void* p = __libc_malloc(n ? n : 1);
+  if (!p) std::abort();
+  return p;
+}
+void operator delete(void* p) noexcept {
+  if (p != nullptr) count();
+  __libc_free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  if (p != nullptr) count();
+  __libc_free(p);
+}
+
+using namespace rt_test;
+
+namespace {
+
+long count_calls(hbeo::Backend backend, int estimates, int budget) {
+  std::size_t bytes = hbeo::arena_bytes(model::kModel, backend);
+  REQUIRE(bytes > 0);
+  Arena a(bytes);
+  hbeo::Options o;
+  o.backend = backend;
+  static hbeo::Estimator est;  // static: its own storage is not on the heap either way
+  REQUIRE(est.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
+  Frame frames[4];
+  for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
+  hbeo::View views[4];
+  for (int i = 0; i < 4; ++i) views[i] = frames[i].view();
+  Synthetic bad(40, 30, 5, 5, 5, 5);
+  hbeo::View bad_view = bad.view();
+  hbeo::Result r;
+  long failures = 0;
+  g_calls = 0;
+  g_counting = true;
+  for (int i = 0; i < estimates; ++i) {
+    hbeo::Budget b;
+    b.steps = budget;
+    if (est.estimate(views[i % 4], b, uint64_t(i), &r) != hbeo::Status::kOk) ++failures;
+    // Error paths allocate nothing either.
+    if (i % 50 == 0 && est.estimate(bad_view, b, 1, &r) == hbeo::Status::kOk) ++failures;
+  }
+  g_counting = false;
+  CHECK(failures == 0);
+  return g_calls;
+}
+
+}  // namespace
+
+TEST_CASE("the interposer sees allocations") {
+  g_calls = 0;
+  g_counting = true;
+  void* volatile p = std::malloc(32);
+  std::free(p);
+  int* volatile q = new int(3);
+  delete q;
+  g_counting = false;
+  CHECK(g_calls == 4);
+}
+
+TEST_CASE("zero heap calls over 1000 estimates, reference backend") {
+  CHECK(count_calls(hbeo::Backend::kReference, 1000, 2) == 0);
+}
+
+TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
+  if (hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) == 0) {
+    WARN("built without XNNPACK");
+    return;
+  }
+  CHECK(count_calls(hbeo::Backend::kXnnpack, 1000, 2) == 0);
+}

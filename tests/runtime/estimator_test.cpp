@@ -1,0 +1,464 @@
+// hbeo::Estimator on the generated default model: arena exactness,
+// determinism across kernel variants, the anytime property, modes, and a
+// clear Status for every bad input.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "codegen.h"
+#include "hbeo/kernels/isa.h"
+#include "hbeo/kernels/so3.h"
+#include "runtime_test_util.h"
+
+using namespace rt_test;
+using hbeo::Status;
+namespace k = hbeo::kernels;
+
+namespace {
+
+struct Rig {
+  Arena arena{model::kArenaBytes};
+  hbeo::Estimator est;
+  explicit Rig(const hbeo::Options& o = hbeo::Options(), const hbeo::ModelDesc* m = &model::kModel) {
+    REQUIRE(est.init(arena.base, arena.size, m, o) == Status::kOk);
+  }
+};
+
+uint64_t run_hash(hbeo::Estimator& est, const hbeo::View& v, int budget, uint64_t seed) {
+  hbeo::Result r;
+  hbeo::Budget b;
+  b.steps = budget;
+  REQUIRE(est.estimate(v, b, seed, &r) == Status::kOk);
+  return hbeo::result_hash(r);
+}
+
+uint64_t fake_clock(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
+
+}  // namespace
+
+TEST_CASE("codegen's arena size is exact") {
+  CHECK(hbeo::arena_bytes(model::kModel) == model::kArenaBytes);
+  Arena a(model::kArenaBytes);
+  hbeo::Estimator est;
+  CHECK(est.init(a.base, model::kArenaBytes - 1, &model::kModel) == Status::kScratchTooSmall);
+  CHECK(std::strlen(est.message()) > 0);
+  CHECK(est.init(a.base, 0, &model::kModel) == Status::kScratchTooSmall);
+  REQUIRE(est.init(a.base, model::kArenaBytes, &model::kModel) == Status::kOk);
+  CHECK(est.arena_used() == model::kArenaBytes);
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[1], &f));
+  for (uint64_t seed = 1; seed <= 3; ++seed) run_hash(est, f.view(), 20, seed);
+  CHECK(a.guard_intact());  // nothing written past the arena
+  CHECK(est.init(a.base + 8, model::kArenaBytes, &model::kModel) == Status::kInvalidArgument);
+}
+
+TEST_CASE("same inputs, seed and budget give the same bits, on every kernel variant") {
+  Rig rig;
+  const k::Isa original = k::isa_active();
+  for (const char* name : kFrameNames) {
+    Frame f;
+    REQUIRE(load_frame(name, &f));
+    REQUIRE(k::isa_force(k::Isa::kScalar));
+    const uint64_t ref = run_hash(rig.est, f.view(), 30, 7);
+    CHECK(run_hash(rig.est, f.view(), 30, 7) == ref);
+    CHECK(run_hash(rig.est, f.view(), 30, 8) != ref);
+    for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon}) {
+      if (!k::isa_available(isa)) continue;
+      REQUIRE(k::isa_force(isa));
+      INFO("frame " << name << ", variant " << k::isa_name(isa));
+      CHECK(run_hash(rig.est, f.view(), 30, 7) == ref);
+    }
+  }
+  k::isa_force(original);
+}
+
+TEST_CASE("anytime: the best so far never gets worse and is a prefix of a longer run") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[2], &f));
+  Rig rig, shorter;
+  hbeo::Estimator& est = rig.est;
+  const int N = 60;
+  REQUIRE(est.begin(f.view(), 11, N) == Status::kOk);
+  CHECK(est.result().steps_done == 0);
+  float prev = -std::numeric_limits<float>::infinity();
+  float prev_lik = prev;
+  for (int i = 0; i < N; ++i) {
+    REQUIRE(est.step() == Status::kOk);
+    const hbeo::Result& r = est.result();
+    REQUIRE(r.steps_done == i + 1);
+    REQUIRE(r.n_top == std::min(i + 1, est.options().top_k));
+    CHECK(r.top[0].log_post >= prev);
+    CHECK(r.mle_candidate.log_lik >= prev_lik);
+    for (int j = 1; j < r.n_top; ++j) CHECK(r.top[j - 1].log_post >= r.top[j].log_post);
+    prev = r.top[0].log_post;
+    prev_lik = r.mle_candidate.log_lik;
+    if (i % 13 == 4) {
+      // A run with budget i + 1 is exactly this run's first i + 1 steps.
+      hbeo::Result s;
+      hbeo::Budget b;
+      b.steps = i + 1;
+      REQUIRE(shorter.est.estimate(f.view(), b, 11, &s) == Status::kOk);
+      REQUIRE(s.n_top == r.n_top);
+      CHECK(std::memcmp(s.top, r.top, sizeof(hbeo::Candidate) * std::size_t(r.n_top)) == 0);
+      CHECK(std::memcmp(s.map.R, r.map.R, sizeof s.map.R) == 0);
+    }
+  }
+  CHECK(est.step() == Status::kBudgetExhausted);
+  const hbeo::Result& r = est.result();
+  // MAP is eq. 10's argmax among the samples; MLE eq. 9's.
+  CHECK(r.top[0].log_post >= r.mle_candidate.log_post);
+  CHECK(r.mle_candidate.log_lik >= r.top[0].log_lik);
+  // Poses are reported in the real camera: ray_R * R_crop.
+  float Rc[9], R[9];
+  k::so3_exp(r.top[0].r_crop, Rc);
+  k::so3_mul(r.ray_R, Rc, R);
+  CHECK(k::so3_geodesic_deg(R, r.map.R) < 0.05f);
+  float sum = 0;
+  for (int c = 0; c < r.n_classes; ++c) sum += r.class_prob[c];
+  CHECK(sum == Approx(1.0f).epsilon(1e-5));
+  CHECK(r.shape_dim == model::kModel.shape_dim);
+  REQUIRE(r.shape != nullptr);
+}
+
+TEST_CASE("posterior candidates: e_R and ln posterior follow eqs. 7, 8, 10") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[0], &f));
+  hbeo::Options o;
+  o.top_k = hbeo::kMaxTopK;
+  Rig rig(o);
+  REQUIRE(rig.est.begin(f.view(), 3, 16) == Status::kOk);
+  REQUIRE(rig.est.run() == Status::kOk);
+  const hbeo::Result& r = rig.est.result();
+  REQUIRE(r.n_top == 16);
+  for (int i = 0; i < r.n_top; ++i) {
+    const hbeo::Candidate& c = r.top[i];
+    CHECK(c.e_r > 0.0f);
+    double e4 = std::pow(double(c.e_r), 4.0);
+    CHECK(double(c.log_post) == Approx(double(c.log_lik) - std::log(e4 + 1.0)).margin(1e-3));
+    CHECK(c.log_lik == Approx(k::gmm3_log_density(rig.est.mixture(), c.r_crop)));
+  }
+}
+
+TEST_CASE("modes") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[3], &f));
+  SECTION("likelihood: no raycast, MAP = MLE") {
+    hbeo::Options o;
+    o.mode = hbeo::Mode::kLikelihood;
+    Rig rig(o);
+    hbeo::Result r;
+    REQUIRE(rig.est.estimate(f.view(), hbeo::Budget{40}, 5, &r) == Status::kOk);
+    CHECK(r.top[0].e_r == -1.0f);
+    CHECK(r.top[0].step == r.mle_candidate.step);
+    CHECK(std::memcmp(r.map.R, r.mle.R, sizeof r.map.R) == 0);
+  }
+  SECTION("point estimate: one step, the heaviest component's mean") {
+    hbeo::Options o;
+    o.mode = hbeo::Mode::kPointEstimate;
+    Rig rig(o);
+    hbeo::Result r;
+    REQUIRE(rig.est.estimate(f.view(), hbeo::Budget{40}, 5, &r) == Status::kOk);
+    CHECK(r.steps_done == 1);
+    const k::Gmm3& g = rig.est.mixture();
+    int best = 0;
+    for (int i = 1; i < g.k; ++i)
+      if (g.weight[i] > g.weight[best]) best = i;
+    CHECK(std::memcmp(r.top[0].r_crop, g.mean[best], 12) == 0);
+  }
+  SECTION("means first: the first K steps are the means by weight") {
+    hbeo::Options o;
+    o.means_first = true;
+    o.top_k = hbeo::kMaxTopK;
+    Rig rig(o);
+    REQUIRE(rig.est.begin(f.view(), 5, 12) == Status::kOk);
+    const k::Gmm3& g = rig.est.mixture();
+    float last_w = 2.0f;
+    for (int i = 0; i < g.k; ++i) {
+      REQUIRE(rig.est.step() == Status::kOk);
+      const hbeo::Result& r = rig.est.result();
+      const hbeo::Candidate* c = nullptr;
+      for (int j = 0; j < r.n_top; ++j)
+        if (r.top[j].step == i) c = &r.top[j];
+      REQUIRE(c != nullptr);
+      int which = -1;
+      for (int m = 0; m < g.k; ++m)
+        if (std::memcmp(c->r_crop, g.mean[m], 12) == 0) which = m;
+      REQUIRE(which >= 0);
+      CHECK(g.weight[which] <= last_w);
+      last_w = g.weight[which];
+    }
+  }
+  SECTION("uniform SO(3) scored by e_R only") {
+    hbeo::Options o;
+    o.mode = hbeo::Mode::kUniformSdf;
+    Rig rig(o);
+    hbeo::Result r;
+    REQUIRE(rig.est.estimate(f.view(), hbeo::Budget{30}, 5, &r) == Status::kOk);
+    for (int i = 0; i < r.n_top; ++i) {
+      const float e = r.top[i].e_r;
+      CHECK(r.top[i].log_post == Approx(-std::log(double(e) * e * e * e + 1.0)).margin(1e-3));
+    }
+  }
+  SECTION("depth residual: switchable, changes only the score") {
+    hbeo::Options o;
+    o.depth_residual = true;
+    Rig with(o), without;
+    hbeo::Result a, b;
+    REQUIRE(with.est.estimate(f.view(), hbeo::Budget{20}, 5, &a) == Status::kOk);
+    REQUIRE(without.est.estimate(f.view(), hbeo::Budget{20}, 5, &b) == Status::kOk);
+    for (int i = 0; i < a.n_top; ++i) CHECK(a.top[i].log_post <= a.top[i].log_lik - std::log(std::pow(a.top[i].e_r, 4.0f) + 1.0f) + 1e-3f);
+    CHECK(hbeo::result_hash(a) != hbeo::result_hash(b));
+  }
+}
+
+TEST_CASE("deadline from the caller's clock") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[1], &f));
+  Rig rig;
+  uint64_t ticks = 0;
+  hbeo::Budget b;
+  b.steps = 50;
+  b.clock = fake_clock;
+  b.clock_ctx = &ticks;
+  b.deadline_ns = 10;
+  hbeo::Result r;
+  CHECK(rig.est.estimate(f.view(), b, 1, &r) == Status::kDeadline);
+  CHECK(r.status == Status::kDeadline);
+  CHECK(r.steps_done == 10);  // the clock reads 1..9 before steps 1..9, 10 stops
+  b.deadline_ns = 1000000;
+  ticks = 0;
+  CHECK(rig.est.estimate(f.view(), b, 1, &r) == Status::kOk);
+  CHECK(r.steps_done == 50);
+}
+
+TEST_CASE("bad inputs give a clear status, never a crash") {
+  Rig rig;
+  hbeo::Estimator& est = rig.est;
+  hbeo::Result r;
+  auto expect = [&](const hbeo::View& v, int budget, Status want) {
+    Status s = est.estimate(v, hbeo::Budget{budget}, 1, &r);
+    CHECK(s == want);
+    CHECK(r.status == want);
+    if (want != Status::kOk) CHECK(std::strlen(est.message()) > 5);
+  };
+  Synthetic good(80, 60, 20, 15, 50, 40);
+  expect(good.view(), 3, Status::kOk);
+  {
+    Synthetic s = good;
+    s.depth[std::size_t(20) * 80 + 30] = std::numeric_limits<float>::quiet_NaN();
+    expect(s.view(), 3, Status::kBadDepth);
+    s.depth[std::size_t(20) * 80 + 30] = -1.0f;
+    expect(s.view(), 3, Status::kBadDepth);
+    s.depth[std::size_t(20) * 80 + 30] = std::numeric_limits<float>::infinity();
+    expect(s.view(), 3, Status::kBadDepth);
+  }
+  {
+    Synthetic s(80, 60, 0, 0, -1, -1);  // empty mask
+    expect(s.view(), 3, Status::kEmptyMask);
+    Synthetic one(80, 60, 10, 10, 10, 10);
+    expect(one.view(), 3, Status::kMaskTooSmall);
+    Synthetic line(80, 60, 10, 10, 40, 10);
+    expect(line.view(), 3, Status::kMaskTooSmall);
+  }
+  {
+    Synthetic big(2000, 8, 10, 2, 40, 6);
+    expect(big.view(), 3, Status::kSizeTooLarge);
+  }
+  expect(good.view(), 0, Status::kInvalidArgument);
+  expect(good.view(), -5, Status::kInvalidArgument);
+  {
+    hbeo::View v = good.view();
+    v.image.mask = nullptr;
+    expect(v, 3, Status::kInvalidArgument);
+    v = good.view();
+    v.image.depth_m = nullptr;
+    expect(v, 3, Status::kInvalidArgument);
+    v = good.view();
+    v.camera.fx = 0.0f;
+    expect(v, 3, Status::kInvalidArgument);
+    v = good.view();
+    v.image.width = -3;
+    expect(v, 3, Status::kInvalidArgument);
+  }
+  {
+    // Depth in mm with a zero inside the mask.
+    std::vector<uint16_t> mm(80 * 60, 1500);
+    hbeo::View v = good.view();
+    v.image.depth_m = nullptr;
+    v.image.depth_mm = mm.data();
+    expect(v, 3, Status::kOk);
+    mm[std::size_t(30) * 80 + 30] = 0;
+    expect(v, 3, Status::kBadDepth);
+  }
+  CHECK(est.estimate(good.view(), hbeo::Budget{3}, 1, nullptr) == Status::kInvalidArgument);
+
+  hbeo::Estimator fresh;
+  CHECK(fresh.step() == Status::kNotReady);
+  CHECK(fresh.begin(good.view(), 1, 3) == Status::kNotReady);
+  CHECK(fresh.run() == Status::kNotReady);
+  CHECK(fresh.estimate(good.view(), hbeo::Budget{3}, 1, &r) == Status::kNotReady);
+  Arena a(model::kArenaBytes);
+  CHECK(fresh.init(nullptr, model::kArenaBytes, &model::kModel) == Status::kInvalidArgument);
+  CHECK(fresh.init(a.base, a.size, nullptr) == Status::kInvalidArgument);
+  hbeo::Options o;
+  o.top_k = 0;
+  CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
+  o.top_k = hbeo::kMaxTopK + 1;
+  CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
+  o = hbeo::Options();
+  o.prior_eps = 0.0f;
+  CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
+  o = hbeo::Options();
+  o.mode = static_cast<hbeo::Mode>(9);
+  CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
+  // A failed init leaves the estimator unusable, not half-usable.
+  CHECK(fresh.begin(good.view(), 1, 3) == Status::kNotReady);
+}
+
+TEST_CASE("corrupt model descriptors are refused at init") {
+  Arena a(model::kArenaBytes * 2);
+  hbeo::Estimator est;
+  auto refuse = [&](const hbeo::ModelDesc& m) {
+    CHECK(est.init(a.base, a.size, &m) == Status::kBadModel);
+    CHECK(std::strlen(est.message()) > 5);
+  };
+  hbeo::ModelDesc m = model::kModel;
+  m.magic ^= 1;
+  refuse(m);
+  m = model::kModel;
+  m.n_layers = 0;
+  refuse(m);
+  m.n_layers = hbeo::kMaxLayers + 1;
+  refuse(m);
+  m = model::kModel;
+  m.n_classes = 3;  // head size no longer matches
+  refuse(m);
+  m = model::kModel;
+  m.grid = 30;
+  refuse(m);
+  m = model::kModel;
+  m.mdn_k = 9;
+  refuse(m);
+  m = model::kModel;
+  m.basis = nullptr;
+  refuse(m);
+  m = model::kModel;
+  m.input = 1000;
+  refuse(m);
+  m = model::kModel;
+  m.adapter_margin = std::numeric_limits<float>::quiet_NaN();
+  refuse(m);
+  m = model::kModel;
+  m.head = static_cast<hbeo::HeadType>(7);
+  refuse(m);
+  std::vector<hbeo::LayerDesc> layers(model::kLayers, model::kLayers + model::kModel.n_layers);
+  m = model::kModel;
+  m.layers = layers.data();
+  layers[2].in_c = 31;
+  refuse(m);
+  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  layers[0].weight = nullptr;
+  refuse(m);
+  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  layers[1].stride = 0;
+  refuse(m);
+  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  layers[6].act = hbeo::kernels::Act::kRelu;
+  refuse(m);
+  CHECK(hbeo::arena_bytes(m) == 0);
+
+  // Weights that overflow to Inf: init accepts the shape, begin refuses.
+  hbeo::codegen::WeightsFile wf = hbeo::codegen::make_random_model({});
+  for (auto& t : wf.tensors) {
+    if (t.name == "layer.5.weight") {
+      float* w = reinterpret_cast<float*>(t.data.data());
+      for (std::size_t i = 0; i < t.numel(); ++i) w[i] = 3e38f;
+    }
+  }
+  hbeo::codegen::LoadedModel lm;
+  std::string err;
+  REQUIRE(hbeo::codegen::load_model(wf, "inf", &lm, &err));
+  REQUIRE(est.init(a.base, a.size, &lm.desc) == Status::kOk);
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[0], &f));
+  hbeo::Result r;
+  CHECK(est.estimate(f.view(), hbeo::Budget{3}, 1, &r) == Status::kBadModel);
+}
+
+TEST_CASE("regression-head model: point estimate only") {
+  hbeo::codegen::RandomModelOptions ro;
+  ro.mdn = false;
+  ro.shape_dim = 16;
+  hbeo::codegen::LoadedModel lm;
+  std::string err;
+  REQUIRE(hbeo::codegen::load_model(hbeo::codegen::make_random_model(ro), "reg", &lm, &err));
+  Arena a(hbeo::arena_bytes(lm.desc));
+  hbeo::Estimator est;
+  CHECK(est.init(a.base, a.size, &lm.desc) == Status::kInvalidArgument);  // posterior needs mdn
+  hbeo::Options o;
+  o.mode = hbeo::Mode::kPointEstimate;
+  REQUIRE(est.init(a.base, a.size, &lm.desc, o) == Status::kOk);
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[1], &f));
+  hbeo::Result r;
+  REQUIRE(est.estimate(f.view(), hbeo::Budget{100}, 1, &r) == Status::kOk);
+  CHECK(r.steps_done == 1);
+  const float* pose = est.head_outputs() + lm.desc.shape_dim + lm.desc.n_classes;
+  CHECK(std::memcmp(r.top[0].r_crop, pose, 12) == 0);
+  o.mode = hbeo::Mode::kUniformSdf;
+  REQUIRE(est.init(a.base, a.size, &lm.desc, o) == Status::kOk);
+  REQUIRE(est.estimate(f.view(), hbeo::Budget{10}, 1, &r) == Status::kOk);
+  CHECK(r.steps_done == 10);
+}
+
+TEST_CASE("random views: every status is a documented one, results are finite") {
+  Rig rig;
+  std::mt19937 rng(1234);
+  int ok_count = 0;
+  for (int it = 0; it < 60; ++it) {
+    int w = 8 + int(rng() % 200), h = 8 + int(rng() % 150);
+    int x0 = int(rng() % w), y0 = int(rng() % h);
+    int x1 = std::min(w - 1, x0 + int(rng() % 60)), y1 = std::min(h - 1, y0 + int(rng() % 60));
+    Synthetic s(w, h, x0, y0, x1, y1);
+    // Random holes and speckle in the mask.
+    for (int i = 0; i < 20; ++i) s.mask[rng() % s.mask.size()] ^= 1;
+    for (std::size_t i = 0; i < s.depth.size(); ++i)
+      if (s.mask[i] && s.depth[i] == 0.0f) s.depth[i] = 1.0f;
+    hbeo::Result r;
+    Status st = rig.est.estimate(s.view(), hbeo::Budget{2}, it, &r);
+    CHECK((st == Status::kOk || st == Status::kMaskTooSmall || st == Status::kEmptyMask));
+    if (st == Status::kOk) {
+      ++ok_count;
+      for (int i = 0; i < 9; ++i) CHECK(std::isfinite(r.map.R[i]));
+    }
+  }
+  CHECK(ok_count > 20);
+}
+
+TEST_CASE("XNNPACK backend: same interface, network within tolerance of the reference") {
+  Arena a(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) + 64);
+  hbeo::Options o;
+  o.backend = hbeo::Backend::kXnnpack;
+  hbeo::Estimator x;
+  Status s = x.init(a.base, a.size, &model::kModel, o);
+  if (hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) == 0) {
+    CHECK(s == Status::kBackendError);  // built without XNNPACK
+    return;
+  }
+  REQUIRE(s == Status::kOk);
+  Rig ref;
+  for (const char* name : kFrameNames) {
+    Frame f;
+    REQUIRE(load_frame(name, &f));
+    REQUIRE(x.begin(f.view(), 1, 5) == Status::kOk);
+    REQUIRE(ref.est.begin(f.view(), 1, 5) == Status::kOk);
+    const int n = hbeo::model_head_outputs(model::kModel);
+    for (int i = 0; i < n; ++i)
+      CHECK(x.head_outputs()[i] == Approx(ref.est.head_outputs()[i]).margin(1e-4).epsilon(1e-4));
+    REQUIRE(x.run() == Status::kOk);
+    CHECK(x.result().steps_done == 5);
+  }
+}
