@@ -124,7 +124,7 @@ bool write_hbw_own(const std::string& path, const HbwFile& f, std::string* error
   std::string meta;
   for (const auto& kv : f.meta) meta += kv.first + "=" + kv.second + "\n";
   std::vector<uint8_t> b;
-  b.insert(b.end(), "HBEOWT01", "HBEOWT01" + 8);
+  for (char ch : {'H', 'B', 'E', 'O', 'W', 'T', '0', '1'}) b.push_back(uint8_t(ch));
   put_u32(&b, 1);
   put_u32(&b, uint32_t(meta.size()));
   put_u32(&b, uint32_t(f.tensors.size()));
