@@ -408,3 +408,45 @@ TEST_CASE("adapt_view of an orthographic-like render equals raycast_ortho_fitted
        << 100 * sum_pin / kCases << " % worst " << 100 * worst_pin << " %; ortho 256: mean "
        << 100 * sum_ortho / kCases << " % worst " << 100 * worst_ortho << " %");
 }
+
+// Same inputs, same bits on every build: a hash of adapted crops of fixed
+// pinhole renders (float-metre and uint16-millimetre inputs).
+TEST_CASE("adapt_view: golden bits", "[adapter]") {
+  uint64_t h = 1469598103934665603ull;
+  auto fnv = [&](const void* p, size_t n) {
+    const uint8_t* b = static_cast<const uint8_t*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  static float crop[64 * 64];
+  static uint8_t cm[64 * 64];
+  const Intrinsics K{525.f, 525.f, 319.5f, 239.5f};
+  for (int k = 0; k < 6; ++k) {
+    // Rotation about a fixed axis by exact float ops (a quaternion with
+    // rational parts, normalised with IEEE sqrt).
+    const float q[4] = {1.0f, 0.25f * k, 0.5f - 0.125f * k, 0.1f * k};
+    const float n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    const float w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
+    const float R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+    const float t[3] = {0.1f * k - 0.2f, 0.05f, 1.5f + 0.25f * k};
+    View v = render_pinhole(R, t, 0.45f, K, 640, 480);
+    AdapterInfo info;
+    REQUIRE(adapt_view(v.image(), Camera{K.fx, K.fy, K.cx, K.cy, 0}, AdapterParams{}, crop, cm,
+                       &info) == Status::kOk);
+    fnv(crop, sizeof(crop));
+    fnv(cm, sizeof(cm));
+    fnv(&info, sizeof(info));
+    std::vector<uint16_t> mm(v.depth.size());
+    for (size_t i = 0; i < mm.size(); ++i) mm[i] = static_cast<uint16_t>(v.depth[i] * 1000.0f + 0.5f);
+    DepthImage img = v.image();
+    img.depth_m = nullptr;
+    img.depth_mm = mm.data();
+    REQUIRE(adapt_view(img, Camera{K.fx, K.fy, K.cx, K.cy, 0}, AdapterParams{}, crop, cm, &info) ==
+            Status::kOk);
+    fnv(crop, sizeof(crop));
+    fnv(&info, sizeof(info));
+  }
+  WARN("adapter golden hash " << h);
+  REQUIRE(h == 15484834202430758252ull);
+}

@@ -373,3 +373,67 @@ TEST_CASE("raycast: error codes", "[raycast]") {
   REQUIRE(sil[0] == 0);
   REQUIRE(dep[0] == 0.f);
 }
+
+namespace {
+
+uint64_t fnv1a(uint64_t h, const void* p, size_t n) {
+  const uint8_t* b = static_cast<const uint8_t*>(p);
+  for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  return h;
+}
+
+// Rotations from integer-seeded quaternions, float ops only (no libm but
+// IEEE sqrt), so the inputs themselves have the same bits on every build.
+void golden_rotation(uint32_t k, float R[9]) {
+  float q[4];
+  uint32_t s = 0x9E3779B9u * (k + 1);
+  for (float& v : q) {
+    s ^= s << 13; s ^= s >> 17; s ^= s << 5;
+    v = static_cast<float>(static_cast<int32_t>(s >> 8) - (1 << 23)) / 8388608.0f;
+  }
+  const float n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  const float w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
+  const float M[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+  std::memcpy(R, M, sizeof(M));
+}
+
+}  // namespace
+
+// Same inputs, same bits on every build (x86-64 at any -O, aarch64 under
+// qemu): a hash of fitted-ortho and pinhole renders of a fixed solid.
+TEST_CASE("raycast: golden bits", "[raycast]") {
+  const int g = 32;
+  std::vector<uint8_t> occ(g * g * g, 0);
+  for (int z = 0; z < g; ++z)
+    for (int y = 0; y < g; ++y)
+      for (int x = 0; x < g; ++x) {
+        // Integer ellipsoid plus a box: exact on every build.
+        const int dx = 2 * x - 31, dy = 2 * y - 31, dz = 2 * z - 31;
+        const bool ell = dx * dx * 4 + dy * dy * 9 + dz * dz * 16 <= 4 * 900;
+        const bool box = x >= 20 && x < 30 && y >= 4 && y < 12 && z >= 10 && z < 22;
+        occ[(z * g + y) * g + x] = ell || box;
+      }
+  static VoxelGrid grid;
+  REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+  uint64_t h = 1469598103934665603ull;
+  static uint8_t sil[64 * 64];
+  static float dep[64 * 64];
+  for (uint32_t k = 0; k < 16; ++k) {
+    float R[9];
+    golden_rotation(k, R);
+    OrthoFit fit;
+    REQUIRE(raycast_ortho_fitted(grid, R, 64, 0.1f, dep, sil, &fit) == Status::kOk);
+    h = fnv1a(h, sil, sizeof(sil));
+    h = fnv1a(h, dep, sizeof(dep));
+    h = fnv1a(h, &fit, sizeof(fit));
+    const float t[3] = {0.05f, -0.1f, 1.7f};
+    REQUIRE(raycast_pinhole(grid, R, t, 0.8f, Intrinsics{60.f, 58.f, 31.5f, 29.f}, 64, 60, dep,
+                            sil) == Status::kOk);
+    h = fnv1a(h, sil, 64 * 60);
+    h = fnv1a(h, dep, 64 * 60 * sizeof(float));
+  }
+  WARN("raycast golden hash " << h);
+  REQUIRE(h == 3657390219837004038ull);
+}
