@@ -36,6 +36,53 @@ inline float conv_one(const Conv2dShape& s, const float* in, const float* w,
   return act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
 }
 
+// in_c = 1 with a compile-time kernel edge (the first layer: a depth crop
+// has one channel): the tap loop unrolls and the per-tap pointer arithmetic
+// of the general tile, which dominates when each tap is one product, goes.
+// Same sum order: ky, kx (ci = 0), padded taps skipped.
+template <class V, int P, int NB, int K>
+inline void conv_tile_c1(const Conv2dShape& s, const float* in,
+                         const float* w, const float* bias, Act act,
+                         float* out, int oy, int ox0, int c0, int ky0,
+                         int ky1) {
+  using R = typename V::reg;
+  R acc[P][NB];
+  for (int nb = 0; nb < NB; ++nb) {
+    const R b = bias != nullptr ? V::load(bias + c0 + nb * V::W) : V::zero();
+    for (int p = 0; p < P; ++p) acc[p][nb] = b;
+  }
+  const ptrdiff_t oc = s.out_c;
+  const int st = s.stride;
+  const int ix_base = ox0 * st - s.pad;
+  // Columns of the whole tile inside the input for every kx: no checks.
+  const bool inside = ix_base >= 0 && ix_base + (P - 1) * st + K - 1 < s.in_w;
+  for (int ky = ky0; ky < ky1; ++ky) {
+    const float* row = in + static_cast<ptrdiff_t>(oy * st + ky - s.pad) * s.in_w;
+    const float* wk = w + static_cast<ptrdiff_t>(ky) * K * oc + c0;
+    for (int kx = 0; kx < K; ++kx) {
+      R wv[NB];
+      for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wk + kx * oc + nb * V::W);
+      const int ix0 = ix_base + kx;
+      for (int p = 0; p < P; ++p) {
+        const int ix = ix0 + p * st;
+        if (!inside && (ix < 0 || ix >= s.in_w)) continue;  // padded tap
+        const R x = V::set1(row[ix]);
+        for (int nb = 0; nb < NB; ++nb) {
+          acc[p][nb] = V::add(acc[p][nb], V::mul(x, wv[nb]));
+        }
+      }
+    }
+  }
+  for (int p = 0; p < P; ++p) {
+    float* op = out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0 + p) * oc + c0;
+    for (int nb = 0; nb < NB; ++nb) {
+      R r = acc[p][nb];
+      if (act == Act::kRelu) r = V::relu(r);
+      V::store(op + nb * V::W, r);
+    }
+  }
+}
+
 // P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from
 // c0; taps ky in [ky0, ky1). Horizontal padding is handled per tap: pixels
 // whose tap falls outside the input skip it (their accumulator is left
@@ -44,6 +91,10 @@ template <class V, int P, int NB>
 inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
                       const float* bias, Act act, float* out, int oy, int ox0,
                       int c0, int ky0, int ky1) {
+  if (s.in_c == 1 && s.kernel == 3) {
+    conv_tile_c1<V, P, NB, 3>(s, in, w, bias, act, out, oy, ox0, c0, ky0, ky1);
+    return;
+  }
   using R = typename V::reg;
   R acc[P][NB];
   for (int nb = 0; nb < NB; ++nb) {
@@ -57,14 +108,10 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
     for (int kx = 0; kx < s.kernel; ++kx) {
       // Pixel p reads column ix0 + p * stride; valid p form one range.
       const int ix0 = ox0 * s.stride + kx - s.pad;
-      const int p_lo = ix0 >= 0 ? 0 : (-ix0 + s.stride - 1) / s.stride;
-      const int last = s.in_w - 1 - ix0;
-      const int p_hi_raw = last >= 0 ? last / s.stride : -1;
-      const int p_hi = p_hi_raw < P - 1 ? p_hi_raw : P - 1;
-      if (p_lo > p_hi) continue;
       const ptrdiff_t off0 = (static_cast<ptrdiff_t>(iy) * s.in_w + ix0) * s.in_c;
       const float* wp = w + static_cast<ptrdiff_t>(ky * s.kernel + kx) * s.in_c * oc + c0;
-      if (p_lo == 0 && p_hi == P - 1) {
+      // The common case needs no division: all P columns inside the input.
+      if (ix0 >= 0 && ix0 + (P - 1) * s.stride < s.in_w) {
         const float* ip = in + off0;
         for (int ci = 0; ci < s.in_c; ++ci) {
           R wv[NB];
@@ -78,6 +125,11 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
           wp += oc;
         }
       } else {
+        const int p_lo = ix0 >= 0 ? 0 : (-ix0 + s.stride - 1) / s.stride;
+        const int last = s.in_w - 1 - ix0;
+        const int p_hi_raw = last >= 0 ? last / s.stride : -1;
+        const int p_hi = p_hi_raw < P - 1 ? p_hi_raw : P - 1;
+        if (p_lo > p_hi) continue;
         for (int ci = 0; ci < s.in_c; ++ci) {
           R wv[NB];
           for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
