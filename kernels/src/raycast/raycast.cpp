@@ -345,21 +345,61 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
     const float rt = R[a] * t[0] + R[3 + a] * t[1] + R[6 + a] * t[2];
     o[a] = (-rt * is + 0.5f) * gf;
   }
-  for (int v = 0; v < height; ++v) {
+  std::memset(silhouette, 0, n);
+  if (depth)
+    for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
+  // Only pixels inside the projection of the occupied box (one pixel of
+  // slack) can hit; when a corner is not in front of the camera, trace all.
+  int u0 = 0, u1 = width - 1, v0 = 0, v1 = height - 1;
+  {
+    float umin = kInf, umax = -kInf, vmin = kInf, vmax = -kInf;
+    bool front = true;
+    for (int c = 0; c < 8 && front; ++c) {
+      const float p[3] = {(T.box.lo[0] + ((c & 1) ? T.box.hi[0] + 1 - T.box.lo[0] : 0)) / gf - 0.5f,
+                          (T.box.lo[1] + ((c & 2) ? T.box.hi[1] + 1 - T.box.lo[1] : 0)) / gf - 0.5f,
+                          (T.box.lo[2] + ((c & 4) ? T.box.hi[2] + 1 - T.box.lo[2] : 0)) / gf - 0.5f};
+      float q[3];
+      for (int r = 0; r < 3; ++r)
+        q[r] = (R[3 * r] * p[0] + R[3 * r + 1] * p[1] + R[3 * r + 2] * p[2]) * scale + t[r];
+      if (!(q[2] > 1e-3f * scale)) {
+        front = false;
+        break;
+      }
+      const float pu = K.fx * q[0] / q[2] + K.cx, pv = K.fy * q[1] / q[2] + K.cy;
+      umin = minf(umin, pu); umax = maxf(umax, pu);
+      vmin = minf(vmin, pv); vmax = maxf(vmax, pv);
+    }
+    if (front) {
+      const float wf = static_cast<float>(width), hf = static_cast<float>(height);
+      // Clamped in float first, so the casts cannot overflow.
+      u0 = static_cast<int>(maxf(-2.0f, minf(wf + 2.0f, umin)) + 2.0f) - 4;
+      u1 = static_cast<int>(maxf(-2.0f, minf(wf + 2.0f, umax)) + 2.0f) - 1;
+      v0 = static_cast<int>(maxf(-2.0f, minf(hf + 2.0f, vmin)) + 2.0f) - 4;
+      v1 = static_cast<int>(maxf(-2.0f, minf(hf + 2.0f, vmax)) + 2.0f) - 1;
+      if (u0 < 0) u0 = 0;
+      if (v0 < 0) v0 = 0;
+      if (u1 > width - 1) u1 = width - 1;
+      if (v1 > height - 1) v1 = height - 1;
+    }
+  }
+  float col_a[kRaycastMaxDim];
+  for (int u = u0; u <= u1; ++u) col_a[u] = (static_cast<float>(u) + 0.5f - K.cx) / K.fx;
+  for (int v = v0; v <= v1; ++v) {
     const float b = (static_cast<float>(v) + 0.5f - K.cy) / K.fy;
     uint8_t* srow = silhouette + static_cast<size_t>(v) * width;
     float* drow = depth ? depth + static_cast<size_t>(v) * width : nullptr;
-    for (int u = 0; u < width; ++u) {
-      const float a = (static_cast<float>(u) + 0.5f - K.cx) / K.fx;
+    for (int u = u0; u <= u1; ++u) {
+      const float a = col_a[u];
       float d[3];
       for (int k = 0; k < 3; ++k)
         d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * is * gf;
       RayDir D;
       make_dir(d, &D);
       float th = 0.0f;
-      const bool hit = trace(T, o, D, 0.0f, &th);
-      srow[u] = hit ? 1 : 0;
-      if (drow) drow[u] = hit ? th : 0.0f;
+      if (trace(T, o, D, 0.0f, &th)) {
+        srow[u] = 1;
+        if (drow) drow[u] = th;
+      }
     }
   }
   return Status::kOk;
