@@ -233,6 +233,7 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps) {
   mle_.log_post = kNegInf;
   mle_.e_r = -1.0f;
   mle_.step = -1;
+  last_ = mle_;
 
   result_ = Result{};
   result_.status = Status::kOk;
@@ -346,6 +347,7 @@ Status Estimator::step() {
   if (!(c.log_post == c.log_post)) c.log_post = kNegInf;
 
   insert_top(c);
+  last_ = c;
   // Paper eq. 9: the MLE is the sample with the highest mixture density.
   if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
   ++steps_;

@@ -151,6 +151,9 @@ class Estimator {
   const float* head_outputs() const { return head_; }
   const kernels::Gmm3& mixture() const { return gmm_; }
   const kernels::AdapterInfo& adapter_info() const { return info_; }
+  // The candidate the last step() drew (step = -1 before the first); the
+  // evaluation's oracle baselines need every candidate, not only the top k.
+  const Candidate& last_candidate() const { return last_; }
 
  private:
   Status fail(Status s, const char* why);
@@ -189,6 +192,7 @@ class Estimator {
   int steps_ = 0;
   int n_top_ = 0;
   Candidate mle_{};
+  Candidate last_{};
   float point_r_[3] = {0, 0, 0};
   float in_depth_min_ = 0.0f;
   Result result_{};
