@@ -17,7 +17,7 @@ function(_hbeo_link_default_model_into_tests)
     if(t MATCHES "^test_(runtime|codegen)_")
       target_link_libraries(${t} PRIVATE hbeo_model_default hbeo_codegen_lib)
       target_compile_definitions(${t} PRIVATE
-        HBEO_DEFAULT_MODEL_HBW="${CMAKE_CURRENT_SOURCE_DIR}/default.hbw"
+        HBEO_DEFAULT_MODEL_HBW="${PROJECT_SOURCE_DIR}/models/default.hbw"
         HBEO_FRAMES_DIR="${PROJECT_SOURCE_DIR}/firmware_demo/frames")
       if(NOT CMAKE_CROSSCOMPILING)
         target_compile_definitions(${t} PRIVATE HBEO_CODEGEN_EXE="$<TARGET_FILE:hbeo-codegen>")
