@@ -24,7 +24,7 @@ struct VAvx2 {
 
 void conv2d_f32__avx2(const Conv2dShape& s, const float* in, const float* w,
                       const float* bias, Act act, float* out) {
-  conv2d_simd<VAvx2, 4, 2>(s, in, w, bias, act, out);
+  conv2d_simd<VAvx2, 6, 2>(s, in, w, bias, act, out);
 }
 
 void fc_f32__avx2(int in, int out, const float* x, const float* w,

@@ -161,13 +161,23 @@ template <class V, int P, int NB>
 inline void conv_row_block(const Conv2dShape& s, const float* in,
                            const float* w, const float* bias, Act act,
                            float* out, int oy, int c0, int ky0, int ky1) {
-  static_assert(P >= 1 && P <= 4, "remainder switch covers P <= 4");
+  static_assert(P >= 1 && P <= 6, "remainder switch covers P <= 6");
   const int ow = s.out_w();
   int ox = 0;
-  for (; ox + P <= ow; ox += P) {
-    conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+  // Short rows (deep layers: 8 or 4 columns) split better into 4s than into
+  // P and a small remainder tile, whose few accumulators stall on latency.
+  if (P > 4 && ow < 2 * P) {
+    for (; ox + 4 <= ow; ox += 4) {
+      conv_tile<V, 4, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+    }
+  } else {
+    for (; ox + P <= ow; ox += P) {
+      conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+    }
   }
   switch (ow - ox) {
+    case 5: conv_tile<V, 5, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 4: conv_tile<V, 4, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
     case 3: conv_tile<V, 3, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
     case 2: conv_tile<V, 2, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
     case 1: conv_tile<V, 1, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
