@@ -1,0 +1,187 @@
+// Runtime benchmarks, one thread, on the generated default model and the
+// committed sample frames (firmware_demo/frames):
+//   net/hbeo_ref, net/xnnpack      the network alone (reference kernels / XNNPACK)
+//   step/posterior                 one anytime step: sample, raycast, SDF, score
+//   estimate/<mode>/N<steps>       a whole estimate (adapter, net, decode, steps)
+#include <benchmark/benchmark.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "default_model.h"
+#include "frame.h"
+#include "hbeo/estimator.h"
+#include "hbeo/kernels/nn.h"
+#if defined(HBEO_HAVE_XNNPACK)
+#include "hbeo/kernels/xnn_backend.h"
+#endif
+
+namespace {
+
+namespace model = hbeo::models::default_model;
+namespace k = hbeo::kernels;
+
+alignas(64) uint8_t g_arena[model::kArenaBytes];
+
+struct Frames {
+  std::vector<uint16_t> depth[4];
+  std::vector<uint8_t> mask[4];
+  hbeo::View view[4];
+  bool ok = true;
+  Frames() {
+    const char* names[] = {"airplane_az120_el30", "car_az40_el20", "chair_az200_el25", "sofa_az300_el15"};
+    const std::size_t cap = std::size_t(hbeo::demo::kFrameMaxW) * hbeo::demo::kFrameMaxH;
+    for (int i = 0; i < 4; ++i) {
+      depth[i].assign(cap, 0);
+      mask[i].assign(cap, 0);
+      hbeo::demo::FrameHeader h;
+      std::string p = std::string(HBEO_FRAMES_DIR) + "/" + names[i] + ".hbf";
+      ok = ok && hbeo::demo::read_frame(p.c_str(), &h, depth[i].data(), mask[i].data(), cap);
+      view[i].image.width = int(h.width);
+      view[i].image.height = int(h.height);
+      view[i].image.depth_mm = depth[i].data();
+      view[i].image.mask = mask[i].data();
+      view[i].camera = k::Camera{h.fx, h.fy, h.cx, h.cy, 0};
+    }
+  }
+};
+
+const Frames& frames() {
+  static Frames f;
+  return f;
+}
+
+// Largest activation of the default network, for the ping-pong buffers.
+std::size_t max_act() {
+  std::size_t m = std::size_t(model::kModel.input) * model::kModel.input;
+  for (int i = 0; i < model::kModel.n_layers; ++i) {
+    const hbeo::LayerDesc& l = model::kLayers[i];
+    m = std::max(m, std::size_t(l.out_h) * l.out_w * l.out_c);
+  }
+  return m;
+}
+
+void BM_net_ref(benchmark::State& st) {
+  std::vector<float> a(max_act(), 0.1f), b(max_act());
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = float(i % 97) * 0.01f;
+  std::vector<float> input(a.begin(), a.begin() + model::kModel.input * model::kModel.input);
+  for (auto _ : st) {
+    const float* in = input.data();
+    float* buf[2] = {a.data(), b.data()};
+    for (int i = 0; i < model::kModel.n_layers; ++i) {
+      const hbeo::LayerDesc& l = model::kLayers[i];
+      float* out = buf[i % 2];
+      if (l.kind == hbeo::LayerKind::kConv)
+        k::conv2d_f32(k::Conv2dShape{l.in_h, l.in_w, l.in_c, l.out_c, l.kernel, l.stride, l.pad}, in,
+                      l.weight, l.bias, l.act, out);
+      else
+        k::fc_f32(l.in_c, l.out_c, in, l.weight, l.bias, l.act, out);
+      in = out;
+    }
+    benchmark::DoNotOptimize(in[0]);
+  }
+}
+BENCHMARK(BM_net_ref)->Name("net/hbeo_ref")->Unit(benchmark::kMicrosecond);
+
+#if defined(HBEO_HAVE_XNNPACK)
+void BM_net_xnnpack(benchmark::State& st) {
+  std::size_t bytes = hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack);
+  if (bytes == 0) {
+    st.SkipWithError("runtime built without XNNPACK");
+    return;
+  }
+  // The estimator's own XNNPACK path: begin() minus the adapter/decode/SDF
+  // is measured as the difference below; here the operators alone.
+  static std::vector<uint8_t> mem(64 << 20);
+  static k::XnnArena arena;
+  k::xnn_arena_init(&arena, mem.data(), mem.size());
+  if (k::xnn_backend_init() != hbeo::Status::kOk) {
+    st.SkipWithError("xnn_backend_init failed");
+    return;
+  }
+  std::vector<float> input(std::size_t(model::kModel.input) * model::kModel.input, 0.2f);
+  std::vector<float> a(max_act()), b(max_act());
+  std::vector<float> scratch(200000);
+  std::vector<k::XnnOp> ops(std::size_t(model::kModel.n_layers));
+  const float* in = input.data();
+  float* buf[2] = {a.data(), b.data()};
+  for (int i = 0; i < model::kModel.n_layers; ++i) {
+    const hbeo::LayerDesc& l = model::kLayers[i];
+    k::XnnLayer x;
+    if (l.kind == hbeo::LayerKind::kConv) {
+      x.kind = k::XnnOpKind::kConv2d;
+      x.conv = k::Conv2dShape{l.in_h, l.in_w, l.in_c, l.out_c, l.kernel, l.stride, l.pad};
+    } else {
+      x.kind = k::XnnOpKind::kFullyConnected;
+      x.fc_in = l.in_c;
+      x.fc_out = l.out_c;
+    }
+    x.weight = l.weight;
+    x.bias = l.bias;
+    x.act = l.act;
+    if (k::xnn_op_create(&arena, x, scratch.data(), scratch.size(), &ops[i]) != hbeo::Status::kOk ||
+        k::xnn_op_setup(&ops[i], in, buf[i % 2]) != hbeo::Status::kOk) {
+      st.SkipWithError("xnn op create/setup failed");
+      return;
+    }
+    in = buf[i % 2];
+  }
+  for (auto _ : st) {
+    for (auto& op : ops) k::xnn_op_run(&op);
+    benchmark::DoNotOptimize(in[0]);
+  }
+  for (auto& op : ops) k::xnn_op_destroy(&op);
+  k::xnn_arena_reset(&arena);
+}
+BENCHMARK(BM_net_xnnpack)->Name("net/xnnpack")->Unit(benchmark::kMicrosecond);
+#endif
+
+void BM_step_posterior(benchmark::State& st) {
+  static hbeo::Estimator est;
+  if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel) != hbeo::Status::kOk ||
+      est.begin(frames().view[1], 1, 1 << 30) != hbeo::Status::kOk) {
+    st.SkipWithError("setup failed");
+    return;
+  }
+  for (auto _ : st) {
+    if (est.step() != hbeo::Status::kOk) {
+      st.SkipWithError("step failed");
+      return;
+    }
+  }
+}
+BENCHMARK(BM_step_posterior)->Name("step/posterior")->Unit(benchmark::kMicrosecond);
+
+void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps) {
+  static hbeo::Estimator est;
+  hbeo::Options o;
+  o.mode = mode;
+  if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk) {
+    st.SkipWithError("setup failed");
+    return;
+  }
+  hbeo::Result r;
+  uint64_t i = 0;
+  for (auto _ : st) {
+    hbeo::Budget b;
+    b.steps = steps;
+    if (est.estimate(frames().view[i % 4], b, i, &r) != hbeo::Status::kOk) {
+      st.SkipWithError("estimate failed");
+      return;
+    }
+    ++i;
+  }
+}
+BENCHMARK_CAPTURE(BM_estimate, posterior_N5, hbeo::Mode::kPosterior, 5)
+    ->Name("estimate/posterior/N5")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate, posterior_N25, hbeo::Mode::kPosterior, 25)
+    ->Name("estimate/posterior/N25")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate, posterior_N100, hbeo::Mode::kPosterior, 100)
+    ->Name("estimate/posterior/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
+    ->Name("estimate/likelihood/N100")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
