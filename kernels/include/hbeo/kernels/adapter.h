@@ -14,6 +14,11 @@
 // masked depth and W_metric the crop's metric width (S / fx * d_mean for a
 // pinhole camera, S / fx for an orthographic one, fx in pixels per metre);
 // background -> params.background.
+// Millimetre depth is converted as mm * 0.001f, so a uint16 image and the
+// same values in metres give identical bits. d_mean is summed in double in
+// row-major order (the same bits on every build). ray_R is Rodrigues' formula
+// for the axis z x n written out without trig: R = I + [v]x + [v]x^2/(1+n_z).
+// params: crop in 1..kAdapterMaxCrop, margin in [0, 16], min_bbox >= 1.
 #pragma once
 #include <cstdint>
 

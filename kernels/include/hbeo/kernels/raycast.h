@@ -2,6 +2,18 @@
 // Grid frame: voxel (x,y,z), x fastest, covers [-0.5,0.5]^3 of the object
 // frame; voxel centre = ((i + 0.5) / g - 0.5) per axis.
 // Camera: +X right, +Y down, looks along +Z (OpenCV). p_cam = R p_obj.
+//
+// Traversal: each ray is clipped to the occupied voxels' bounding box, then
+// walked Amanatides–Woo style over the (y, z) rows; the ray's x span inside a
+// row cell is one bit range, so a single AND tests a whole run of voxels and
+// the first hit is a count of trailing/leading zeros. Plain scalar float ops
+// in a fixed order, no FMA: the same bits on every build.
+//
+// Exactness against the brute-force references: the fitted box is equal bit
+// for bit; silhouettes are equal except for tie pixels, whose ray passes
+// within ~1e-5 object units of a voxel face or edge (over the tests' random
+// set: about 1 pixel in 10^4, mostly axis-aligned views); depth agrees within
+// 1e-4 except where a grazed edge decides which voxel is entered first.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -25,9 +37,10 @@ struct VoxelGrid {
   int occupied = 0;  // number of occupied voxels
 };
 
-// occ[(z*g + y)*g + x] != 0 means occupied.
+// occ[(z*g + y)*g + x] != 0 means occupied. g: multiple of 4 in 4..64
+// (g > 64 -> kSizeTooLarge, other bad g or null -> kInvalidArgument).
 Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out);
-// values[...] > threshold means occupied (decoded shapes).
+// values[...] > threshold means occupied (decoded shapes); NaN is empty.
 Status voxel_grid_build_f32(const float* values, int g, float threshold,
                             VoxelGrid* out);
 
@@ -43,7 +56,10 @@ struct OrthoFit {
 // center + ((u + 0.5) / size - 0.5, (v + 0.5) / size - 0.5) * side.
 // silhouette[v*size+u] = 1 where the ray hits an occupied voxel, else 0.
 // depth (optional, may be null): camera z of the first hit, object units,
-// 0 where there is no hit.
+// 0 where there is no hit. Rays are whole lines (camera at -infinity), so z
+// may be negative: tell hits from misses by the silhouette. Null depth takes
+// the same path without the stores (silhouette-only).
+// fit may be null. margin in [0, 16], size in 1..kRaycastMaxCrop.
 // Empty grid -> kEmptyMask.
 Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
                             float margin, float* depth, uint8_t* silhouette,
@@ -55,13 +71,17 @@ struct Intrinsics {
 
 // (b) Pinhole render: p_cam = R (scale * p_obj) + t, metres. Pixel (u, v)
 // centre ray through ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy, 1).
-// depth (optional): z_cam of the first hit in metres, 0 for no hit.
+// depth (optional): z_cam of the first hit in metres, 0 for no hit. Only
+// points with z_cam >= 0 count. An empty grid renders an empty image (kOk).
+// Only pixels inside the projected occupied box are traced.
 Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
                        const float t[3], float scale, const Intrinsics& K,
                        int width, int height, float* depth,
                        uint8_t* silhouette);
 
-// Brute-force references (dense per-voxel projection / sampling), for tests.
+// Brute-force references for tests: the fitted box from every occupied voxel,
+// and a ray/box slab test of every occupied voxel against each pixel its
+// projection may cover. They use a static scratch image: not reentrant.
 Status raycast_ortho_fitted_ref(const VoxelGrid& grid, const float R[9],
                                 int size, float margin, float* depth,
                                 uint8_t* silhouette, OrthoFit* fit);
