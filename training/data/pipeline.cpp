@@ -275,7 +275,7 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
         for (int k = 0; k < 3; ++k) metric[k] = float((b.hi[k] - b.lo[k]) / longest);
       }
       s.ok = ok;
-      s.error = j.name + ": " + err;
+      s.error = err.rfind(j.name + ": ", 0) == 0 ? err : j.name + ": " + err;
       s.r.object.name = j.name;
       s.r.object.class_id = j.class_id;
       s.r.object.split = j.split;

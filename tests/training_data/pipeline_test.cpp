@@ -1,0 +1,264 @@
+// Manifest parsing, mesh loading and the build command end to end on tiny
+// synthetic meshes written to a temp folder (no package cache needed), and
+// clear errors for malformed inputs.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <unistd.h>
+
+#include "manifest.h"
+#include "pipeline.h"
+#include "procedural.h"
+
+using namespace hbeo::data;
+
+namespace {
+
+struct TempDir {
+  std::string path;
+  TempDir() {
+    char t[] = "/tmp/hbeo_pipeline_test_XXXXXX";
+    path = ::mkdtemp(t);
+  }
+  ~TempDir() { std::system(("rm -rf '" + path + "'").c_str()); }
+  std::string file(const std::string& name, const std::string& text) const {
+    const std::string p = path + "/" + name;
+    std::ofstream(p) << text;
+    return p;
+  }
+};
+
+// A closed box as OBJ text (1-based indices), in the given units.
+std::string box_obj(double sx, double sy, double sz) {
+  Mesh m;
+  add_box(&m, 0, 0, 0, sx / 2, sy / 2, sz / 2);
+  std::string s = "# box\n";
+  for (size_t i = 0; i < m.num_vertices(); ++i)
+    s += "v " + std::to_string(m.v[3 * i]) + " " + std::to_string(m.v[3 * i + 1]) + " " +
+         std::to_string(m.v[3 * i + 2]) + "\n";
+  for (size_t t = 0; t < m.num_triangles(); ++t)
+    s += "f " + std::to_string(m.f[3 * t] + 1) + " " + std::to_string(m.f[3 * t + 1] + 1) + " " +
+         std::to_string(m.f[3 * t + 2] + 1) + "\n";
+  return s;
+}
+
+const char* kHeader = "name\tclass\tsplit\tfamily\tsource\tmesh\taxis\trotation\tsize\n";
+
+}  // namespace
+
+TEST_CASE("manifest: lines parse into entries", "[manifest]") {
+  ManifestEntry e;
+  std::string err;
+  REQUIRE(parse_manifest_line("a\tcar\ttest\tfam\tpkg:torcs-data\tx/y.acc\t-x,y,-z\t-\tauto", 3, &e, &err));
+  CHECK(e.name == "a");
+  CHECK(e.split == Split::kTest);
+  CHECK(e.axis == std::array<double, 9>{-1, 0, 0, 0, 1, 0, 0, 0, -1});
+  CHECK(e.size_mode == SizeMode::kAuto);
+  REQUIRE(parse_manifest_line("b\tsofa\ttrain\tf\tdir:m\ta.sh3f!b.obj\tz,y,-x\t0,0,-1,0,1,0,1,0,0\tfit:1,0.8,2", 4, &e,
+                              &err));
+  CHECK(e.axis == std::array<double, 9>{0, 0, 1, 0, 1, 0, -1, 0, 0});
+  CHECK(e.has_rotation);
+  CHECK(e.rotation[2] == -1);
+  CHECK(e.size_mode == SizeMode::kFit);
+  CHECK(e.size[2] == 2);
+}
+
+TEST_CASE("manifest: malformed lines give errors with the line number", "[manifest]") {
+  const char* bad[] = {
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t-",                       // 8 columns
+      "a\tcar\tholdout\tfam\tpkg:p\tm\tx,y,z\t-\tauto",              // bad split
+      "a\tcar\ttest\tfam\thttp:p\tm\tx,y,z\t-\tauto",                // bad source
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,x,z\t-\tauto",                 // not a permutation
+      "a\tcar\ttest\tfam\tpkg:p\tm\t-x,y,z\t-\tauto",                // reflection
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y\t-\tauto",                   // two axes
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t1,0,0\tauto",             // short rotation
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t-\t1,2",                  // short size
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t-\tfit:1,-2,3",           // negative size
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t-\tnan,1,1",              // non-finite
+      "a\t\ttest\tfam\tpkg:p\tm\tx,y,z\t-\tauto",                    // empty column
+      "a\tcar\ttest\tfam\tpkg:p\tm\tx,y,z\t-\tauto\textra",          // 10 columns
+  };
+  for (const char* l : bad) {
+    ManifestEntry e;
+    std::string err;
+    INFO(l);
+    CHECK_FALSE(parse_manifest_line(l, 17, &e, &err));
+    CHECK(err.find("line 17") != std::string::npos);
+  }
+  TempDir d;
+  std::vector<ManifestEntry> es;
+  std::string err;
+  CHECK_FALSE(read_manifest(d.path + "/missing.tsv", &es, &err));
+  CHECK(err.find("cannot open") != std::string::npos);
+  CHECK_FALSE(read_manifest(d.file("noheader.tsv", "a\tcar\ttest\tf\tdir:.\tm\tx,y,z\t-\tauto\n"), &es, &err));
+  CHECK(err.find("header") != std::string::npos);
+  CHECK_FALSE(read_manifest(d.file("dup.tsv", std::string(kHeader) + "a\tcar\ttest\tf\tdir:.\tm\tx,y,z\t-\tauto\n" +
+                                                   "a\tcar\ttest\tg\tdir:.\tm\tx,y,z\t-\tauto\n"),
+                            &es, &err));
+  CHECK(err.find("duplicate") != std::string::npos);
+  // One design family on two sides of the split is a leak.
+  CHECK_FALSE(read_manifest(d.file("leak.tsv", std::string(kHeader) + "a\tcar\ttest\tf\tdir:.\tm\tx,y,z\t-\tauto\n" +
+                                                    "b\tcar\ttrain\tf\tdir:.\tm\tx,y,z\t-\tauto\n"),
+                            &es, &err));
+  CHECK(err.find("two splits") != std::string::npos);
+  // The committed manifest parses and keeps test objects real (it has no procedural rows at all).
+  REQUIRE(read_manifest(std::string(HBEO_SOURCE_DIR) + "/training/manifest/hbeo-v1.tsv", &es, &err));
+  CHECK(es.size() > 200);
+}
+
+TEST_CASE("mesh loading: units, axis map, rotation and catalog fit", "[manifest]") {
+  TempDir d;
+  d.file("box.obj", box_obj(4.0, 1.0, 2.0));
+  ManifestEntry e;
+  std::string err;
+  Mesh m;
+  float size[3];
+  // Measured extents in mesh units after the axis map (x,y,z) -> (z,y,-x).
+  REQUIRE(parse_manifest_line("b\tcar\ttrain\tf\tdir:.\tbox.obj\tz,y,-x\t-\tauto", 1, &e, &err));
+  REQUIRE(load_entry_mesh(e, "", d.path, &m, size, &err));
+  CHECK(size[0] == Approx(2.0));
+  CHECK(size[1] == Approx(1.0));
+  CHECK(size[2] == Approx(4.0));
+  // Rotation first (90 degrees about y), then fit to a catalog size.
+  REQUIRE(parse_manifest_line("b\tcar\ttrain\tf\tdir:" + d.path + "\tbox.obj\tx,y,z\t0,0,1,0,1,0,-1,0,0\tfit:3,2,1", 1,
+                              &e, &err));
+  REQUIRE(load_entry_mesh(e, "", "/nonexistent", &m, size, &err));
+  Aabb b;
+  REQUIRE(mesh_bounds(m, &b, &err));
+  CHECK(b.hi[0] - b.lo[0] == Approx(3.0));
+  CHECK(b.hi[1] - b.lo[1] == Approx(2.0));
+  CHECK(b.hi[2] - b.lo[2] == Approx(1.0));
+  CHECK(size[0] == 3.0f);
+}
+
+TEST_CASE("mesh loading: missing cache, missing, unreadable and empty meshes are errors", "[manifest]") {
+  TempDir d;
+  d.file("garbage.obj", "this is not\x01\x02 a mesh \xff\n");
+  d.file("empty.obj", "# nothing\nv 0 0 0\nv 1 0 0\n");
+  d.file("lines.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2\nl 2 3\n");
+  d.file("fake.sh3f", "not a zip");
+  ManifestEntry e;
+  std::string err;
+  Mesh m;
+  float size[3];
+  REQUIRE(parse_manifest_line("x\tcar\ttrain\tf\tpkg:torcs-data\tcars/a.acc\tx,y,z\t-\tauto", 1, &e, &err));
+  CHECK_FALSE(load_entry_mesh(e, d.path + "/no-cache", d.path, &m, size, &err));
+  CHECK(err.find("hbeo-data fetch") != std::string::npos);
+  CHECK_FALSE(load_entry_mesh(e, "", d.path, &m, size, &err));
+  CHECK(err.find("--cache") != std::string::npos);
+  for (const char* f : {"missing.obj", "garbage.obj", "empty.obj", "lines.obj", "fake.sh3f!a.obj"}) {
+    REQUIRE(parse_manifest_line(std::string("x\tcar\ttrain\tf\tdir:.\t") + f + "\tx,y,z\t-\tauto", 1, &e, &err));
+    err.clear();
+    INFO(f);
+    CHECK_FALSE(load_entry_mesh(e, "", d.path, &m, size, &err));
+    CHECK(err.find("x: ") == 0);  // names the object
+  }
+}
+
+TEST_CASE("build: a user manifest plus procedural shapes, deterministic over threads", "[build]") {
+  TempDir d;
+  d.file("box.obj", box_obj(4.0, 1.5, 2.0));
+  d.file("bad.obj", "garbage\n");
+  const std::string man = d.file("m.tsv", std::string("# user objects\n") + kHeader +
+                                              "mybox\tcar\ttest\tbox\tdir:.\tbox.obj\tx,y,z\t-\t4.5,1.5,2\n");
+  BuildOptions o;
+  o.manifest = man;
+  o.out = d.path + "/a.hbds";
+  o.views_per_object = 5;
+  o.test_views = 7;
+  o.procedural_per_class = 3;
+  o.views_per_procedural = 4;
+  o.classes = {"car", "chair"};
+  o.threads = 2;
+  o.quiet = true;
+  BuildReport rep;
+  std::string err;
+  REQUIRE(build_dataset(o, &rep, &err));
+  Dataset ds;
+  REQUIRE(read_dataset(o.out, &ds, &err));
+  REQUIRE(ds.objects.size() == 1 + 2 * 3);
+  CHECK(ds.views.size() == 7 + 2 * 3 * 4);
+  CHECK(ds.objects[0].name == "mybox");
+  CHECK(ds.objects[0].split == Split::kTest);
+  CHECK(ds.objects[0].source == Source::kReal);
+  CHECK(ds.objects[0].metric_size[0] == 4.5f);
+  for (const Object& ob : ds.objects)
+    if (ob.source == Source::kProcedural) CHECK(ob.split != Split::kTest);
+  for (const View& v : ds.views) {
+    int fg = 0;
+    for (uint16_t q : v.depth) fg += q != 0;
+    CHECK(fg > 50);  // the object fills its bbox-fitted crop
+  }
+  // Same bytes with one thread.
+  o.threads = 1;
+  o.out = d.path + "/b.hbds";
+  REQUIRE(build_dataset(o, &rep, &err));
+  std::ifstream fa(d.path + "/a.hbds", std::ios::binary), fb(o.out, std::ios::binary);
+  const std::string sa((std::istreambuf_iterator<char>(fa)), {}), sb((std::istreambuf_iterator<char>(fb)), {});
+  CHECK(sa == sb);
+  // A bad mesh stops the build with its name, or is skipped on request.
+  const std::string man2 = d.file("m2.tsv", std::string(kHeader) + "mybox\tcar\ttrain\tbox\tdir:.\tbox.obj\tx,y,z\t-\tauto\n" +
+                                                "broken\tcar\ttrain\tb\tdir:.\tbad.obj\tx,y,z\t-\tauto\n");
+  o.manifest = man2;
+  o.procedural_per_class = 0;
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("broken") != std::string::npos);
+  o.skip_bad = true;
+  REQUIRE(build_dataset(o, &rep, &err));
+  CHECK(rep.objects == 1);
+  CHECK(rep.skipped == 1);
+  // Missing cache for pkg: sources, bad options, nothing to build.
+  o.manifest = d.file("m3.tsv", std::string(kHeader) + "t\tcar\ttrain\tt\tpkg:torcs-data\ta.acc\tx,y,z\t-\tauto\n");
+  o.cache = d.path + "/no-such-cache";
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("fetch") != std::string::npos);
+  BuildOptions e;
+  e.out = d.path + "/e.hbds";
+  e.procedural_per_class = 0;
+  CHECK_FALSE(build_dataset(e, &rep, &err));
+  CHECK(err.find("nothing to build") != std::string::npos);
+  e.grid = 30;
+  CHECK_FALSE(build_dataset(e, &rep, &err));
+  CHECK(err.find("grid") != std::string::npos);
+}
+
+TEST_CASE("procedural: every generator gives valid, non-degenerate meshes", "[procedural]") {
+  SplitMix rng{123};
+  std::string err;
+  for (const char* cls : {"car", "airplane", "sofa", "chair", "table", "bed"}) {
+    for (int i = 0; i < 1000; ++i) {
+      Mesh m;
+      REQUIRE(generate_shape(cls, &rng, &m, &err));
+      REQUIRE(m.num_triangles() > 10);
+      for (uint32_t f : m.f) REQUIRE(f < m.num_vertices());
+      double ext[3];
+      REQUIRE(normalize_canonical(&m, ext, &err));
+      // Canonical frame: the longest extent is 1 and everything fits the cube.
+      REQUIRE(std::max({ext[0], ext[1], ext[2]}) > 0);
+      for (float c : m.v) REQUIRE(std::fabs(c) <= 0.5f + 1e-6f);
+    }
+  }
+  Mesh m;
+  CHECK_FALSE(generate_shape("teapot", &rng, &m, &err));
+  CHECK(err.find("teapot") != std::string::npos);
+}
+
+TEST_CASE("fetch: an unknown package gives a clear error, not a crash", "[fetch]") {
+  TempDir d;
+  FetchOptions o;
+  o.cache = d.path;
+  o.packages = {"hbeo-no-such-package-xyz"};
+  std::string err;
+  CHECK_FALSE(fetch_packages(o, &err));
+  CHECK(err.find("apt-get download") != std::string::npos);
+  o.cache = "";
+  CHECK_FALSE(fetch_packages(o, &err));
+  CHECK(err.find("--cache") != std::string::npos);
+  // An extracted package is skipped without touching the network.
+  std::system(("mkdir -p '" + d.path + "/pkg' && touch '" + d.path + "/pkg/.hbeo-extracted'").c_str());
+  o.cache = d.path;
+  o.packages = {"pkg"};
+  CHECK(fetch_packages(o, &err));
+}
