@@ -14,6 +14,12 @@
 using namespace hbeo;
 using namespace hbeo::kernels;
 
+// Per-pixel checks: Catch's bookkeeping only on failure (keeps qemu runs short).
+#define REQUIRE_FAST(...) \
+  do {                    \
+    if (!(__VA_ARGS__)) REQUIRE(__VA_ARGS__); \
+  } while (0)
+
 namespace {
 
 void random_rotation(std::mt19937& rng, float R[9]) {
@@ -267,12 +273,12 @@ TEST_CASE("adapt_view follows the documented rule on random images", "[adapter]"
         const int px = static_cast<int>(std::floor(sx)), py = static_cast<int>(std::floor(sy));
         const bool in = px >= 0 && py >= 0 && px < W && py < H && mask[py * W + px];
         const int o = v * p.crop + u;
-        REQUIRE(cm[o] == (in ? 1 : 0));
+        REQUIRE_FAST(cm[o] == (in ? 1 : 0));
         masked += in;
         if (in)
-          REQUIRE(crop[o] == Approx((m[py * W + px] - dmin) / Wm).epsilon(1e-5).margin(1e-6));
+          REQUIRE_FAST(crop[o] == Approx((m[py * W + px] - dmin) / Wm).epsilon(1e-5).margin(1e-6));
         else
-          REQUIRE(crop[o] == p.background);
+          REQUIRE_FAST(crop[o] == p.background);
       }
     // The crop covers the whole box, so some object pixel is always sampled
     // when the crop is at least as fine as the box.

@@ -15,6 +15,12 @@
 using namespace hbeo;
 using namespace hbeo::kernels;
 
+// Per-pixel checks: Catch's bookkeeping only on failure (keeps qemu runs short).
+#define REQUIRE_FAST(...) \
+  do {                    \
+    if (!(__VA_ARGS__)) REQUIRE(__VA_ARGS__); \
+  } while (0)
+
 namespace {
 
 constexpr float kEps = 2e-5f;       // tie band around voxel faces, object units
@@ -133,8 +139,8 @@ void compare_images(const std::vector<uint8_t>& occ, int g, int n,
       continue;
     }
     if (!sil[i]) {
-      REQUIRE(dep[i] == 0.0f);
-      REQUIRE(dep_ref[i] == 0.0f);
+      REQUIRE_FAST(dep[i] == 0.0f);
+      REQUIRE_FAST(dep_ref[i] == 0.0f);
       continue;
     }
     if (std::fabs(dep[i] - dep_ref[i]) <= kDepthTol) continue;
@@ -179,8 +185,8 @@ TEST_CASE("voxel_grid_build: bits, bricks and count match the dense grid", "[ray
         for (int x = 0; x < g; ++x) {
           const bool o = occ[(static_cast<size_t>(z) * g + y) * g + x];
           count += o;
-          REQUIRE(((a.rows[z * g + y] >> x) & 1u) == o);
-          REQUIRE(((a.brick_rows[(z / 4) * (g / 4) + y / 4] >> (x / 4)) & 1u) >= o);
+          REQUIRE_FAST(((a.rows[z * g + y] >> x) & 1u) == o);
+          REQUIRE_FAST(((a.brick_rows[(z / 4) * (g / 4) + y / 4] >> (x / 4)) & 1u) >= o);
         }
     REQUIRE(a.occupied == count);
     REQUIRE(b.occupied == count);
@@ -195,7 +201,7 @@ TEST_CASE("voxel_grid_build: bits, bricks and count match the dense grid", "[ray
           for (int z = 0; z < 4; ++z)
             for (int y = 0; y < 4; ++y)
               any |= ((a.rows[(bz * 4 + z) * g + by * 4 + y] >> (bx * 4)) & 0xFu) != 0;
-          REQUIRE(((a.brick_rows[bz * gb + by] >> bx) & 1u) == any);
+          REQUIRE_FAST(((a.brick_rows[bz * gb + by] >> bx) & 1u) == any);
         }
   }
 }
