@@ -108,7 +108,7 @@ Status sdf_f32_u8_ref(const uint8_t* mask, int w, int h, float* out, void* scrat
   for (int i = 0; i < w * h; ++i) {
     // Squared distances < 2^24 convert exactly; IEEE sqrt rounds identically
     // everywhere; one of the two terms is 0, so the difference is exact.
-    out[i] = __builtin_sqrtf(float(d_out[i])) - __builtin_sqrtf(float(d_in[i]));
+    out[i] = sdf_detail::sqrt_ieee(float(d_out[i])) - sdf_detail::sqrt_ieee(float(d_in[i]));
   }
   return Status::kOk;
 }
@@ -150,7 +150,7 @@ float error_frobenius_ref(const float* a, const float* b, int n) {
     const float d = a[i] - b[i];
     s[i & 7] = s[i & 7] + d * d;
   }
-  return __builtin_sqrtf(combine8(s));
+  return sdf_detail::sqrt_ieee(combine8(s));
 }
 
 #if !defined(HBEO_ARCH_X86)

@@ -6,6 +6,12 @@
 
 #include "hbeo/kernels/sdf.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
+#endif
+
 namespace hbeo::kernels::sdf_detail {
 
 // Widest vector (AVX2: 8 floats); SIMD planes use this padded row stride so
@@ -46,6 +52,19 @@ inline Status check_mask_sides(const uint8_t* mask, int w, int h) {
   if (objects == 0) return Status::kEmptyMask;
   if (objects == n) return Status::kDegenerateMask;
   return Status::kOk;
+}
+
+// IEEE sqrt through the instruction itself: -fno-fast-math after
+// -fno-math-errno turns errno back on, and __builtin_sqrtf then keeps a call
+// to libm's sqrtf for negative inputs. Same correctly rounded result.
+inline float sqrt_ieee(float x) {
+#if defined(__SSE2__)
+  return _mm_cvtss_f32(_mm_sqrt_ss(_mm_set_ss(x)));
+#elif defined(__aarch64__)
+  return vget_lane_f32(vsqrt_f32(vdup_n_f32(x)), 0);
+#else
+  return __builtin_sqrtf(x);
+#endif
 }
 
 // Combination order of the 8 partial sums of sdf_error_frobenius.

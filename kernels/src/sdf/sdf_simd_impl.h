@@ -143,7 +143,7 @@ float error_frobenius_simd(const float* a, const float* b, int n) {
     const float d = a[i] - b[i];
     s[k] = s[k] + d * d;
   }
-  return __builtin_sqrtf(combine8(s));
+  return sqrt_ieee(combine8(s));
 }
 
 }  // namespace hbeo::kernels::sdf_detail
