@@ -3,6 +3,8 @@
 // the mask, one pass over the crop; no allocation.
 #include "hbeo/kernels/adapter.h"
 
+#include <cstring>
+
 namespace hbeo::kernels {
 namespace {
 
@@ -67,6 +69,15 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
   for (int y = 0; y < H; ++y) {
     const uint8_t* m = img.mask + static_cast<long>(y) * W;
     for (int x = 0; x < W; ++x) {
+      // Background dominates: skip 8 empty mask bytes at a time.
+      if ((x & 7) == 0 && x + 8 <= W) {
+        uint64_t word;
+        std::memcpy(&word, m + x, 8);
+        if (!word) {
+          x += 7;
+          continue;
+        }
+      }
       if (!m[x]) continue;
       const float d = depth_at(img, y * W + x);
       if (!(d > 0.0f)) return Status::kBadDepth;
