@@ -18,26 +18,29 @@ namespace hbeo::kernels::sdf_detail {
 // block: once every lane's best d <= r^2, no i at distance >= r can win. d
 // starts at f(x), the i = x candidate.
 template <class V>
-typename V::T row_min(const float* f, int w, int x0, typename V::T xv, typename V::T d) {
+typename V::T row_min(const float* f, int w, int x0, typename V::T d) {
   using T = typename V::T;
   constexpr int L = V::kLanes;
+  const T one = V::set1(1.0f);
+  // Lane offsets x - i kept as running vectors: no int-to-float per candidate.
+  T dx = V::iota();
   const int in_hi = x0 + L - 1 < w - 1 ? x0 + L - 1 : w - 1;
   for (int i = x0; i <= in_hi; ++i) {
-    const T dx = V::sub(xv, V::set1(float(i)));
     d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[i])));
+    dx = V::sub(dx, one);
   }
+  T dl = V::add(V::iota(), one);  // x - (x0 - r) at r = 1
+  T dr = dx;                      // x - (x0 + L - 1 + r) at r = 1
+  T rf = one;
   for (int r = 1;; ++r) {
     const int left = x0 - r, right = x0 + L - 1 + r;
     if (left < 0 && right > w - 1) break;
-    if (V::all_le(d, V::set1(float(r * r)))) break;
-    if (left >= 0) {
-      const T dx = V::sub(xv, V::set1(float(left)));
-      d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[left])));
-    }
-    if (right <= w - 1) {
-      const T dx = V::sub(xv, V::set1(float(right)));
-      d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[right])));
-    }
+    if (V::all_le(d, V::mul(rf, rf))) break;
+    if (left >= 0) d = V::min(d, V::add(V::mul(dl, dl), V::set1(f[left])));
+    if (right <= w - 1) d = V::min(d, V::add(V::mul(dr, dr), V::set1(f[right])));
+    dl = V::add(dl, one);
+    dr = V::sub(dr, one);
+    rf = V::add(rf, one);
   }
   return d;
 }
@@ -91,20 +94,18 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
   }
 
   // Row pass and the sign, one block of L pixels at a time.
-  const T iota = V::iota();
   for (int y = 0; y < h; ++y) {
     const float* f_obj = p_obj + y * ws;
     const float* f_bg = p_bg + y * ws;
     float* orow = out + y * w;
     for (int x0 = 0; x0 < w; x0 += L) {
-      const T xv = V::add(V::set1(float(x0)), iota);
       const T fo = V::load(f_obj + x0);  // > 0 exactly on background lanes
       const T fb = V::load(f_bg + x0);   // > 0 exactly on object lanes
       const T is_bg = V::gt(fo, zero);
       // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
       // and never holds the search open.
-      const T d_out = V::hmax(fo) > 0.0f ? row_min<V>(f_obj, w, x0, xv, fo) : fo;
-      const T d_in = V::hmax(fb) > 0.0f ? row_min<V>(f_bg, w, x0, xv, fb) : fb;
+      const T d_out = V::hmax(fo) > 0.0f ? row_min<V>(f_obj, w, x0, fo) : fo;
+      const T d_in = V::hmax(fb) > 0.0f ? row_min<V>(f_bg, w, x0, fb) : fb;
       // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
       // exact, so a sign flip gives the reference's bits.
       const T s = V::sqrt(V::select(is_bg, d_out, d_in));
