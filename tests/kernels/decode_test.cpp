@@ -113,3 +113,24 @@ TEST_CASE("decode: extreme int8 values and bad arguments", "[decode]") {
   decode_s8_f32(2, n, basis.data(), scale, nullptr, nullptr, out.data());
   for (float v : out) REQUIRE(v == 5.0f);
 }
+
+TEST_CASE("decode: golden output bits, the same on every build", "[decode][golden]") {
+  // Integer-only input generation; the hash comes from the x86-64 reference.
+  const int d = 19, n = 1001;
+  uint32_t st = 7;
+  auto next = [&st]() { st = st * 1664525u + 1013904223u; return st >> 8; };
+  std::vector<int8_t> basis((size_t)d * n);
+  std::vector<float> scale(d), coeff(d), mean(n), out(n);
+  for (auto& b : basis) b = static_cast<int8_t>(next() & 0xffu);
+  for (auto& s : scale) s = static_cast<float>(next() & 0xffffu) * 0x1p-22f;
+  for (auto& c : coeff) c = (static_cast<float>(next() & 0xffffffu) - 8388608.0f) * 0x1p-21f;
+  for (auto& m : mean) m = (static_cast<float>(next() & 0xffffffu) - 8388608.0f) * 0x1p-23f;
+  decode_s8_f32(d, n, basis.data(), scale.data(), mean.data(), coeff.data(), out.data());
+  uint64_t h = 1469598103934665603ull;
+  for (float f : out) {
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    for (int b = 0; b < 4; ++b) h = (h ^ ((u >> (8 * b)) & 0xffu)) * 1099511628211ull;
+  }
+  CHECK(h == 0xc419c411999c67a4ull);
+}

@@ -337,3 +337,41 @@ TEST_CASE("pack helpers: OIHW -> HWIO and [out][in] -> [in][out]", "[nn][pack]")
       for (int i = 0; i < ic; ++i) REQUIRE(io[(size_t)i * oc + o] == oi[(size_t)o * ic + i]);
   }
 }
+
+namespace {
+// Inputs fixed by integer arithmetic alone (no std distribution), so the
+// same bits feed every build; the output hash is then a cross-build golden.
+float lcg_float(uint32_t& state) {
+  state = state * 1664525u + 1013904223u;
+  return static_cast<float>(static_cast<int32_t>(state >> 8) - (1 << 23)) * 0x1p-23f;
+}
+uint64_t fnv1a(const std::vector<float>& v) {
+  uint64_t h = 1469598103934665603ull;
+  for (float f : v) {
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    for (int b = 0; b < 4; ++b) h = (h ^ ((u >> (8 * b)) & 0xffu)) * 1099511628211ull;
+  }
+  return h;
+}
+}  // namespace
+
+TEST_CASE("conv2d / fc: golden output bits, the same on every build", "[nn][golden]") {
+  // The values were produced by the x86-64 reference; aarch64 NEON, SSE2 and
+  // AVX2 builds at any -O level must reproduce them (DESIGN.md determinism).
+  const Conv2dShape s{17, 13, 16, 24, 3, 2, 1};
+  uint32_t st = 1;
+  std::vector<float> in((size_t)s.in_h * s.in_w * s.in_c), w((size_t)9 * s.in_c * s.out_c), b(s.out_c);
+  for (float& x : in) x = lcg_float(st);
+  for (float& x : w) x = lcg_float(st);
+  for (float& x : b) x = lcg_float(st);
+  std::vector<float> out((size_t)s.out_h() * s.out_w() * s.out_c);
+  conv2d_f32(s, in.data(), w.data(), b.data(), Act::kRelu, out.data());
+  CHECK(fnv1a(out) == 0x118c2e2f5b30a976ull);
+  std::vector<float> x(301), fw((size_t)301 * 67), fb(67), y(67);
+  for (float& v : x) v = lcg_float(st);
+  for (float& v : fw) v = lcg_float(st);
+  for (float& v : fb) v = lcg_float(st);
+  fc_f32(301, 67, x.data(), fw.data(), fb.data(), Act::kNone, y.data());
+  CHECK(fnv1a(y) == 0x22a87889fea6f2edull);
+}
