@@ -26,6 +26,8 @@ void gmm3_sample(const Gmm3& g, uint64_t seed, uint32_t stream, uint64_t index,
 
 // Builds a Gmm3 from raw network outputs (MDN head): weight = softmax(logits),
 // var = ELU(z) + 1 + eps ("translated ELU", continuous reading, DESIGN.md).
+// means and var_pre are component-major (entry 3*i + axis). Invalid k or a
+// null pointer gives out->k = 0 (density -inf, samples 0).
 void gmm3_from_logits(int k, const float* logits, const float* means,
                       const float* var_pre, float eps, Gmm3* out);
 
