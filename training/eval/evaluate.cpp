@@ -1,0 +1,510 @@
+#include "evaluate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <set>
+
+#include "hbeo/kernels/decode.h"
+#include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/sdf.h"
+#include "hbeo/kernels/so3.h"
+#include "pipeline.h"
+#include "render.h"
+
+namespace hbeo::eval {
+
+namespace k = hbeo::kernels;
+using Clock = std::chrono::steady_clock;
+
+const char* curve_name(int c) {
+  static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
+                                      "means_first",   "depth_residual",  "mdn_oracle",
+                                      "uniform_sdf",   "uniform_oracle"};
+  return c >= 0 && c < kNumCurves ? n[c] : "?";
+}
+
+const char* pred_name(int p) {
+  static const char* n[kNumPred] = {"hbeo_regression", "likelihood", "posterior", "means_first",
+                                    "depth_residual"};
+  return p >= 0 && p < kNumPred ? n[p] : "?";
+}
+
+namespace {
+
+uint64_t mix(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
+  data::SplitMix s{seed ^ (a * 0x9E3779B97F4A7C15ull) ^ (b * 0xC2B2AE3D27D4EB4Full) ^
+                   (c * 0x165667B19E3779F9ull)};
+  return s.next();
+}
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+void crop_pose(const float ray_R[9], const float r_crop[3], float R[9]) {
+  float Rc[9];
+  k::so3_exp(r_crop, Rc);
+  k::so3_mul(ray_R, Rc, R);
+}
+
+}  // namespace
+
+struct Evaluator::Slot {
+  Estimator est;
+  void* arena = nullptr;
+  Options opt;
+  const ModelDesc* model = nullptr;
+  ~Slot() { std::free(arena); }
+};
+
+enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kNumSlots };
+
+Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
+    : mdn_(mdn), reg_(reg), o_(o) {}
+
+Evaluator::~Evaluator() {
+  for (Slot* s : slots_) delete s;
+}
+
+bool Evaluator::init(std::string* error) {
+  if (mdn_ == nullptr || mdn_->head != HeadType::kMdn) {
+    *error = "the --model must have an mdn head";
+    return false;
+  }
+  if (reg_ != nullptr && reg_->head != HeadType::kRegression) {
+    *error = "the --baseline must have a regression head";
+    return false;
+  }
+  if (o_.steps < 1 || o_.steps > 100000) {
+    *error = "steps must be in 1..100000";
+    return false;
+  }
+  for (int i = 0; i < kNumSlots; ++i) {
+    Slot* s = new Slot;
+    slots_.push_back(s);
+    s->model = mdn_;
+    s->opt.top_k = 1;
+    switch (i) {
+      case kSPost: s->opt.mode = Mode::kPosterior; break;
+      case kSLik: s->opt.mode = Mode::kLikelihood; break;
+      case kSMeansFirst: s->opt.mode = Mode::kPosterior; s->opt.means_first = true; break;
+      case kSDepth: s->opt.mode = Mode::kPosterior; s->opt.depth_residual = true; break;
+      case kSUniform: s->opt.mode = Mode::kUniformSdf; break;
+      case kSMdnPoint: s->opt.mode = Mode::kPointEstimate; break;
+      case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
+    }
+    if (s->model == nullptr) continue;
+    const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
+    s->arena = std::aligned_alloc(64, bytes);
+    const Status st = s->est.init(s->arena, bytes, s->model, s->opt);
+    if (!ok(st)) {
+      *error = std::string("estimator init: ") + s->est.message();
+      return false;
+    }
+  }
+  return true;
+}
+
+void Evaluator::run_view(const View& v, ViewRecord* r) {
+  const float* Rt = r->R_true;
+  const int N = o_.steps;
+  const uint64_t seed = r->seed;
+  r->ok = true;
+  auto fail = [&](const Slot* s) {
+    if (r->ok) r->error = s->est.message();
+    r->ok = false;
+  };
+  auto point = [&](Slot* s, double* err, double* t, Angles* pred, bool* has) {
+    if (s->model == nullptr) return;
+    Result res;
+    const auto t0 = Clock::now();
+    const Status st = s->est.estimate(v, Budget{1}, seed, &res);
+    *t = seconds(Clock::now() - t0);
+    if (!ok(st)) return fail(s);
+    *err = k::so3_geodesic_deg(res.map.R, Rt);
+    if (pred) {
+      *pred = view_angles_from_rotation(res.map.R);
+      *has = true;
+    }
+  };
+  point(slots_[kSRegPoint], &r->err_regression, &r->time_regression, &r->pred[kPredRegression],
+        &r->has_pred[kPredRegression]);
+  point(slots_[kSMdnPoint], &r->err_mdn_mean, &r->time_mdn_mean, nullptr, nullptr);
+
+  std::vector<int> post_mle_step(size_t(N), -1);
+  // One anytime run: the best-so-far after every step is the N-sample answer.
+  auto anytime = [&](Slot* s, int map_curve, int mle_curve, int oracle_curve, int pred,
+                     bool figure) {
+    for (int c : {map_curve, mle_curve, oracle_curve})
+      if (c >= 0) {
+        r->curve[c].assign(size_t(N), -1.0f);
+        r->time[c].assign(size_t(N), -1.0f);
+      }
+    const auto t0 = Clock::now();
+    Status st = s->est.begin(v, seed, N);
+    double t = seconds(Clock::now() - t0);
+    if (!ok(st)) return fail(s);
+    float best_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
+    for (int i = 0; i < N; ++i) {
+      const auto a = Clock::now();
+      st = s->est.step();
+      t += seconds(Clock::now() - a);
+      if (!ok(st)) return fail(s);
+      const Result& res = s->est.result();
+      if (map_curve >= 0) {
+        r->curve[map_curve][i] = k::so3_geodesic_deg(res.map.R, Rt);
+        r->time[map_curve][i] = float(t);
+      }
+      if (mle_curve >= 0) {
+        r->curve[mle_curve][i] = k::so3_geodesic_deg(res.mle.R, Rt);
+        r->time[mle_curve][i] = float(t);
+        if (s->opt.mode == Mode::kPosterior) post_mle_step[i] = res.mle_candidate.step;
+        if (s->opt.mode == Mode::kLikelihood && post_mle_step[i] >= 0 &&
+            post_mle_step[i] != res.mle_candidate.step)
+          ++r->mle_mismatch;
+      }
+      if (oracle_curve >= 0 || figure) {
+        float Rc[9];
+        crop_pose(res.ray_R, s->est.last_candidate().r_crop, Rc);
+        const float e = k::so3_geodesic_deg(Rc, Rt);
+        best_oracle = std::min(best_oracle, e);
+        if (e > worst) {
+          worst = e;
+          std::memcpy(worst_r, s->est.last_candidate().r_crop, sizeof worst_r);
+        }
+        if (oracle_curve >= 0) {
+          r->curve[oracle_curve][i] = best_oracle;
+          r->time[oracle_curve][i] = float(t);
+        }
+      }
+    }
+    const Result& res = s->est.result();
+    if (pred >= 0) {
+      r->pred[pred] = view_angles_from_rotation(mle_curve >= 0 && map_curve < 0 ? res.mle.R : res.map.R);
+      r->has_pred[pred] = true;
+    }
+    // Figure 2 wants a clear contrast: a good MAP and a clearly wrong sample.
+    if (figure && !fig_.valid && r->track == "ortho" && r->curve[map_curve][N - 1] < 10.0f &&
+        worst > 60.0f) {
+      const ModelDesc& m = *s->model;
+      const int c = m.input, px = c * c;
+      FigureExample& f = fig_;
+      f.object = r->object;
+      f.cls = r->cls;
+      f.view = r->view;
+      f.crop = c;
+      f.good_err = r->curve[map_curve][N - 1];
+      f.poor_err = worst;
+      for (int j = 0; j < 3; ++j) {
+        f.depth[j].assign(size_t(px), 0.0f);
+        f.sdf[j].assign(size_t(px), 0.0f);
+        f.mask[j].assign(size_t(px), 0);
+      }
+      std::vector<uint8_t> scratch(k::sdf_scratch_bytes(c, c));
+      k::AdapterParams ap;
+      ap.crop = c;
+      ap.margin = m.adapter_margin;
+      ap.background = m.adapter_background;
+      k::AdapterInfo info;
+      if (!ok(k::adapt_view(v.image, v.camera, ap, f.depth[0].data(), f.mask[0].data(), &info)))
+        return;
+      k::sdf_f32_u8(f.mask[0].data(), c, c, f.sdf[0].data(), scratch.data(), scratch.size());
+      const int nvox = m.grid * m.grid * m.grid;
+      std::vector<float> shape(static_cast<size_t>(nvox));
+      k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean,
+                       s->est.head_outputs(), shape.data());
+      auto grid = std::make_unique<k::VoxelGrid>();
+      if (!ok(k::voxel_grid_build_f32(shape.data(), m.grid, m.shape_threshold, grid.get()))) return;
+      const float* rc[2] = {res.top[0].r_crop, worst_r};
+      for (int j = 1; j < 3; ++j) {
+        float R[9];
+        k::so3_exp(rc[j - 1], R);
+        k::OrthoFit fit{};
+        if (!ok(k::raycast_ortho_fitted(*grid, R, c, m.adapter_margin, f.depth[j].data(),
+                                        f.mask[j].data(), &fit)))
+          return;
+        // Same normalisation as the input crop: relative to the nearest point, in crop widths.
+        float zmin = 1e30f;
+        for (int p = 0; p < px; ++p)
+          if (f.mask[j][p]) zmin = std::min(zmin, f.depth[j][p]);
+        for (int p = 0; p < px; ++p)
+          f.depth[j][p] = f.mask[j][p] ? (f.depth[j][p] - zmin) / fit.side : m.adapter_background;
+        k::sdf_f32_u8(f.mask[j].data(), c, c, f.sdf[j].data(), scratch.data(), scratch.size());
+      }
+      f.valid = true;
+    }
+  };
+  anytime(slots_[kSPost], kPosteriorMap, kPosteriorMle, kMdnOracle, kPredPosterior, true);
+  anytime(slots_[kSLik], -1, kLikelihood, -1, kPredLikelihood, false);
+  anytime(slots_[kSMeansFirst], kMeansFirstMap, -1, -1, kPredMeansFirst, false);
+  anytime(slots_[kSDepth], kDepthResidualMap, -1, -1, kPredDepthResidual, false);
+  anytime(slots_[kSUniform], kUniformSdf, -1, kUniformOracle, -1, false);
+}
+
+bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
+                                std::string* error) {
+  const ModelDesc& m = *mdn_;
+  k::AdapterParams ap;
+  ap.crop = m.input;
+  ap.margin = m.adapter_margin;
+  ap.background = m.adapter_background;
+  std::vector<float> crop(size_t(m.input) * m.input);
+  std::vector<uint8_t> cmask(crop.size());
+  auto base_record = [&](const char* track, int i) {
+    ViewRecord r;
+    r.object = obj.name;
+    r.cls = obj.cls;
+    r.track = track;
+    r.object_index = oi;
+    r.view = i;
+    r.seed = mix(o_.seed, 0xE5A1ull + (track[0] == 's'), uint64_t(oi), uint64_t(i));
+    return r;
+  };
+  auto done = [&]() {
+    if (on_view) on_view(on_view_ctx);
+  };
+  if (o_.ortho) {
+    data::OrthoRenderer ren;
+    if (!ren.set_mesh(obj.mesh, error)) return false;
+    const int res = o_.render_res;
+    std::vector<float> depth(size_t(res) * res);
+    std::vector<uint8_t> mask(depth.size());
+    const k::Camera cam{float(res / o_.window), float(res / o_.window), 0.0f, 0.0f, 1};
+    for (int i = 0; i < o_.views_per_object; ++i) {
+      ViewRecord r = base_record("ortho", i);
+      data::SplitMix rng{mix(o_.seed, 0x0B7Aull, uint64_t(oi), uint64_t(i))};
+      bool have = false;
+      // As in the data pipeline: a degenerate silhouette is redrawn, a bounded number of times.
+      for (int attempt = 0; attempt < 20 && !have; ++attempt) {
+        const data::ViewAngles a = data::sample_view(&rng);
+        const auto R = data::view_rotation(a);
+        ren.render(R, res, o_.window, depth.data(), mask.data());
+        k::DepthImage img;
+        img.width = img.height = res;
+        img.depth_m = depth.data();
+        img.mask = mask.data();
+        k::AdapterInfo info;
+        if (!ok(k::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info))) continue;
+        for (int j = 0; j < 9; ++j) r.R_true[j] = float(R[j]);
+        r.truth = view_angles_from_rotation(R.data());
+        have = true;
+        run_view(View{img, cam}, &r);
+      }
+      if (!have) r.error = "20 draws gave no usable silhouette";
+      out->push_back(std::move(r));
+      done();
+    }
+  }
+  if (o_.sensor) {
+    const SensorParams& sp = o_.sensor_params;
+    data::Mesh metric = obj.mesh;
+    for (float& x : metric.v) x = float(x * obj.metric_scale);
+    PinholeRenderer ren;
+    if (!ren.set_mesh(metric, error)) return false;
+    const size_t npx = size_t(sp.width) * sp.height;
+    std::vector<float> depth(npx);
+    std::vector<uint8_t> mask(npx), nmask(npx);
+    std::vector<uint16_t> dmm(npx);
+    const k::Camera cam{float(sp.fx), float(sp.fy), float(sp.cx), float(sp.cy), 0};
+    for (int i = 0; i < o_.views_per_object; ++i) {
+      ViewRecord r = base_record("sensor", i);
+      data::SplitMix rng{mix(o_.seed, 0x5E25ull, uint64_t(oi), uint64_t(i))};
+      bool have = false;
+      r.error = "the object does not fit the sensor's range at the lowest fill";
+      for (int attempt = 0; attempt < 20 && !have; ++attempt) {
+        const data::ViewAngles a = data::sample_view(&rng);
+        const auto R = data::view_rotation(a);
+        Placement pl;
+        if (!place_object(sp, metric, R.data(), &rng, &pl)) continue;
+        ren.render(sp, R.data(), pl.t, depth.data(), mask.data());
+        // The object must be seen whole: no mask pixel near the image border.
+        int x0 = sp.width, x1 = -1, y0 = sp.height, y1 = -1;
+        for (int y = 0; y < sp.height; ++y)
+          for (int x = 0; x < sp.width; ++x)
+            if (mask[size_t(y) * sp.width + x]) {
+              x0 = std::min(x0, x), x1 = std::max(x1, x);
+              y0 = std::min(y0, y), y1 = std::max(y1, y);
+            }
+        if (x1 < 0 || x0 < sp.border_px || y0 < sp.border_px || x1 >= sp.width - sp.border_px ||
+            y1 >= sp.height - sp.border_px) {
+          r.error = "no placement kept the object inside the image";
+          continue;
+        }
+        apply_sensor_noise(sp, depth.data(), mask.data(), r.seed, dmm.data(), nmask.data());
+        k::DepthImage img;
+        img.width = sp.width;
+        img.height = sp.height;
+        img.depth_mm = dmm.data();
+        img.mask = nmask.data();
+        k::AdapterInfo info;
+        if (!ok(k::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info))) {
+          r.error = "the adapter rejected every placement";
+          continue;
+        }
+        for (int j = 0; j < 9; ++j) r.R_true[j] = float(R[j]);
+        r.truth = view_angles_from_rotation(R.data());
+        r.distance_m = pl.t[2];
+        r.fill = double(y1 - y0 + 1) / sp.height;
+        r.off_centre = pl.off_centre;
+        r.error.clear();
+        have = true;
+        run_view(View{img, cam}, &r);
+      }
+      out->push_back(std::move(r));
+      done();
+    }
+  }
+  return true;
+}
+
+bool load_test_objects(const std::string& manifest, const std::string& cache,
+                       const std::vector<std::string>& classes, std::vector<EvalObject>* out,
+                       std::vector<std::string>* skipped, std::string* error) {
+  std::vector<data::ManifestEntry> entries;
+  if (!data::read_manifest(manifest, &entries, error)) return false;
+  std::string base = manifest;
+  const size_t slash = base.find_last_of('/');
+  base = slash == std::string::npos ? "." : base.substr(0, slash);
+  const std::set<std::string> want(classes.begin(), classes.end());
+  for (const auto& e : entries) {
+    if (e.split != data::Split::kTest) continue;
+    if (!want.empty() && !want.count(e.cls)) continue;
+    EvalObject o;
+    o.name = e.name;
+    o.cls = e.cls;
+    float metric[3];
+    std::string err;
+    double ext[3];
+    if (!data::load_entry_mesh(e, cache, base, &o.mesh, metric, &err) ||
+        !data::normalize_canonical(&o.mesh, ext, &err)) {
+      skipped->push_back(e.name + ": " + err);
+      continue;
+    }
+    o.metric_scale = std::max({double(metric[0]), double(metric[1]), double(metric[2])});
+    out->push_back(std::move(o));
+  }
+  return true;
+}
+
+// ---- aggregation -----------------------------------------------------------
+
+TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string& track, int steps,
+                         const std::vector<std::string>& bin_classes) {
+  TrackAggregate a;
+  a.track = track;
+  std::vector<const ViewRecord*> rs;
+  for (const auto& r : recs) {
+    if (r.track != track) continue;
+    if (std::find(a.classes.begin(), a.classes.end(), r.cls) == a.classes.end())
+      a.classes.push_back(r.cls);
+    a.views[r.cls]++;
+    a.views["all"]++;
+    if (!r.ok) {
+      a.failed[r.cls]++;
+      a.failed["all"]++;
+      continue;
+    }
+    rs.push_back(&r);
+  }
+  a.classes.push_back("all");
+  auto in = [](const ViewRecord* r, const std::string& c) { return c == "all" || r->cls == c; };
+
+  auto add_point = [&](const char* label, const char* key, double ViewRecord::*err,
+                       double ViewRecord::*t) {
+    Row row{label, key, 0, {}, -1};
+    std::vector<double> times;
+    for (const auto& c : a.classes) {
+      std::vector<double> e;
+      for (auto* r : rs)
+        if (in(r, c) && r->*err >= 0) e.push_back(r->*err);
+      if (!e.empty()) row.per_class[c] = summarize(e);
+    }
+    for (auto* r : rs)
+      if (r->*t >= 0) times.push_back(r->*t);
+    if (times.empty()) return;
+    row.runtime_median_s = median(times);
+    a.rows.push_back(row);
+  };
+  auto add_curve = [&](const char* label, int curve, int n) {
+    if (n > steps) return;
+    Row row{label, curve_name(curve), n, {}, -1};
+    std::vector<double> times;
+    for (const auto& c : a.classes) {
+      std::vector<double> e;
+      for (auto* r : rs)
+        if (in(r, c) && int(r->curve[curve].size()) >= n) e.push_back(r->curve[curve][size_t(n - 1)]);
+      if (!e.empty()) row.per_class[c] = summarize(e);
+    }
+    for (auto* r : rs)
+      if (int(r->time[curve].size()) >= n) times.push_back(r->time[curve][size_t(n - 1)]);
+    if (times.empty()) return;
+    row.runtime_median_s = median(times);
+    a.rows.push_back(row);
+  };
+  std::vector<int> ns;
+  for (int n : {5, 25, 100})
+    if (n <= steps) ns.push_back(n);
+  if (ns.empty() || ns.back() != steps) ns.push_back(steps);
+  for (int n : ns) add_curve("HBEO-MDN Likelihood", kLikelihood, n);
+  for (int n : ns) add_curve("HBEO-MDN Posterior", kPosteriorMap, n);
+  add_point("HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
+            &ViewRecord::time_regression);
+  add_curve("Random Sample + Oracle", kUniformOracle, steps);
+  add_curve("Random Sample + SDF Error", kUniformSdf, steps);
+  add_point("HBEO-MDN top mean (beyond the paper)", "mdn_top_mean", &ViewRecord::err_mdn_mean,
+            &ViewRecord::time_mdn_mean);
+  for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
+  for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
+  add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
+
+  for (const auto& c : a.classes) {
+    for (int cv = 0; cv < kNumCurves; ++cv) {
+      CurveStats cs;
+      for (int n = 1; n <= steps; ++n) {
+        std::vector<double> e;
+        for (auto* r : rs)
+          if (in(r, c) && int(r->curve[cv].size()) >= n) e.push_back(r->curve[cv][size_t(n - 1)]);
+        if (e.empty()) break;
+        const Summary s = summarize(e);
+        const double h = std::isnan(s.ci95) ? 0.0 : s.ci95;
+        cs.mean.push_back(s.mean);
+        cs.lo.push_back(s.mean - h);
+        cs.hi.push_back(s.mean + h);
+      }
+      if (!cs.mean.empty()) a.curves[c][cv] = cs;
+    }
+  }
+
+  const double deg = 180.0 / data::kPi;
+  for (const auto& c : bin_classes) {
+    if (std::find(a.classes.begin(), a.classes.end(), c) == a.classes.end()) continue;
+    for (int p = 0; p < kNumPred; ++p) {
+      std::vector<double> paz, taz, pel, tel;
+      for (auto* r : rs)
+        if (in(r, c) && r->has_pred[p]) {
+          paz.push_back(r->pred[p].azimuth * deg);
+          taz.push_back(r->truth.azimuth * deg);
+          pel.push_back(r->pred[p].elevation * deg);
+          tel.push_back(r->truth.elevation * deg);
+        }
+      if (paz.empty()) continue;
+      ChairBins b;
+      b.method = pred_name(p);
+      b.n = int(paz.size());
+      for (int j = 0; j < 4; ++j) b.az[j] = bin_accuracy(paz, taz, kBinsAz[j], true);
+      for (int j = 0; j < 3; ++j) b.el[j] = bin_accuracy(pel, tel, kBinsEl[j], false);
+      a.bins[c].push_back(b);
+    }
+  }
+  long mism = 0, tot = 0;
+  for (auto* r : rs) {
+    mism += r->mle_mismatch;
+    tot += steps;
+  }
+  a.mle_mismatch_rate = tot ? double(mism) / double(tot) : 0.0;
+  return a;
+}
+
+}  // namespace hbeo::eval

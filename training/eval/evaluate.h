@@ -1,0 +1,154 @@
+// hbeo-eval's core: renders held-out objects (orthographic, as in training,
+// and a pinhole sensor track), runs every method through hbeo::Estimator, and
+// keeps one record per view; aggregate() turns the records into the paper's
+// tables (1-3) and the error-against-N curves (figure 3).
+#pragma once
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "angles.h"
+#include "hbeo/estimator.h"
+#include "manifest.h"
+#include "mesh.h"
+#include "sensor.h"
+#include "stats.h"
+
+namespace hbeo::eval {
+
+// Curves: the error of the method's answer after N = 1..steps anytime steps.
+enum Curve : int {
+  kPosteriorMap = 0,   // paper eq. 8/10, Mode::kPosterior
+  kPosteriorMle,       // the MLE of the same posterior run (eq. 7/9)
+  kLikelihood,         // Mode::kLikelihood (no raycast): the paper's Likelihood rows
+  kMeansFirstMap,      // posterior, first steps = component means
+  kDepthResidualMap,   // posterior + depth-residual term
+  kMdnOracle,          // closest MDN sample so far (upper bound of any verifier)
+  kUniformSdf,         // uniform SO(3) samples scored by e_R alone
+  kUniformOracle,      // closest uniform sample so far
+  kNumCurves
+};
+const char* curve_name(int c);  // JSON key
+
+// Predictions whose azimuth / elevation enter table 3 (at N = steps).
+enum Pred : int { kPredRegression = 0, kPredLikelihood, kPredPosterior, kPredMeansFirst,
+                  kPredDepthResidual, kNumPred };
+const char* pred_name(int p);
+
+struct EvalObject {
+  std::string name, cls;
+  data::Mesh mesh;          // canonical frame, longest half-extent 0.5 (normalize_canonical)
+  double metric_scale = 1;  // metres per canonical unit (longest extent in metres)
+};
+
+struct EvalOptions {
+  int views_per_object = 12;
+  uint64_t seed = 1;
+  bool ortho = true, sensor = true;
+  int steps = 100;
+  int render_res = 160;  // the data pipeline's defaults (pipeline.h BuildOptions)
+  double window = 1.8;
+  SensorParams sensor_params;
+  bool progress = true;
+};
+
+struct ViewRecord {
+  std::string object, cls, track;
+  int object_index = 0, view = 0;
+  uint64_t seed = 0;
+  float R_true[9] = {};
+  Angles truth{};
+  double distance_m = 0, fill = 0;  // sensor track only
+  bool off_centre = false;
+  bool ok = false;
+  std::string error;  // status message of the first failing method
+  double err_regression = -1, err_mdn_mean = -1;
+  std::vector<float> curve[kNumCurves];  // degrees, index N - 1
+  // Wall seconds, one thread: begin() + N steps, index N - 1; point estimates one value.
+  std::vector<float> time[kNumCurves];
+  double time_regression = -1, time_mdn_mean = -1;
+  Angles pred[kNumPred]{};
+  bool has_pred[kNumPred] = {};
+  int mle_mismatch = 0;  // steps where the likelihood run's MLE differs from the posterior run's
+};
+
+// A view worth drawing as the paper's figure 2: crop depth and SDF of the
+// input, of a good candidate (the MAP) and of a poor one (the worst sample).
+struct FigureExample {
+  bool valid = false;
+  std::string object, cls;
+  int view = 0, crop = 0;
+  double good_err = 0, poor_err = 0;
+  std::vector<float> depth[3], sdf[3];  // input, good, poor
+  std::vector<uint8_t> mask[3];
+};
+
+class Evaluator {
+ public:
+  // mdn must have an mdn head; regression may be null (the HBEO rows are then empty).
+  Evaluator(const ModelDesc* mdn, const ModelDesc* regression, const EvalOptions& o);
+  ~Evaluator();
+  bool init(std::string* error);
+  // All views of one object on the enabled tracks, appended to *out. False
+  // only for a broken object (mesh cannot be rendered); per-view failures are
+  // records with ok = false.
+  bool evaluate_object(const EvalObject& obj, int object_index, std::vector<ViewRecord>* out,
+                       std::string* error);
+  const FigureExample& figure() const { return fig_; }
+  // Called after each view (progress reporting).
+  void (*on_view)(void* ctx) = nullptr;
+  void* on_view_ctx = nullptr;
+
+ private:
+  struct Slot;
+  void run_view(const View& v, ViewRecord* r);
+  const ModelDesc* mdn_;
+  const ModelDesc* reg_;
+  EvalOptions o_;
+  std::vector<Slot*> slots_;
+  FigureExample fig_;
+};
+
+// Test objects of the manifest whose class is in classes (all if empty),
+// loaded and normalised. Objects that fail to load are listed in *skipped.
+bool load_test_objects(const std::string& manifest, const std::string& cache,
+                       const std::vector<std::string>& classes, std::vector<EvalObject>* out,
+                       std::vector<std::string>* skipped, std::string* error);
+
+// ---- aggregation -----------------------------------------------------------
+struct Row {
+  std::string method;  // table label
+  std::string key;     // JSON key
+  int n_steps;         // 0 for point estimates
+  std::map<std::string, Summary> per_class;  // class -> summary; "all" too
+  double runtime_median_s = -1;
+};
+
+struct ChairBins {  // table 3
+  std::string method;
+  int n = 0;
+  double az[4] = {}, el[3] = {};  // azimuth 4/8/12/24 bins, elevation 4/6/12 bins
+};
+
+struct CurveStats {  // figure 3
+  std::vector<double> mean, lo, hi;  // index N - 1
+};
+
+struct TrackAggregate {
+  std::string track;
+  std::vector<std::string> classes;  // in first-seen order, then "all"
+  std::map<std::string, int> views, failed;
+  std::vector<Row> rows;
+  std::map<std::string, std::vector<ChairBins>> bins;  // class -> rows (chair only by default)
+  std::map<std::string, std::map<int, CurveStats>> curves;  // class -> curve id -> stats
+  double mle_mismatch_rate = 0;
+};
+
+constexpr int kBinsAz[4] = {4, 8, 12, 24};
+constexpr int kBinsEl[3] = {4, 6, 12};
+
+TrackAggregate aggregate(const std::vector<ViewRecord>& records, const std::string& track,
+                         int steps, const std::vector<std::string>& bin_classes = {"chair"});
+
+}  // namespace hbeo::eval

@@ -1,0 +1,122 @@
+// hbeo-eval: the paper's tables and figures on held-out objects, through the
+// runtime (hbeo::Estimator), from a manifest, a package cache and .hbw models.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include "codegen.h"
+#include "run.h"
+#include "weights_file.h"
+
+namespace {
+
+bool load(const std::string& path, const std::string& name,
+          std::unique_ptr<hbeo::codegen::LoadedModel>* out, std::string* err) {
+  hbeo::codegen::WeightsFile wf;
+  if (!hbeo::codegen::read_weights(path, &wf, err)) return false;
+  *out = std::make_unique<hbeo::codegen::LoadedModel>();
+  return hbeo::codegen::load_model(wf, name, out->get(), err);
+}
+
+std::string quote(const std::string& s) {
+  if (s.find_first_of(" \t'\"$") == std::string::npos) return s;
+  return "'" + s + "'";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  CLI::App app{"hbeo-eval: orientation error tables and figures of HBEO / HBEO-MDN on the "
+               "manifest's test objects, through hbeo::Estimator"};
+  std::string manifest, cache, model, baseline, out, results, track = "both", figures;
+  std::vector<std::string> classes;
+  hbeo::eval::EvalOptions o;
+  bool quiet = false, no_plots = false;
+  app.add_option("--manifest", manifest, "object manifest (training/manifest/*.tsv)")->required();
+  app.add_option("--cache", cache, "package cache of hbeo-data fetch");
+  app.add_option("--model", model, "MDN model (.hbw)")->required();
+  app.add_option("--baseline", baseline, "regression (HBEO) model (.hbw); its rows are left out without it");
+  app.add_option("--views-per-object", o.views_per_object, "views per object and track")->capture_default_str();
+  app.add_option("--seed", o.seed, "seed of views, noise and sampling")->capture_default_str();
+  app.add_option("--steps", o.steps, "anytime budget (largest N)")->capture_default_str();
+  app.add_option("--out", out, "output folder (eval.json, curve data)")->required();
+  app.add_option("--track", track, "ortho, sensor or both")->check(CLI::IsMember({"ortho", "sensor", "both"}))->capture_default_str();
+  app.add_option("--results", results, "markdown file whose eval section is rewritten (docs/RESULTS.md)");
+  app.add_option("--figures", figures, "folder of the PNG figures (default: next to --results in figures/, else OUT/figures)");
+  app.add_option("--classes", classes, "classes to evaluate (default: the model's classes)")->delimiter(',');
+  app.add_option("--max-range", o.sensor_params.max_range_m, "sensor track: farthest object distance (m)")->capture_default_str();
+  app.add_option("--noise", o.sensor_params.noise_mm_per_m2, "sensor track: depth sigma in mm per m^2")->capture_default_str();
+  app.add_flag("--quiet", quiet, "no progress bar");
+  app.add_flag("--no-plots", no_plots, "skip gnuplot");
+  CLI11_PARSE(app, argc, argv);
+
+  std::ostringstream cmd;
+  cmd << "hbeo-eval";
+  for (int i = 1; i < argc; ++i) cmd << " " << quote(argv[i]);
+
+  std::string err;
+  std::unique_ptr<hbeo::codegen::LoadedModel> mdn, reg;
+  if (!load(model, "mdn", &mdn, &err)) {
+    std::fprintf(stderr, "hbeo-eval: %s: %s\n", model.c_str(), err.c_str());
+    return 1;
+  }
+  if (!baseline.empty() && !load(baseline, "regression", &reg, &err)) {
+    std::fprintf(stderr, "hbeo-eval: %s: %s\n", baseline.c_str(), err.c_str());
+    return 1;
+  }
+  if (classes.empty())
+    for (int i = 0; i < mdn->desc.n_classes; ++i) classes.push_back(mdn->desc.class_names[i]);
+
+  std::vector<hbeo::eval::EvalObject> objects;
+  std::vector<std::string> skipped;
+  if (!hbeo::eval::load_test_objects(manifest, cache, classes, &objects, &skipped, &err)) {
+    std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
+    return 1;
+  }
+  for (const auto& s : skipped) std::fprintf(stderr, "hbeo-eval: skipped %s\n", s.c_str());
+  if (objects.empty()) {
+    std::fprintf(stderr, "hbeo-eval: no test object of the classes asked for in %s\n", manifest.c_str());
+    return 1;
+  }
+  o.ortho = track != "sensor";
+  o.sensor = track != "ortho";
+  o.progress = !quiet;
+
+  hbeo::eval::RunConfig cfg;
+  cfg.options = o;
+  cfg.mdn = &mdn->desc;
+  cfg.regression = reg ? &reg->desc : nullptr;
+  cfg.out_dir = out;
+  cfg.results_md = results;
+  cfg.plots = !no_plots;
+  if (!figures.empty()) {
+    cfg.fig_dir = figures;
+  } else if (!results.empty()) {
+    cfg.fig_dir = (fs::path(results).parent_path() / "figures").string();
+    if (fs::path(results).parent_path().empty()) cfg.fig_dir = "figures";
+  }
+  if (!results.empty() && !cfg.fig_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(cfg.fig_dir, ec);
+    const fs::path base = fs::absolute(fs::path(results)).parent_path();
+    cfg.fig_rel = fs::relative(fs::absolute(cfg.fig_dir), base, ec).string();
+  }
+  cfg.info.command = cmd.str();
+  cfg.info.model = model;
+  cfg.info.baseline = baseline;
+  cfg.info.model_crc = mdn->desc.weights_crc;
+  cfg.info.baseline_crc = reg ? reg->desc.weights_crc : 0;
+  cfg.info.skipped = skipped;
+  std::fprintf(stderr, "hbeo-eval: %zu test objects, %d views each per track, tracks:%s%s\n",
+               objects.size(), o.views_per_object, o.ortho ? " ortho" : "", o.sensor ? " sensor" : "");
+  if (!hbeo::eval::run_evaluation(cfg, objects, &err)) {
+    std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "hbeo-eval: wrote %s/eval.json%s%s\n", out.c_str(),
+               results.empty() ? "" : " and ", results.c_str());
+  return 0;
+}

@@ -1,0 +1,98 @@
+#include "run.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+namespace hbeo::eval {
+
+namespace {
+
+struct Progress {
+  int total = 0, done = 0;
+  bool enabled = true;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), last{};
+  static void tick(void* ctx) {
+    auto* p = static_cast<Progress*>(ctx);
+    ++p->done;
+    if (!p->enabled) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (p->done < p->total && now - p->last < std::chrono::milliseconds(500)) return;
+    p->last = now;
+    const double el = std::chrono::duration<double>(now - p->start).count();
+    const double rate = el > 0 ? p->done / el : 0.0;
+    const double eta = rate > 0 ? (p->total - p->done) / rate : 0.0;
+    const int width = 30, fill = p->total ? width * p->done / p->total : width;
+    std::fprintf(stderr, "\r[%.*s%*s] %d/%d views  %.2f views/s  elapsed %dm%02ds  ETA %dm%02ds ",
+                 fill, "##############################", width - fill, "", p->done, p->total,
+                 rate, int(el) / 60, int(el) % 60, int(eta) / 60, int(eta) % 60);
+    if (p->done >= p->total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+};
+
+}  // namespace
+
+bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::string* error) {
+  namespace fs = std::filesystem;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::error_code ec;
+  fs::create_directories(cfg.out_dir, ec);
+  if (cfg.fig_dir.empty()) cfg.fig_dir = cfg.out_dir + "/figures";
+  fs::create_directories(cfg.fig_dir, ec);
+  if (ec) {
+    *error = "cannot create " + cfg.fig_dir + ": " + ec.message();
+    return false;
+  }
+  Evaluator ev(cfg.mdn, cfg.regression, cfg.options);
+  if (!ev.init(error)) return false;
+  Progress prog;
+  prog.enabled = cfg.options.progress;
+  prog.total = int(objects.size()) * cfg.options.views_per_object *
+               (int(cfg.options.ortho) + int(cfg.options.sensor));
+  ev.on_view = &Progress::tick;
+  ev.on_view_ctx = &prog;
+  std::vector<ViewRecord> recs;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    std::string err;
+    if (!ev.evaluate_object(objects[i], int(i), &recs, &err)) {
+      cfg.info.skipped.push_back(objects[i].name + ": " + err);
+      prog.done += cfg.options.views_per_object * (int(cfg.options.ortho) + int(cfg.options.sensor));
+    }
+  }
+  std::vector<TrackAggregate> aggs;
+  if (cfg.options.ortho) aggs.push_back(aggregate(recs, "ortho", cfg.options.steps));
+  if (cfg.options.sensor) aggs.push_back(aggregate(recs, "sensor", cfg.options.steps));
+  cfg.info.options = cfg.options;
+  cfg.info.objects = int(objects.size());
+
+  std::vector<std::string> figs_rel;
+  for (const auto& a : aggs) {
+    std::string png, err;
+    if (cfg.plots && plot_error_vs_n(a, cfg.options.steps, cfg.out_dir, cfg.fig_dir, &png, &err)) {
+      figs_rel.push_back((cfg.fig_rel.empty() ? cfg.fig_dir : cfg.fig_rel) + "/" +
+                         fs::path(png).filename().string());
+    } else {
+      if (cfg.plots) std::fprintf(stderr, "hbeo-eval: figure 3 (%s): %s\n", a.track.c_str(), err.c_str());
+      figs_rel.push_back("");
+    }
+  }
+  std::string fig2;
+  {
+    std::string err;
+    const std::string p = cfg.fig_dir + "/sdf_example.png";
+    if (write_sdf_figure(ev.figure(), p, &err))
+      fig2 = (cfg.fig_rel.empty() ? cfg.fig_dir : cfg.fig_rel) + "/sdf_example.png";
+    else
+      std::fprintf(stderr, "hbeo-eval: figure 2: %s\n", err.c_str());
+  }
+  cfg.info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!write_json(cfg.out_dir + "/eval.json", cfg.info, recs, aggs, error)) return false;
+  if (!cfg.results_md.empty()) {
+    const std::string md = results_markdown(cfg.info, aggs, figs_rel, ev.figure(), fig2);
+    if (!merge_results(cfg.results_md, md, error)) return false;
+  }
+  return true;
+}
+
+}  // namespace hbeo::eval

@@ -1,0 +1,199 @@
+#include "sensor.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "hbeo/kernels/rng.h"
+
+namespace hbeo::eval {
+
+namespace {
+constexpr uint32_t kStreamJitter = 0x51;  // Philox streams of the noise model
+constexpr uint32_t kStreamDepth = 0x52;
+}  // namespace
+
+void apply_sensor_noise(const SensorParams& p, const float* depth_m, const uint8_t* mask,
+                        uint64_t seed, uint16_t* depth_mm, uint8_t* mask_out) {
+  const int W = p.width, H = p.height;
+  auto in = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && mask[y * W + x]; };
+  const int dx[4] = {-1, 1, 0, 0}, dy[4] = {0, 0, -1, 1};
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const int i = y * W + x;
+      const bool m = mask[i] != 0;
+      int first = -1;  // first 4-neighbour whose mask differs
+      for (int k = 0; k < 4 && first < 0; ++k)
+        if (in(x + dx[k], y + dy[k]) != m) first = k;
+      bool out = m;
+      float z = m ? depth_m[i] : 0.0f;
+      if (first >= 0) {
+        const kernels::Philox4 b = kernels::rng_bits(seed, kStreamJitter, uint64_t(i));
+        if (kernels::rng_uniform01(b.v[0]) < p.jitter_prob) {
+          out = !m;
+          if (out) {  // dilated: depth of the first masked neighbour
+            for (int k = 0; k < 4; ++k)
+              if (in(x + dx[k], y + dy[k])) {
+                z = depth_m[(y + dy[k]) * W + x + dx[k]];
+                break;
+              }
+          }
+        }
+      }
+      mask_out[i] = out ? 1 : 0;
+      depth_mm[i] = 0;
+      if (!out) continue;
+      float g[2];
+      kernels::rng_normal2(seed, kStreamDepth, uint64_t(i), g);
+      const double sigma_mm = p.noise_mm_per_m2 * double(z) * double(z);
+      const double mm = std::nearbyint(1000.0 * double(z) + double(g[0]) * sigma_mm);
+      depth_mm[i] = uint16_t(std::min(65535.0, std::max(1.0, mm)));
+    }
+}
+
+PinholeRenderer::PinholeRenderer() { device_ = rtcNewDevice("threads=1"); }
+
+PinholeRenderer::~PinholeRenderer() {
+  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
+  if (device_) rtcReleaseDevice(static_cast<RTCDevice>(device_));
+}
+
+bool PinholeRenderer::set_mesh(const data::Mesh& m, std::string* error) {
+  RTCDevice dev = static_cast<RTCDevice>(device_);
+  if (!dev) {
+    *error = "embree: cannot create a device";
+    return false;
+  }
+  if (m.f.empty()) {
+    *error = "empty mesh (no triangles)";
+    return false;
+  }
+  for (uint32_t f : m.f)
+    if (size_t(f) >= m.num_vertices()) {
+      *error = "triangle index out of range";
+      return false;
+    }
+  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
+  scene_ = nullptr;
+  RTCScene sc = rtcNewScene(dev);
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  // One spare vertex: Embree reads vertex buffers 16 bytes at a time.
+  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.num_vertices() + 1));
+  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), m.num_triangles()));
+  if (!vb || !ib) {
+    rtcReleaseGeometry(geom);
+    rtcReleaseScene(sc);
+    *error = "embree: cannot allocate buffers";
+    return false;
+  }
+  std::copy(m.v.begin(), m.v.end(), vb);
+  vb[m.v.size()] = vb[m.v.size() + 1] = vb[m.v.size() + 2] = 0.0f;
+  std::copy(m.f.begin(), m.f.end(), ib);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(sc, geom);
+  rtcReleaseGeometry(geom);
+  rtcSetSceneBuildQuality(sc, RTC_BUILD_QUALITY_MEDIUM);
+  rtcCommitScene(sc);
+  scene_ = sc;
+  v_ = m.v;
+  return true;
+}
+
+void PinholeRenderer::render(const SensorParams& p, const double R[9], const double t[3],
+                             float* depth, uint8_t* mask) const {
+  const int W = p.width, H = p.height;
+  std::fill(depth, depth + size_t(W) * H, 0.0f);
+  std::fill(mask, mask + size_t(W) * H, uint8_t(0));
+  if (!scene_) return;
+  // Projected bounding box of the vertices (all in front of the camera).
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  for (size_t i = 0; i + 2 < v_.size(); i += 3) {
+    double q[3];
+    for (int r = 0; r < 3; ++r)
+      q[r] = R[3 * r] * v_[i] + R[3 * r + 1] * v_[i + 1] + R[3 * r + 2] * v_[i + 2] + t[r];
+    if (q[2] <= 1e-6) {  // behind the camera: trace everything
+      u0 = v0 = 0;
+      u1 = W;
+      v1 = H;
+      break;
+    }
+    const double u = p.fx * q[0] / q[2] + p.cx, v = p.fy * q[1] / q[2] + p.cy;
+    u0 = std::min(u0, u), u1 = std::max(u1, u);
+    v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  const int xa = std::max(0, int(std::floor(u0)) - 1), xb = std::min(W - 1, int(std::ceil(u1)) + 1);
+  const int ya = std::max(0, int(std::floor(v0)) - 1), yb = std::min(H - 1, int(std::ceil(v1)) + 1);
+  RTCScene sc = static_cast<RTCScene>(scene_);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  // Object-frame origin -R^T t; direction R^T d with d_z = 1, so the hit's t is camera z.
+  const double o[3] = {-(R[0] * t[0] + R[3] * t[1] + R[6] * t[2]),
+                       -(R[1] * t[0] + R[4] * t[1] + R[7] * t[2]),
+                       -(R[2] * t[0] + R[5] * t[1] + R[8] * t[2])};
+  for (int y = ya; y <= yb; ++y)
+    for (int x = xa; x <= xb; ++x) {
+      const double d[3] = {(x + 0.5 - p.cx) / p.fx, (y + 0.5 - p.cy) / p.fy, 1.0};
+      RTCRayHit rh;
+      rh.ray.org_x = float(o[0]);
+      rh.ray.org_y = float(o[1]);
+      rh.ray.org_z = float(o[2]);
+      rh.ray.dir_x = float(R[0] * d[0] + R[3] * d[1] + R[6] * d[2]);
+      rh.ray.dir_y = float(R[1] * d[0] + R[4] * d[1] + R[7] * d[2]);
+      rh.ray.dir_z = float(R[2] * d[0] + R[5] * d[1] + R[8] * d[2]);
+      rh.ray.tnear = 0.0f;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.mask = ~0u;
+      rh.ray.flags = 0;
+      rh.ray.time = 0.0f;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(sc, &ctx, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+      depth[y * W + x] = rh.ray.tfar;
+      mask[y * W + x] = 1;
+    }
+}
+
+bool place_object(const SensorParams& p, const data::Mesh& m, const double R[9],
+                  data::SplitMix* rng, Placement* out) {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t i = 0; i + 2 < m.v.size(); i += 3)
+    for (int r = 0; r < 3; ++r) {
+      const double q = R[3 * r] * m.v[i] + R[3 * r + 1] * m.v[i + 1] + R[3 * r + 2] * m.v[i + 2];
+      lo[r] = std::min(lo[r], q), hi[r] = std::max(hi[r], q);
+    }
+  const double w = hi[0] - lo[0], h = hi[1] - lo[1];
+  const double fill = p.fill_lo + (p.fill_hi - p.fill_lo) * rng->uniform();
+  const bool off = rng->uniform() < p.off_centre_fraction;
+  const double ru = rng->uniform(), rv = rng->uniform();
+  if (!(h > 0) || !(w > 0)) return false;
+  // Distance of the object's centre (its AABB centre is the origin).
+  double z = p.fy * h / (fill * p.height);
+  // Perspective makes the near face larger than at the centre distance: keep
+  // the margin of the near depth and fit the width as well.
+  const double near = -lo[2];
+  const double usable_w = p.width - 4.0 * p.border_px, usable_h = p.height - 4.0 * p.border_px;
+  z = std::max(z, p.fx * w / usable_w + near);
+  z = std::max(z, p.fy * h / usable_h + near);
+  z = std::max(z, near + 0.2);  // the camera stays outside the object
+  if (z > p.max_range_m) return false;
+  double uc = p.cx, vc = p.cy;
+  if (off) {
+    const double hw = 0.5 * p.fx * w / (z - near) + p.border_px;
+    const double hh = 0.5 * p.fy * h / (z - near) + p.border_px;
+    if (p.width - 2 * hw > 0) uc = hw + ru * (p.width - 2 * hw);
+    if (p.height - 2 * hh > 0) vc = hh + rv * (p.height - 2 * hh);
+  }
+  out->t[0] = z * (uc - p.cx) / p.fx;
+  out->t[1] = z * (vc - p.cy) / p.fy;
+  out->t[2] = z;
+  out->fill_target = fill;
+  out->off_centre = off;
+  return true;
+}
+
+}  // namespace hbeo::eval
