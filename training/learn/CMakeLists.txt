@@ -2,6 +2,15 @@
 find_package(Torch REQUIRED)
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED)
+# Torch's imported targets are directory-scoped; tests/ links this library
+# from another directory, so make them visible there.
+get_directory_property(_hbeo_learn_imported IMPORTED_TARGETS)
+foreach(t IN LISTS _hbeo_learn_imported)
+  get_target_property(_g ${t} IMPORTED_GLOBAL)
+  if(NOT _g)
+    set_target_properties(${t} PROPERTIES IMPORTED_GLOBAL TRUE)
+  endif()
+endforeach()
 
 add_library(hbeo_training_learn STATIC
   vbpca.cpp

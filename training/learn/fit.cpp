@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <random>
@@ -257,10 +258,11 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
                  (long long)cfg.macs(), (long long)cfg.params(), opt.threads);
   net->train();
   bool budget_stop = false;
-  double imgs_total = 0, train_s_total = 0;
+  double imgs_total = 0, train_s_total = 0, train_cpu_total = 0;
   int epoch = start_epoch;
   for (; epoch < opt.epochs; ++epoch) {
     const auto t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
     // The order depends only on (seed, epoch), so a resumed run sees the same batches.
     std::vector<int> order = train;
     std::mt19937_64 rng(opt.seed * 0x9E3779B97F4A7C15ull + uint64_t(epoch));
@@ -310,6 +312,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
       }
     }
     const double train_s = seconds_since(t0);
+    const double train_cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     EpochStats s = evaluate(net, ds, sub, val, vmean, vstd);
     s.epoch = epoch + 1;
     s.loss = sl / std::max(nb, 1L);
@@ -317,6 +320,8 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     s.shape = ss / std::max(nb, 1L);
     s.cls = sc / std::max(nb, 1L);
     s.img_per_s = double(order.size()) / train_s;
+    s.img_per_cpu_s = double(order.size()) / std::max(train_cpu, 1e-9);
+    train_cpu_total += train_cpu;
     s.seconds = seconds_since(t0);
     imgs_total += double(order.size());
     train_s_total += train_s;
@@ -324,9 +329,9 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     if (opt.verbose)
       std::fprintf(stderr,
                    "epoch %d: loss %.4f (pose %.4f shape %.4f class %.4f) | val acc %.3f IoU %.3f "
-                   "pose mean %.1f median %.1f >15 %.1f%% | %.1f img/s, %.0f s\n",
+                   "pose mean %.1f median %.1f >15 %.1f%% | %.1f img/s (%.1f per CPU-s), %.0f s\n",
                    s.epoch, s.loss, s.pose, s.shape, s.cls, s.val_acc, s.val_iou, s.val_mean_deg,
-                   s.val_median_deg, 100 * s.val_gross, s.img_per_s, s.seconds);
+                   s.val_median_deg, 100 * s.val_gross, s.img_per_s, s.img_per_cpu_s, s.seconds);
 
     save_checkpoint(dir, net, adam, tmean, tstd);
     const double wall = wall_before + seconds_since(t_start);
@@ -372,6 +377,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     result->stopped_by_budget = budget_stop;
     result->wall_s = wall_before + seconds_since(t_start);
     result->img_per_s = train_s_total > 0 ? imgs_total / train_s_total : 0;
+    result->img_per_cpu_s = train_cpu_total > 0 ? imgs_total / train_cpu_total : 0;
   }
   return true;
 }

@@ -36,6 +36,7 @@ struct EpochStats {
   double val_acc = 0, val_iou = 0;
   double val_mean_deg = 0, val_median_deg = 0, val_gross = 0;  // > 15 deg rate
   double img_per_s = 0, seconds = 0;
+  double img_per_cpu_s = 0;  // per second of process CPU time: robust to a shared machine
 };
 
 struct FitResult {
@@ -44,6 +45,7 @@ struct FitResult {
   bool stopped_by_budget = false;
   double wall_s = 0;  // over all resumed runs
   double img_per_s = 0;
+  double img_per_cpu_s = 0;
 };
 
 // Trains into out_dir (checkpoint.pt, optimizer.pt, state.txt, model.hbw).

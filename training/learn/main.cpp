@@ -134,8 +134,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
       return 1;
     }
-    std::printf("fit: %d epochs, %.0f s, %.1f img/s, %s/model.hbw%s\n", res.epochs_done, res.wall_s,
-                res.img_per_s, f_out.c_str(), res.stopped_by_budget ? " (budget)" : "");
+    std::printf("fit: %d epochs, %.0f s, %.1f img/s (%.1f per CPU-s), %s/model.hbw%s\n", res.epochs_done,
+                res.wall_s, res.img_per_s, res.img_per_cpu_s, f_out.c_str(), res.stopped_by_budget ? " (budget)" : "");
     return 0;
   }
   if (*exp) {
