@@ -27,8 +27,9 @@ else()
 endif()
 
 # Determinism flags for everything on the target path (DESIGN.md): no FMA
-# contraction, no errno-setting libm calls, no fast-math.
-set(HBEO_TARGET_FLAGS -ffp-contract=off -fno-math-errno -fno-fast-math
+# contraction, no errno-setting libm calls (so sqrt is one instruction), and
+# no -ffast-math anywhere.
+set(HBEO_TARGET_FLAGS -ffp-contract=off -fno-math-errno
     -Wall -Wextra)
 set(HBEO_TARGET_CXX_FLAGS -fno-exceptions -fno-rtti)
 
