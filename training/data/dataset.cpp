@@ -193,22 +193,34 @@ bool write_dataset(const std::string& path, const Dataset& ds, std::string* erro
 }
 
 bool read_dataset(const std::string& path, Dataset* ds, std::string* error) {
+  // Streams record by record, hashing as it goes: peak memory is the parsed
+  // dataset, not the file plus the parsed copy.
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path + ": cannot open for reading";
     return false;
   }
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  Reader s{bytes.data(), bytes.size()};
-  if (!s.need(kHeaderBytes)) {
-    *error = path + ": truncated header (" + std::to_string(bytes.size()) + " bytes)";
+  in.seekg(0, std::ios::end);
+  const uint64_t file_size = uint64_t(in.tellg());
+  in.seekg(0, std::ios::beg);
+  uint64_t hash = kFnvOffset;
+  std::vector<uint8_t> buf;
+  auto take = [&](size_t n) {
+    buf.resize(n);
+    in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(n));
+    if (size_t(in.gcount()) != n) return false;
+    hash = fnv1a(hash, buf.data(), n);
+    return true;
+  };
+  if (file_size < kHeaderBytes || !take(kHeaderBytes)) {
+    *error = path + ": truncated header (" + std::to_string(file_size) + " bytes)";
     return false;
   }
-  if (std::memcmp(bytes.data(), kDatasetMagic, 8) != 0) {
+  if (std::memcmp(buf.data(), kDatasetMagic, 8) != 0) {
     *error = path + ": bad magic (not an hbeo dataset)";
     return false;
   }
-  s.at = 8;
+  Reader s{buf.data(), buf.size(), 8};
   const uint32_t version = s.u32();
   if (version != kDatasetVersion) {
     *error = path + ": unsupported version " + std::to_string(version);
@@ -228,45 +240,57 @@ bool read_dataset(const std::string& path, Dataset* ds, std::string* error) {
   }
   const uint64_t expect = kHeaderBytes + uint64_t(nc) * 32 + uint64_t(no) * object_record_bytes(d.grid) +
                           uint64_t(nv) * view_record_bytes(d.crop) + 8;
-  if (bytes.size() != expect) {
-    *error = path + ": " + (bytes.size() < expect ? "truncated" : "trailing bytes") + " (" +
-             std::to_string(bytes.size()) + " bytes, header says " + std::to_string(expect) + ")";
+  if (file_size != expect) {
+    *error = path + ": " + (file_size < expect ? "truncated" : "trailing bytes") + " (" +
+             std::to_string(file_size) + " bytes, header says " + std::to_string(expect) + ")";
     return false;
   }
-  const uint64_t want = fnv1a(kFnvOffset, bytes.data(), bytes.size() - 8);
-  Reader tail{bytes.data(), bytes.size(), bytes.size() - 8};
-  if (tail.u64() != want) {
-    *error = path + ": checksum mismatch (file corrupted)";
-    return false;
-  }
+  take(size_t(nc) * 32);
+  s = Reader{buf.data(), buf.size()};
   for (uint32_t i = 0; i < nc; ++i) d.classes.push_back(s.name(32));
   const size_t vbytes = (size_t(d.grid) * d.grid * d.grid + 7) / 8;
   d.objects.resize(no);
+  std::string bad;
   for (Object& o : d.objects) {
+    take(object_record_bytes(d.grid));
+    s = Reader{buf.data(), buf.size()};
     o.name = s.name(64);
     o.class_id = s.u32();
     const uint32_t split = s.u32(), source = s.u32();
-    if (o.class_id >= nc || split > 2 || source > 1) {
-      *error = path + ": object '" + o.name + "' has a bad class, split or source";
-      return false;
-    }
-    o.split = Split(split);
-    o.source = Source(source);
+    if (bad.empty() && (o.class_id >= nc || split > 2 || source > 1))
+      bad = path + ": object '" + o.name + "' has a bad class, split or source";
+    o.split = Split(split > 2 ? 0 : split);
+    o.source = Source(source > 1 ? 0 : source);
     for (float& m : o.metric_size) m = s.f32();
-    o.voxels.assign(bytes.data() + s.at, bytes.data() + s.at + vbytes);
-    s.at += vbytes;
+    o.voxels.assign(buf.data() + s.at, buf.data() + s.at + vbytes);
   }
   d.views.resize(nv);
   const size_t np = size_t(d.crop) * d.crop;
   for (View& v : d.views) {
+    take(view_record_bytes(d.crop));
+    s = Reader{buf.data(), buf.size()};
     v.object = s.u32();
-    if (v.object >= no) {
-      *error = path + ": view refers to object " + std::to_string(v.object) + " of " + std::to_string(no);
-      return false;
-    }
+    if (bad.empty() && v.object >= no)
+      bad = path + ": view refers to object " + std::to_string(v.object) + " of " + std::to_string(no);
     for (float& a : v.axis_angle) a = s.f32();
     v.depth.resize(np);
     for (size_t i = 0; i < np; ++i) v.depth[i] = s.u16();
+  }
+  const uint64_t want = hash;
+  buf.resize(8);
+  in.read(reinterpret_cast<char*>(buf.data()), 8);
+  if (in.gcount() != 8) {
+    *error = path + ": truncated (read error)";
+    return false;
+  }
+  s = Reader{buf.data(), buf.size()};
+  if (s.u64() != want) {
+    *error = path + ": checksum mismatch (file corrupted)";
+    return false;
+  }
+  if (!bad.empty()) {  // checksummed yet inconsistent: written by a broken writer
+    *error = bad;
+    return false;
   }
   *ds = std::move(d);
   return true;
