@@ -55,8 +55,11 @@ endif()
 if(TARGET hbeo_codegen_lib)
   hbeo_test_suite(codegen hbeo_codegen_lib)
 endif()
+if(TARGET hbeo_training_eval_lib)
+  hbeo_test_suite(training_eval hbeo_training_eval_lib)
+endif()
 
-foreach(extra install)  # install: find_package consumer
+foreach(extra install symbols)  # installed-package consumer; symbol checks
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/CMakeLists.txt)
     add_subdirectory(${extra})
   endif()
