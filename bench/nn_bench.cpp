@@ -130,6 +130,7 @@ alignas(64) uint8_t g_arena_mem[32 << 20];
 XnnArena g_arena;
 
 void bench_conv_xnn(benchmark::State& st, Conv2dShape s) {
+  xnn_arena_reset(&g_arena);  // no operator outlives its benchmark
   ConvData d(s);
   XnnLayer l;
   l.kind = XnnOpKind::kConv2d;
@@ -160,6 +161,7 @@ void bench_conv_xnn_qs8(benchmark::State& st, Conv2dShape s) {
   AVec<int8_t> in(n_in), w(n_w), out((size_t)s.out_h() * s.out_w() * s.out_c);
   std::vector<int32_t> b(s.out_c);
   std::mt19937 rng(11);
+  xnn_arena_reset(&g_arena);
   for (auto& v : in) v = static_cast<int8_t>(int(rng() % 256) - 128);
   for (auto& v : w) v = static_cast<int8_t>(int(rng() % 255) - 127);
   for (auto& v : b) v = int32_t(rng() % 2001) - 1000;
@@ -185,6 +187,7 @@ void bench_conv_xnn_qs8(benchmark::State& st, Conv2dShape s) {
 }
 
 void bench_fc_xnn(benchmark::State& st) {
+  xnn_arena_reset(&g_arena);
   const int in = 1024, out = 256;
   auto x = random_floats(in, 4, -1, 1), w = random_floats((size_t)in * out, 5, -0.1f, 0.1f),
        b = random_floats(out, 6, -0.1f, 0.1f);
