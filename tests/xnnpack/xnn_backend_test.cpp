@@ -251,12 +251,21 @@ TEST_CASE("xnnpack: default network, tolerance, arena bytes, zero heap calls in 
   XnnArena arena;
   xnn_arena_init(&arena, g_arena_mem, sizeof(g_arena_mem));
   std::vector<XnnOp> ops(layers.size());
+  // Create and setup draw on the arena only, never on the libc heap.
+  g_heap_calls = 0;
+  g_counting = true;
   for (size_t i = 0; i < layers.size(); ++i) {
-    REQUIRE(ok(xnn_op_create(&arena, layers[i], scratch.data(), scratch.size(), &ops[i])));
+    const Status c = xnn_op_create(&arena, layers[i], scratch.data(), scratch.size(), &ops[i]);
     const float* src = i == 0 ? input.data() : (i % 2 ? act_a.data() : act_b.data());
     float* dst = i % 2 ? act_b.data() : act_a.data();
-    REQUIRE(ok(xnn_op_setup(&ops[i], src, dst)));
+    const Status u = ok(c) ? xnn_op_setup(&ops[i], src, dst) : c;
+    g_counting = false;
+    REQUIRE(ok(c));
+    REQUIRE(ok(u));
+    g_counting = true;
   }
+  g_counting = false;
+  CHECK(g_heap_calls.load() == 0);
   const size_t used = xnn_arena_used_bytes(arena);
   WARN("default network: XNNPACK arena used " << used << " bytes in " << arena.calls << " calls");
   CHECK(used > 1800000);  // at least the packed f32 weights (~1.84 MB)
