@@ -1,7 +1,7 @@
 #include "evaluate.h"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -18,7 +18,6 @@
 namespace hbeo::eval {
 
 namespace k = hbeo::kernels;
-using Clock = std::chrono::steady_clock;
 
 const char* curve_name(int c) {
   static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
@@ -41,7 +40,13 @@ uint64_t mix(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
   return s.next();
 }
 
-double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+// CPU time of this thread: on a shared machine wall time also counts the
+// time other processes held the core; one estimate runs on one thread.
+double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 void crop_pose(const float ray_R[9], const float r_crop[3], float R[9]) {
   float Rc[9];
@@ -119,9 +124,9 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   auto point = [&](Slot* s, double* err, double* t, Angles* pred, bool* has) {
     if (s->model == nullptr) return;
     Result res;
-    const auto t0 = Clock::now();
+    const double t0 = cpu_now();
     const Status st = s->est.estimate(v, Budget{1}, seed, &res);
-    *t = seconds(Clock::now() - t0);
+    *t = cpu_now() - t0;
     if (!ok(st)) return fail(s);
     *err = k::so3_geodesic_deg(res.map.R, Rt);
     if (pred) {
@@ -142,15 +147,15 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
         r->curve[c].assign(size_t(N), -1.0f);
         r->time[c].assign(size_t(N), -1.0f);
       }
-    const auto t0 = Clock::now();
+    const double t0 = cpu_now();
     Status st = s->est.begin(v, seed, N);
-    double t = seconds(Clock::now() - t0);
+    double t = cpu_now() - t0;
     if (!ok(st)) return fail(s);
     float best_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
     for (int i = 0; i < N; ++i) {
-      const auto a = Clock::now();
+      const double a = cpu_now();
       st = s->est.step();
-      t += seconds(Clock::now() - a);
+      t += cpu_now() - a;
       if (!ok(st)) return fail(s);
       const Result& res = s->est.result();
       if (map_curve >= 0) {
@@ -185,9 +190,11 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
       r->pred[pred] = view_angles_from_rotation(mle_curve >= 0 && map_curve < 0 ? res.mle.R : res.map.R);
       r->has_pred[pred] = true;
     }
-    // Figure 2 wants a clear contrast: a good MAP and a clearly wrong sample.
-    if (figure && !fig_.valid && r->track == "ortho" && r->curve[map_curve][N - 1] < 10.0f &&
-        worst > 60.0f) {
+    // Figure 2 wants a clear contrast: the best MAP so far next to a sample
+    // at least 45 degrees worse (any model, even an untrained one, gives one).
+    const float good = figure ? r->curve[map_curve][N - 1] : 0.0f;
+    if (figure && r->track == "ortho" && worst - good > 45.0f &&
+        (!fig_.valid || good < fig_.good_err)) {
       const ModelDesc& m = *s->model;
       const int c = m.input, px = c * c;
       FigureExample& f = fig_;
@@ -195,7 +202,8 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
       f.cls = r->cls;
       f.view = r->view;
       f.crop = c;
-      f.good_err = r->curve[map_curve][N - 1];
+      f.valid = false;
+      f.good_err = good;
       f.poor_err = worst;
       for (int j = 0; j < 3; ++j) {
         f.depth[j].assign(size_t(px), 0.0f);

@@ -65,7 +65,7 @@ struct ViewRecord {
   std::string error;  // status message of the first failing method
   double err_regression = -1, err_mdn_mean = -1;
   std::vector<float> curve[kNumCurves];  // degrees, index N - 1
-  // Wall seconds, one thread: begin() + N steps, index N - 1; point estimates one value.
+  // Thread CPU seconds: begin() + N steps, index N - 1; point estimates one value.
   std::vector<float> time[kNumCurves];
   double time_regression = -1, time_mdn_mean = -1;
   Angles pred[kNumPred]{};

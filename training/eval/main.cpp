@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
 
@@ -12,10 +13,19 @@
 
 namespace {
 
+// The file's own CRC-32 (its last four bytes, docs/weights-format.md) names
+// the model in the report.
 bool load(const std::string& path, const std::string& name,
-          std::unique_ptr<hbeo::codegen::LoadedModel>* out, std::string* err) {
+          std::unique_ptr<hbeo::codegen::LoadedModel>* out, unsigned* crc, std::string* err) {
   hbeo::codegen::WeightsFile wf;
   if (!hbeo::codegen::read_weights(path, &wf, err)) return false;
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  unsigned char b[4] = {0, 0, 0, 0};
+  if (f && f.tellg() >= 4) {
+    f.seekg(-4, std::ios::end);
+    f.read(reinterpret_cast<char*>(b), 4);
+  }
+  *crc = unsigned(b[0]) | unsigned(b[1]) << 8 | unsigned(b[2]) << 16 | unsigned(b[3]) << 24;
   *out = std::make_unique<hbeo::codegen::LoadedModel>();
   return hbeo::codegen::load_model(wf, name, out->get(), err);
 }
@@ -59,11 +69,12 @@ int main(int argc, char** argv) {
 
   std::string err;
   std::unique_ptr<hbeo::codegen::LoadedModel> mdn, reg;
-  if (!load(model, "mdn", &mdn, &err)) {
+  unsigned mdn_crc = 0, reg_crc = 0;
+  if (!load(model, "mdn", &mdn, &mdn_crc, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s: %s\n", model.c_str(), err.c_str());
     return 1;
   }
-  if (!baseline.empty() && !load(baseline, "regression", &reg, &err)) {
+  if (!baseline.empty() && !load(baseline, "regression", &reg, &reg_crc, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s: %s\n", baseline.c_str(), err.c_str());
     return 1;
   }
@@ -107,8 +118,8 @@ int main(int argc, char** argv) {
   cfg.info.command = cmd.str();
   cfg.info.model = model;
   cfg.info.baseline = baseline;
-  cfg.info.model_crc = mdn->desc.weights_crc;
-  cfg.info.baseline_crc = reg ? reg->desc.weights_crc : 0;
+  cfg.info.model_crc = mdn_crc;
+  cfg.info.baseline_crc = reg_crc;
   cfg.info.skipped = skipped;
   std::fprintf(stderr, "hbeo-eval: %zu test objects, %d views each per track, tracks:%s%s\n",
                objects.size(), o.views_per_object, o.ortho ? " ortho" : "", o.sensor ? " sensor" : "");

@@ -361,7 +361,8 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
      << "Errors are geodesic angles in degrees: mean ± half-width of its 95 % confidence "
      << "interval (Student t over views; views of one object are not independent, so the "
      << "interval is optimistic), gross = error > 15°. Runtime: median per estimate over all "
-     << "views of the track (begin + N steps, one thread, this machine). *(paper: …)* is the "
+     << "views of the track, in thread CPU time (begin + N steps, one thread; CPU time because "
+     << "the machine is shared, so wall time would count other processes). *(paper: …)* is the "
      << "paper's ShapeNet number for the same method and N (couch = sofa; the paper has no "
      << "chair column in tables 1–2).\n\n";
   if (!info.skipped.empty()) {

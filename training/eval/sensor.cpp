@@ -173,23 +173,25 @@ bool place_object(const SensorParams& p, const data::Mesh& m, const double R[9],
   if (!(h > 0) || !(w > 0)) return false;
   // Distance of the object's centre (its AABB centre is the origin).
   double z = p.fy * h / (fill * p.height);
-  // Perspective makes the near face larger than at the centre distance: keep
-  // the margin of the near depth and fit the width as well.
+  // The near face projects larger than the centre: the extents must fit at
+  // the nearest depth, inside the border on both sides.
   const double near = -lo[2];
-  const double usable_w = p.width - 4.0 * p.border_px, usable_h = p.height - 4.0 * p.border_px;
-  z = std::max(z, p.fx * w / usable_w + near);
-  z = std::max(z, p.fy * h / usable_h + near);
+  const double b = p.border_px;
+  z = std::max(z, p.fx * w / (p.width - 2.0 * b - 2.0) + near);
+  z = std::max(z, p.fy * h / (p.height - 2.0 * b - 2.0) + near);
   z = std::max(z, near + 0.2);  // the camera stays outside the object
   if (z > p.max_range_m) return false;
-  double uc = p.cx, vc = p.cy;
+  const double dn = z - near;
+  // Lateral offsets that keep the extents' projections at depth dn inside.
+  const double x_lo = (b - p.cx) * dn / p.fx - lo[0], x_hi = (p.width - b - p.cx) * dn / p.fx - hi[0];
+  const double y_lo = (b - p.cy) * dn / p.fy - lo[1], y_hi = (p.height - b - p.cy) * dn / p.fy - hi[1];
+  double tx = 0.5 * (x_lo + x_hi), ty = 0.5 * (y_lo + y_hi);  // centred in the image
   if (off) {
-    const double hw = 0.5 * p.fx * w / (z - near) + p.border_px;
-    const double hh = 0.5 * p.fy * h / (z - near) + p.border_px;
-    if (p.width - 2 * hw > 0) uc = hw + ru * (p.width - 2 * hw);
-    if (p.height - 2 * hh > 0) vc = hh + rv * (p.height - 2 * hh);
+    tx = x_lo + ru * (x_hi - x_lo);
+    ty = y_lo + rv * (y_hi - y_lo);
   }
-  out->t[0] = z * (uc - p.cx) / p.fx;
-  out->t[1] = z * (vc - p.cy) / p.fy;
+  out->t[0] = tx;
+  out->t[1] = ty;
   out->t[2] = z;
   out->fill_target = fill;
   out->off_centre = off;

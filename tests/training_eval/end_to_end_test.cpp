@@ -1,0 +1,172 @@
+// A tiny whole evaluation: one procedural car, the random models, both
+// tracks; the JSON must be well formed, complete and the same for a seed.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "codegen.h"
+#include "procedural.h"
+#include "run.h"
+
+using namespace hbeo;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+struct Models {
+  codegen::LoadedModel mdn, reg;
+  Models() {
+    codegen::RandomModelOptions o;
+    std::string err;
+    o.seed = 5;
+    REQUIRE(codegen::load_model(codegen::make_random_model(o), "mdn", &mdn, &err));
+    o.mdn = false;
+    o.seed = 6;
+    REQUIRE(codegen::load_model(codegen::make_random_model(o), "reg", &reg, &err));
+  }
+};
+
+eval::EvalObject procedural_car() {
+  eval::EvalObject obj;
+  obj.name = "procedural-car";
+  obj.cls = "car";
+  data::SplitMix rng{11};
+  std::string err;
+  REQUIRE(data::generate_shape("car", &rng, &obj.mesh, &err));
+  double ext[3];
+  REQUIRE(data::normalize_canonical(&obj.mesh, ext, &err));
+  obj.metric_scale = 1.2;  // a toy car, well inside the sensor's range
+  return obj;
+}
+
+json run_once(const Models& m, const eval::EvalObject& obj, const std::string& dir,
+              const std::string& md) {
+  eval::RunConfig cfg;
+  cfg.options.views_per_object = 3;
+  cfg.options.steps = 12;
+  cfg.options.seed = 9;
+  cfg.options.progress = false;
+  cfg.mdn = &m.mdn.desc;
+  cfg.regression = &m.reg.desc;
+  cfg.out_dir = dir;
+  cfg.results_md = md;
+  cfg.plots = false;
+  cfg.info.command = "test";
+  std::string err;
+  INFO(err);
+  REQUIRE(eval::run_evaluation(cfg, {obj}, &err));
+  std::ifstream f(dir + "/eval.json");
+  REQUIRE(f);
+  return json::parse(f);  // throws (fails the test) on malformed JSON
+}
+
+}  // namespace
+
+TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e]") {
+  const Models m;
+  const eval::EvalObject obj = procedural_car();
+  const std::string root = (fs::temp_directory_path() / "hbeo_eval_e2e_test").string();
+  fs::remove_all(root);
+  fs::create_directories(root);
+  const std::string md = root + "/RESULTS.md";
+  {
+    std::ofstream f(md);
+    f << "# Results\n\nbefore\n\n<!-- eval:begin -->\nold section\n<!-- eval:end -->\n\nafter: benchmarks\n";
+  }
+  const json a = run_once(m, obj, root + "/a", md);
+
+  REQUIRE(a["format"] == "hbeo-eval-v1");
+  const auto& recs = a["records"];
+  REQUIRE(recs.size() == 6);  // 3 views x 2 tracks
+  int ok = 0;
+  for (const auto& r : recs) {
+    CHECK(r["class"] == "car");
+    CHECK((r["track"] == "ortho" || r["track"] == "sensor"));
+    if (!r["ok"].get<bool>()) continue;
+    ++ok;
+    const auto& e = r["error_deg"];
+    for (const char* k : {"hbeo_regression", "mdn_top_mean"}) {
+      REQUIRE(e.contains(k));
+      CHECK(e[k].get<double>() >= 0.0);
+      CHECK(e[k].get<double>() <= 180.0);
+    }
+    for (const char* k : {"posterior_map", "posterior_mle", "likelihood", "means_first",
+                          "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle"}) {
+      REQUIRE(e.contains(k));
+      // N = 1, 5, 10 recorded (N <= steps); oracles never get worse with N.
+      CHECK(e[k].size() == 3);
+      CHECK(e[k]["1"].get<double>() <= 180.0);
+    }
+    CHECK(e["mdn_oracle"]["10"].get<double>() <= e["mdn_oracle"]["1"].get<double>());
+    CHECK(e["uniform_oracle"]["10"].get<double>() <= e["uniform_oracle"]["5"].get<double>());
+    // The oracle is the closest sample: never worse than the MAP it chose from.
+    CHECK(e["mdn_oracle"]["10"].get<double>() <= e["posterior_map"]["10"].get<double>() + 1e-3);
+    // Likelihood mode and the posterior run's MLE take the same draws.
+    CHECK(r["mle_mismatch_steps"] == 0);
+    CHECK(e["likelihood"]["10"].get<double>() == Approx(e["posterior_mle"]["10"].get<double>()));
+    CHECK(r["time_s"]["posterior_map"]["10"].get<double>() > 0.0);
+    CHECK(r["pred"].contains("posterior"));
+  }
+  CHECK(ok == 6);
+
+  const auto& aggs = a["aggregates"];
+  REQUIRE(aggs.size() == 2);
+  for (const auto& t : aggs) {
+    REQUIRE(t["rows"].size() > 5);
+    for (const auto& row : t["rows"]) {
+      REQUIRE(row["classes"].contains("car"));
+      REQUIRE(row["classes"].contains("all"));
+      CHECK(row["classes"]["car"]["n"] == 3);
+    }
+    CHECK(t["curves"]["car"]["posterior_map"]["mean"].size() == 12);
+  }
+
+  // The RESULTS.md section replaced, the rest kept.
+  const std::string text = read_text(md);
+  CHECK(text.find("before\n") != std::string::npos);
+  CHECK(text.find("after: benchmarks\n") != std::string::npos);
+  CHECK(text.find("old section") == std::string::npos);
+  CHECK(text.find("Mean angular error") != std::string::npos);
+  CHECK(text.find("<!-- eval:begin -->") < text.find("<!-- eval:end -->"));
+
+  // Same seed, same records (times aside).
+  json b = run_once(m, obj, root + "/b", "");
+  json ra = a["records"], rb = b["records"];
+  for (auto* r : {&ra, &rb})
+    for (auto& x : *r) x.erase("time_s");
+  CHECK(ra == rb);
+  fs::remove_all(root);
+}
+
+TEST_CASE("merge_results appends to a file without markers and creates a missing one", "[e2e]") {
+  const std::string root = (fs::temp_directory_path() / "hbeo_eval_merge_test").string();
+  fs::remove_all(root);
+  fs::create_directories(root);
+  std::string err;
+  const std::string p = root + "/R.md";
+  {
+    std::ofstream f(p);
+    f << "# Benchmarks\n\nkeep me";
+  }
+  REQUIRE(eval::merge_results(p, "one\n", &err));
+  REQUIRE(eval::merge_results(p, "two\n", &err));
+  const std::string t = read_text(p);
+  CHECK(t.find("keep me\n") != std::string::npos);
+  CHECK(t.find("one") == std::string::npos);
+  CHECK(t.find("<!-- eval:begin -->\ntwo\n<!-- eval:end -->") != std::string::npos);
+  REQUIRE(eval::merge_results(root + "/new.md", "x\n", &err));
+  CHECK(read_text(root + "/new.md").find("<!-- eval:begin -->\nx\n") != std::string::npos);
+  fs::remove_all(root);
+}
