@@ -78,7 +78,7 @@ long count_calls(hbeo::Backend backend, int estimates, int budget) {
   Arena a(bytes);
   hbeo::Options o;
   o.backend = backend;
-  static hbeo::Estimator est;  // static: its own storage is not on the heap either way
+  hbeo::Estimator est;  // after the arena: destroyed first, while its arena lives
   REQUIRE(est.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
@@ -116,7 +116,7 @@ TEST_CASE("the interposer sees allocations") {
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, reference backend") {
-  CHECK(count_calls(hbeo::Backend::kReference, 1000, 2) == 0);
+  CHECK(count_calls(hbeo::Backend::kReference, 1000, 1) == 0);
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
@@ -124,5 +124,5 @@ TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
     WARN("built without XNNPACK");
     return;
   }
-  CHECK(count_calls(hbeo::Backend::kXnnpack, 1000, 2) == 0);
+  CHECK(count_calls(hbeo::Backend::kXnnpack, 1000, 1) == 0);
 }

@@ -125,7 +125,8 @@ class Estimator {
   Estimator& operator=(const Estimator&) = delete;
   ~Estimator();
 
-  // arena must be 64-byte aligned and at least arena_bytes(model) long.
+  // arena must be 64-byte aligned, at least arena_bytes(model) long, and
+  // outlive the estimator (the destructor releases XNNPACK operators in it).
   Status init(void* arena, std::size_t arena_size, const ModelDesc* model,
               const Options& options = Options());
   // Adapter, network, shape decode, mixture, input SDF; resets the candidates.
