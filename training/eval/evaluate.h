@@ -43,7 +43,7 @@ struct EvalObject {
 };
 
 struct EvalOptions {
-  int views_per_object = 12;
+  int views_per_object = 100;
   uint64_t seed = 1;
   bool ortho = true, sensor = true;
   int steps = 100;

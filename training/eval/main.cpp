@@ -16,9 +16,15 @@ namespace {
 // The file's own CRC-32 (its last four bytes, docs/weights-format.md) names
 // the model in the report.
 bool load(const std::string& path, const std::string& name,
-          std::unique_ptr<hbeo::codegen::LoadedModel>* out, unsigned* crc, std::string* err) {
+          std::unique_ptr<hbeo::codegen::LoadedModel>* out, unsigned* crc, std::string* note,
+          std::string* err) {
   hbeo::codegen::WeightsFile wf;
   if (!hbeo::codegen::read_weights(path, &wf, err)) return false;
+  // Training provenance (hbeo-train export), so a table says what made its model.
+  note->clear();
+  for (const char* k : {"train.epochs", "train.wall_s", "train.seed", "train.dataset_checksum"})
+    if (const std::string* v = wf.get(k)) *note += std::string(note->empty() ? "" : ", ") + k + "=" + *v;
+  if (note->empty()) *note = "no training provenance: an untrained (random) model";
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   unsigned char b[4] = {0, 0, 0, 0};
   if (f && f.tellg() >= 4) {
@@ -70,11 +76,12 @@ int main(int argc, char** argv) {
   std::string err;
   std::unique_ptr<hbeo::codegen::LoadedModel> mdn, reg;
   unsigned mdn_crc = 0, reg_crc = 0;
-  if (!load(model, "mdn", &mdn, &mdn_crc, &err)) {
+  std::string mdn_note, reg_note;
+  if (!load(model, "mdn", &mdn, &mdn_crc, &mdn_note, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s: %s\n", model.c_str(), err.c_str());
     return 1;
   }
-  if (!baseline.empty() && !load(baseline, "regression", &reg, &reg_crc, &err)) {
+  if (!baseline.empty() && !load(baseline, "regression", &reg, &reg_crc, &reg_note, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s: %s\n", baseline.c_str(), err.c_str());
     return 1;
   }
@@ -120,6 +127,8 @@ int main(int argc, char** argv) {
   cfg.info.baseline = baseline;
   cfg.info.model_crc = mdn_crc;
   cfg.info.baseline_crc = reg_crc;
+  cfg.info.model_note = mdn_note;
+  cfg.info.baseline_note = reg_note;
   cfg.info.skipped = skipped;
   std::fprintf(stderr, "hbeo-eval: %zu test objects, %d views each per track, tracks:%s%s\n",
                objects.size(), o.views_per_object, o.ortho ? " ortho" : "", o.sensor ? " sensor" : "");

@@ -103,6 +103,8 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
                  {"model_crc32", info.model_crc},
                  {"baseline", info.baseline},
                  {"baseline_crc32", info.baseline_crc},
+                 {"model_provenance", info.model_note},
+                 {"baseline_provenance", info.baseline_note},
                  {"views_per_object", o.views_per_object},
                  {"seed", o.seed},
                  {"steps", o.steps},
@@ -223,11 +225,11 @@ bool plot_error_vs_n(const TrackAggregate& a, int steps, const std::string& data
   std::ostringstream gp;
   *png = fig_dir + "/error_vs_n_" + a.track + ".png";
   const int cols = classes.size() > 1 ? 2 : 1, rows = int((classes.size() + 1) / 2);
-  gp << "set terminal pngcairo size " << 640 * cols << "," << 420 * rows << " font 'Sans,10'\n"
+  gp << "set terminal pngcairo size " << 640 * cols << "," << 500 * rows << " font 'Sans,10'\n"
      << "set output '" << *png << "'\n"
      << "set multiplot layout " << rows << "," << cols << " title 'Mean geodesic error against N ("
      << a.track << " track, 95% confidence bands)'\n"
-     << "set xlabel 'N (samples)'\nset ylabel 'mean error (deg)'\nset key top right font ',8'\n"
+     << "set xlabel 'N (samples)'\nset ylabel 'mean error (deg)'\nset key outside bottom center horizontal maxrows 3 font ',8'\n"
      << "set xrange [1:" << steps << "]\nset yrange [0:*]\nset grid\nset style fill transparent solid 0.15 noborder\n";
   for (const auto& c : classes) {
     const std::string dat = data_dir + "/curves_" + a.track + "_" + c + ".dat";
@@ -348,10 +350,11 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
   {
     char b[32];
     std::snprintf(b, sizeof b, "%08x", info.model_crc);
-    md << b << ")";
+    md << b << (info.model_note.empty() ? "" : "; " + info.model_note) << ")";
     if (!info.baseline.empty()) {
       std::snprintf(b, sizeof b, "%08x", info.baseline_crc);
-      md << ", regression model `" << info.baseline << "` (CRC-32 " << b << ")";
+      md << ", regression model `" << info.baseline << "` (CRC-32 " << b
+         << (info.baseline_note.empty() ? "" : "; " + info.baseline_note) << ")";
     }
   }
   md << "; " << info.objects << " held-out objects (the manifest's test split), "
@@ -377,15 +380,15 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
     else
       md << "### Sensor track (metric size, 640×480 pinhole fx = fy = 525, σ = "
          << o.sensor_params.noise_mm_per_m2 << " mm·z², mm quantisation, jittered mask)\n\n";
-    md << "Views per class:";
-    for (const auto& c : a.classes) {
+    md << "Views evaluated per class:";
+    for (size_t ci = 0; ci < a.classes.size(); ++ci) {
+      const std::string& c = a.classes[ci];
       const int nv = a.views.count(c) ? a.views.at(c) : 0;
       const int nf = a.failed.count(c) ? a.failed.at(c) : 0;
-      md << " " << c << " " << nv - nf;
-      if (nf) md << " (+" << nf << " not evaluated)";
-      md << ";";
+      md << (ci ? ", " : " ") << c << " " << nv - nf;
+      if (nf) md << " (" << nf << " not evaluated)";
     }
-    md << "\n\n";
+    md << ".\n\n";
     for (int table = 0; table < 2; ++table) {
       md << (table == 0 ? "**Mean angular error (deg), table 1**\n\n"
                         : "**Gross-error rate (> 15°), table 2**\n\n");

@@ -14,6 +14,7 @@ struct RunInfo {
   std::string command;          // the exact command line
   std::string model, baseline;  // paths as given
   unsigned model_crc = 0, baseline_crc = 0;
+  std::string model_note, baseline_note;  // training provenance of each model
   EvalOptions options;
   std::vector<std::string> skipped;  // objects that failed to load
   int objects = 0;
