@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdlib>
 
+#include "codegen.h"
 #include "runtime_test_util.h"
 
 extern "C" {
@@ -72,14 +73,34 @@ using namespace rt_test;
 
 namespace {
 
-long count_calls(hbeo::Backend backend, int estimates, int budget) {
-  std::size_t bytes = hbeo::arena_bytes(model::kModel, backend);
+// A tiny model of the same kind (16x16 crop, 8^3 grid): the same code paths
+// at a cost that lets 1000 estimates run under qemu too.
+const hbeo::ModelDesc& tiny_model() {
+  static hbeo::codegen::LoadedModel lm;
+  static bool loaded = false;
+  if (!loaded) {
+    hbeo::codegen::RandomModelOptions o;
+    o.input = 16;
+    o.grid = 8;
+    o.shape_dim = 4;
+    o.conv_channels = {4, 8};
+    o.conv_strides = {2, 2};
+    o.fc_hidden = 16;
+    std::string err;
+    REQUIRE(hbeo::codegen::load_model(hbeo::codegen::make_random_model(o), "tiny", &lm, &err));
+    loaded = true;
+  }
+  return lm.desc;
+}
+
+long count_calls(const hbeo::ModelDesc& m, hbeo::Backend backend, int estimates, int budget) {
+  std::size_t bytes = hbeo::arena_bytes(m, backend);
   REQUIRE(bytes > 0);
   Arena a(bytes);
   hbeo::Options o;
   o.backend = backend;
   hbeo::Estimator est;  // after the arena: destroyed first, while its arena lives
-  REQUIRE(est.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
+  REQUIRE(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
   hbeo::View views[4];
@@ -116,7 +137,8 @@ TEST_CASE("the interposer sees allocations") {
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, reference backend") {
-  CHECK(count_calls(hbeo::Backend::kReference, 1000, 1) == 0);
+  CHECK(count_calls(tiny_model(), hbeo::Backend::kReference, 1000, 3) == 0);
+  CHECK(count_calls(model::kModel, hbeo::Backend::kReference, 40, 3) == 0);
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
@@ -124,5 +146,6 @@ TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
     WARN("built without XNNPACK");
     return;
   }
-  CHECK(count_calls(hbeo::Backend::kXnnpack, 1000, 1) == 0);
+  CHECK(count_calls(tiny_model(), hbeo::Backend::kXnnpack, 1000, 3) == 0);
+  CHECK(count_calls(model::kModel, hbeo::Backend::kXnnpack, 40, 3) == 0);
 }
