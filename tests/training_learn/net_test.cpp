@@ -1,8 +1,6 @@
 // MDN NLL (paper eq. 6) against hand-computed values; geodesic error; export
 // (BatchNorm folding, NCHW -> NHWC, target scale folded into the head) read
 // back into libtorch gives the trained network's outputs.
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -23,7 +21,7 @@ TEST_CASE("MDN NLL matches hand-computed values", "[mdn]") {
   auto y = torch::tensor({{1.0f, 0.0f, 0.0f}});
   CHECK(mdn_nll(p1, y, 1, 0.0f).item<double>() == Approx(0.5 + 1.5 * ln2pi).epsilon(1e-6));
   // z = 1 -> var = 2 on every axis, y = (1, 2, -1): 0.5 * 6 / 2 + 1.5 ln(4 pi).
-  auto p2 = torch::tensor({{0.0f, 0, 0, 0, 1, 1, 1}});
+  auto p2 = torch::tensor({{0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f}});
   auto y2 = torch::tensor({{1.0f, 2.0f, -1.0f}});
   CHECK(mdn_nll(p2, y2, 1, 0.0f).item<double>() == Approx(1.5 + 1.5 * std::log(4 * M_PI)).epsilon(1e-6));
   // K = 2, weights softmax(0, ln 3) = (1/4, 3/4), component 0 at y (var 1),
@@ -145,6 +143,10 @@ TEST_CASE("export folds BatchNorm and permutes fc inputs; loading back matches",
     CHECK(h.meta == g.meta);
     std::remove(own.c_str());
 #endif
+
+// libtorch pulls in glog, whose CHECK would shadow Catch's.
+#undef CHECK
+#include <catch2/catch.hpp>
     std::remove(path.c_str());
 
     torch::NoGradGuard ng;

@@ -131,9 +131,9 @@ bool write_hbw_own(const std::string& path, const HbwFile& f, std::string* error
   put_u32(&b, 0);
   std::vector<uint64_t> offs;
   uint64_t data_bytes = 0;
-  for (const auto& t : f.tensors) {
-    offs.push_back(data_bytes);
-    data_bytes = align64(data_bytes + t.bytes.size());
+  for (const auto& t : f.tensors) {  // each starts at a multiple of 64, no tail padding
+    offs.push_back(align64(data_bytes));
+    data_bytes = offs.back() + t.bytes.size();
   }
   put_u64(&b, data_bytes);
   b.insert(b.end(), meta.begin(), meta.end());

@@ -28,9 +28,9 @@ Eigen::MatrixXd inverse_spd(const Eigen::MatrixXd& A) {
 }  // namespace
 
 double digamma(double x) {
-  // Recurrence up to x >= 6, then the asymptotic series (error < 1e-12).
+  // Recurrence up to x >= 10, then the asymptotic series (error < 1e-13).
   double r = 0;
-  while (x < 6) {
+  while (x < 10) {
     r -= 1 / x;
     x += 1;
   }
