@@ -22,7 +22,7 @@ bool load(const std::string& path, const std::string& name,
   if (!hbeo::codegen::read_weights(path, &wf, err)) return false;
   // Training provenance (hbeo-train export), so a table says what made its model.
   note->clear();
-  for (const char* k : {"train.epochs", "train.wall_s", "train.seed", "train.dataset_checksum"})
+  for (const char* k : {"train.note", "train.epochs", "train.wall_s", "train.seed", "train.dataset_checksum"})
     if (const std::string* v = wf.get(k)) *note += std::string(note->empty() ? "" : ", ") + k + "=" + *v;
   if (note->empty()) *note = "no training provenance: an untrained (random) model";
   std::ifstream f(path, std::ios::binary | std::ios::ate);
