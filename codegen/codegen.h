@@ -45,7 +45,9 @@ struct RandomModelOptions {
 // solid ellipsoid blob. Deterministic: integer RNG, IEEE sqrt only.
 WeightsFile make_random_model(const RandomModelOptions& opt);
 
-// A ModelDesc whose pointers lead into a WeightsFile kept alive here.
+// A ModelDesc whose pointers lead into a WeightsFile kept alive here. Keep it
+// in place (e.g. behind a unique_ptr): a copy's desc still points into the
+// original.
 struct LoadedModel {
   WeightsFile wf;
   ModelSpec spec;

@@ -64,6 +64,7 @@ Status Estimator::init(void* arena, std::size_t arena_size,
   }
   ready_ = false;
   begun_ = false;
+  backend_used_ = 0;
   result_ = Result{};
   if (arena == nullptr) return fail(Status::kInvalidArgument, "init: arena is null");
   if (reinterpret_cast<std::uintptr_t>(arena) % 64 != 0)
@@ -132,6 +133,7 @@ Status Estimator::init(void* arena, std::size_t arena_size,
       backend_ = nullptr;
       return fail(s, "init: XNNPACK operator creation failed");
     }
+    backend_used_ = used;
   }
   ready_ = true;
   message_ = "ok";

@@ -449,6 +449,11 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
     return;
   }
   REQUIRE(s == Status::kOk);
+  CHECK(x.backend_bytes_used() > 0);
+  CHECK(x.backend_bytes_used() <= hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack));
+  WARN("XNNPACK arena: bound " << hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack)
+                               << " bytes, network used " << x.backend_bytes_used()
+                               << " of its region");
   Rig ref;
   for (const char* name : kFrameNames) {
     Frame f;

@@ -148,6 +148,8 @@ class Estimator {
   const ModelDesc* model() const { return model_; }
   const Options& options() const { return opt_; }
   std::size_t arena_used() const { return plan_.total; }
+  // Bytes the XNNPACK network really took of its (upper-bound) region.
+  std::size_t backend_bytes_used() const { return backend_used_; }
   // Network outputs of the last begin() (head layout of docs/weights-format.md).
   const float* head_outputs() const { return head_; }
   const kernels::Gmm3& mixture() const { return gmm_; }
@@ -184,6 +186,7 @@ class Estimator {
   float* in_depth_ = nullptr;
   Candidate* top_ = nullptr;
   void* backend_ = nullptr;
+  std::size_t backend_used_ = 0;
 
   kernels::AdapterInfo info_{};
   kernels::Gmm3 gmm_{};
