@@ -11,6 +11,10 @@
 #include "weights_file.h"
 #endif
 
+// libtorch pulls in glog, whose CHECK would shadow Catch's.
+#undef CHECK
+#include <catch2/catch.hpp>
+
 using namespace hbeo::learn;
 
 TEST_CASE("MDN NLL matches hand-computed values", "[mdn]") {
@@ -143,10 +147,6 @@ TEST_CASE("export folds BatchNorm and permutes fc inputs; loading back matches",
     CHECK(h.meta == g.meta);
     std::remove(own.c_str());
 #endif
-
-// libtorch pulls in glog, whose CHECK would shadow Catch's.
-#undef CHECK
-#include <catch2/catch.hpp>
     std::remove(path.c_str());
 
     torch::NoGradGuard ng;

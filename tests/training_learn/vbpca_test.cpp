@@ -78,7 +78,12 @@ TEST_CASE("VBPCA recovers a planted subspace, ARD prunes the rest", "[vbpca]") {
       }
     // Noise precision and offset recovered.
     CHECK(1 / std::sqrt(res.tau) == Approx(noise).epsilon(0.1));
-    CHECK((res.mu - mu).norm() / mu.norm() < 0.05);
+    // mu is identified only up to the span of W (the latents' sample mean
+    // moves along it): compare what lies outside that span.
+    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(Wt).householderQ() *
+                              Eigen::MatrixXd::Identity(D, r);
+    const Eigen::VectorXd dmu = res.mu - mu;
+    CHECK((dmu - Q * (Q.transpose() * dmu)).norm() / mu.norm() < 0.01);
   }
 }
 
