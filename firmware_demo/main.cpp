@@ -124,8 +124,13 @@ int main(int argc, char** argv) {
   }
   int failures = 0;
   for (int i = 0; i < n; ++i) {
-    char path[512];
-    std::snprintf(path, sizeof path, "%s/%s", dir, g_names[i]);
+    char path[1024];
+    int len = std::snprintf(path, sizeof path, "%s/%s", dir, g_names[i]);
+    if (len < 0 || len >= int(sizeof path)) {
+      std::fprintf(stderr, "hbeo-firmware-demo: path too long in %s\n", dir);
+      ++failures;
+      continue;
+    }
     hbeo::demo::FrameHeader fh;
     if (!hbeo::demo::read_frame(path, &fh, g_depth, g_mask, sizeof g_mask)) {
       std::fprintf(stderr, "hbeo-firmware-demo: bad frame file %s\n", path);
