@@ -12,3 +12,9 @@ target_link_libraries(hbeo_codegen_lib PUBLIC hbeo_runtime)
 add_executable(hbeo-codegen main.cpp)
 target_link_libraries(hbeo-codegen PRIVATE hbeo_codegen_lib)
 target_compile_options(hbeo-codegen PRIVATE -Wall -Wextra)
+
+# Installed for controllers outside this tree: include(${hbeo_DIR}/HbeoModel.cmake)
+# then hbeo_add_model() finds this tool on PATH or via HBEO_CODEGEN_EXECUTABLE.
+install(TARGETS hbeo-codegen RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/cmake/HbeoModel.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hbeo)
