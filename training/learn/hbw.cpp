@@ -151,7 +151,7 @@ bool write_hbw_own(const std::string& path, const HbwFile& f, std::string* error
     for (size_t k = 0; k < 4; ++k) put_u32(&b, k < t.shape.size() ? t.shape[k] : 1);
     put_u64(&b, offs[i]);
     put_u64(&b, t.bytes.size());
-    b.insert(b.end(), 16, 0);
+    b.insert(b.end(), 24, 0);  // zero tail up to the 128-byte entry
   }
   b.resize(align64(b.size()), 0);
   const size_t D = b.size();
