@@ -31,8 +31,7 @@ Status edt_sq_u8(const uint8_t* mask, int w, int h, uint8_t target,
 Status sdf_f32_u8(const uint8_t* mask, int w, int h, float* out, void* scratch,
                   std::size_t scratch_bytes);
 
-// e_R of the paper's eq. 5: Frobenius norm of (a - b) over n values.
-// (In hbeo-mdn.tex this is \label{eq:depth_error}, printed as eq. 7.)
+// e_R of the paper's eq. 7 (eq:depth_error): Frobenius norm of (a - b) over n values.
 // Fixed summation order, the same in every variant: partial sum j (0..7)
 // accumulates (a[i]-b[i])^2 for i = j mod 8 in increasing i, combined as
 // ((s0+s1)+(s2+s3))+((s4+s5)+(s6+s7)), then IEEE sqrt. Returns -1 for a null
