@@ -58,6 +58,9 @@ endif()
 if(TARGET hbeo_training_eval_lib)
   hbeo_test_suite(training_eval hbeo_training_eval_lib)
 endif()
+if(TARGET hbeo_training_learn AND TARGET hbeo_runtime AND TARGET hbeo_codegen_lib)
+  hbeo_test_suite(parity hbeo_training_learn hbeo::runtime hbeo_codegen_lib)
+endif()
 
 foreach(extra install symbols)  # installed-package consumer; symbol checks
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/CMakeLists.txt)

@@ -152,6 +152,8 @@ class Estimator {
   std::size_t backend_bytes_used() const { return backend_used_; }
   // Network outputs of the last begin() (head layout of docs/weights-format.md).
   const float* head_outputs() const { return head_; }
+  // Network input of the last begin(): the adapter's input x input crop.
+  const float* input_crop() const { return in_depth_; }
   const kernels::Gmm3& mixture() const { return gmm_; }
   const kernels::AdapterInfo& adapter_info() const { return info_; }
   // The candidate the last step() drew (step = -1 before the first); the
