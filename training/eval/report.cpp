@@ -256,7 +256,8 @@ bool plot_error_vs_n(const TrackAggregate& a, int steps, const std::string& data
     double hbeo = NAN;
     for (const auto& r : a.rows)
       if (r.key == "hbeo_regression" && r.per_class.count(c)) hbeo = r.per_class.at(c).mean;
-    gp << "set title '" << c << " (" << (a.views.count(c) ? a.views.at(c) : 0) << " views)'\n";
+    const int nv = (a.views.count(c) ? a.views.at(c) : 0) - (a.failed.count(c) ? a.failed.at(c) : 0);
+    gp << "set title '" << c << " (" << nv << " views)'\n";
     gp << "plot ";
     for (size_t i = 0; i < sizeof kPlot / sizeof kPlot[0]; ++i) {
       const int col = 2 + 3 * int(i);
