@@ -1,0 +1,100 @@
+// The sensor track's frames: an off-centre pinhole view, cropped by the
+// adapter, must look like an orthographic view at ray_R^T R (the pose the
+// network sees), which is why the evaluation compares ray_R * R_crop with the
+// true camera-frame R.
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <vector>
+
+#include "hbeo/kernels/adapter.h"
+#include "procedural.h"
+#include "render.h"
+#include "sensor.h"
+
+using namespace hbeo;
+
+namespace {
+
+double iou(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  int i = 0, u = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    i += a[k] && b[k];
+    u += a[k] || b[k];
+  }
+  return u ? double(i) / u : 0.0;
+}
+
+std::vector<uint8_t> ortho_crop(const data::OrthoRenderer& ren, const std::array<double, 9>& R) {
+  const int res = 160, crop = 64;
+  std::vector<float> depth(res * res), cd(crop * crop);
+  std::vector<uint8_t> mask(res * res), cm(crop * crop);
+  ren.render(R, res, 1.8, depth.data(), mask.data());
+  kernels::DepthImage img;
+  img.width = img.height = res;
+  img.depth_m = depth.data();
+  img.mask = mask.data();
+  const kernels::Camera cam{float(res / 1.8), float(res / 1.8), 0, 0, 1};
+  kernels::AdapterInfo info;
+  REQUIRE(kernels::adapt_view(img, cam, kernels::AdapterParams{}, cd.data(), cm.data(), &info) ==
+          Status::kOk);
+  return cm;
+}
+
+}  // namespace
+
+TEST_CASE("off-centre pinhole crops match the orthographic view at ray_R^T R", "[frames]") {
+  data::Mesh car;
+  data::SplitMix g{21};
+  std::string err;
+  REQUIRE(data::generate_shape("car", &g, &car, &err));
+  double ext[3];
+  REQUIRE(data::normalize_canonical(&car, ext, &err));  // 1 m long: metric scale 1
+  data::OrthoRenderer ortho;
+  REQUIRE(ortho.set_mesh(car, &err));
+  eval::PinholeRenderer pin;
+  REQUIRE(pin.set_mesh(car, &err));
+  eval::SensorParams p;
+  std::vector<float> depth(size_t(p.width) * p.height), cd(64 * 64);
+  std::vector<uint8_t> mask(depth.size()), cm(64 * 64);
+  const kernels::Camera cam{float(p.fx), float(p.fy), float(p.cx), float(p.cy), 0};
+  data::SplitMix rng{5};
+  int better = 0, n = 0;
+  for (int i = 0; i < 12; ++i) {
+    data::ViewAngles a = data::sample_view(&rng);
+    const auto R = data::view_rotation(a);
+    // About 23 degrees off the optical axis, towards a different corner each time.
+    const double sx = (i & 1) ? 1 : -1, sy = (i & 2) ? 1 : -1;
+    const double t[3] = {sx * 1.7, sy * 1.0, 5.0};
+    pin.render(p, R.data(), t, depth.data(), mask.data());
+    kernels::DepthImage img;
+    img.width = p.width;
+    img.height = p.height;
+    img.depth_m = depth.data();
+    img.mask = mask.data();
+    kernels::AdapterInfo info;
+    REQUIRE(kernels::adapt_view(img, cam, kernels::AdapterParams{}, cd.data(), cm.data(), &info) ==
+            Status::kOk);
+    // R_crop = ray_R^T R (ray_R: crop frame -> real camera).
+    std::array<double, 9> Rc{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) Rc[3 * r + c] += double(info.ray_R[3 * k + r]) * R[3 * k + c];
+    // The two wrong readings: no correction, and the correction the other way.
+    std::array<double, 9> Rw{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) Rw[3 * r + c] += double(info.ray_R[3 * r + k]) * R[3 * k + c];
+    const double right = iou(cm, ortho_crop(ortho, Rc));
+    const double naive = iou(cm, ortho_crop(ortho, R));
+    const double other = iou(cm, ortho_crop(ortho, Rw));
+    INFO("view " << i << ": IoU with ray_R^T R " << right << ", with R " << naive
+                 << ", with ray_R R " << other);
+    // Perspective at 5 m still differs a little from the orthographic view.
+    CHECK(right > 0.85);
+    CHECK(right > other);
+    better += right > naive;
+    ++n;
+  }
+  CHECK(better >= n - 1);
+}
