@@ -76,3 +76,18 @@ TEST_CASE("bin accuracy counts matching bins", "[stats]") {
   CHECK(std::isnan(bin_accuracy({}, {}, 4, true)));
   CHECK(std::isnan(bin_accuracy({1}, {1, 2}, 4, true)));
 }
+
+TEST_CASE("clustered interval uses per-object means", "[stats]") {
+  // Objects 7, 3, 9 with views {1, 3}, {10, 10, 10}, {4}: means 2, 10, 4 ->
+  // mean 16/3, deviations -10/3, 14/3, -4/3, squares sum 312/9, s^2 = 52/3,
+  // half-width = t(2) * sqrt(52/9) = 4.302653 * 2.403701.
+  const std::vector<double> x = {1, 10, 3, 10, 4, 10};
+  const std::vector<int> obj = {7, 3, 7, 3, 9, 3};
+  CHECK(ci95_clustered(x, obj) == Approx(4.302653 * std::sqrt(52.0 / 9.0)).epsilon(1e-5));
+  // One view per object: the plain interval.
+  CHECK(ci95_clustered({1, 2, 3, 4, 20}, {0, 1, 2, 3, 4}) == Approx(summarize({1, 2, 3, 4, 20}).ci95));
+  // One object: no interval.
+  CHECK(std::isnan(ci95_clustered({1, 2, 3}, {5, 5, 5})));
+  CHECK(std::isnan(ci95_clustered({1, 2}, {5})));
+  CHECK(std::isnan(Summary{}.ci95_objects));
+}

@@ -425,9 +425,16 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
     std::vector<double> times;
     for (const auto& c : a.classes) {
       std::vector<double> e;
+      std::vector<int> obj;
       for (auto* r : rs)
-        if (in(r, c) && r->*err >= 0) e.push_back(r->*err);
-      if (!e.empty()) row.per_class[c] = summarize(e);
+        if (in(r, c) && r->*err >= 0) {
+          e.push_back(r->*err);
+          obj.push_back(r->object_index);
+        }
+      if (e.empty()) continue;
+      Summary s = summarize(e);
+      s.ci95_objects = ci95_clustered(e, obj);
+      row.per_class[c] = s;
     }
     for (auto* r : rs)
       if (r->*t >= 0) times.push_back(r->*t);
@@ -441,9 +448,16 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
     std::vector<double> times;
     for (const auto& c : a.classes) {
       std::vector<double> e;
+      std::vector<int> obj;
       for (auto* r : rs)
-        if (in(r, c) && int(r->curve[curve].size()) >= n) e.push_back(r->curve[curve][size_t(n - 1)]);
-      if (!e.empty()) row.per_class[c] = summarize(e);
+        if (in(r, c) && int(r->curve[curve].size()) >= n) {
+          e.push_back(r->curve[curve][size_t(n - 1)]);
+          obj.push_back(r->object_index);
+        }
+      if (e.empty()) continue;
+      Summary s = summarize(e);
+      s.ci95_objects = ci95_clustered(e, obj);
+      row.per_class[c] = s;
     }
     for (auto* r : rs)
       if (int(r->time[curve].size()) >= n) times.push_back(r->time[curve][size_t(n - 1)]);

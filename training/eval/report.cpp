@@ -31,6 +31,7 @@ json summary_json(const Summary& s) {
   return json{{"n", s.n},
               {"mean_deg", s.mean},
               {"ci95_deg", std::isnan(s.ci95) ? json(nullptr) : json(s.ci95)},
+              {"ci95_objects_deg", std::isnan(s.ci95_objects) ? json(nullptr) : json(s.ci95_objects)},
               {"median_deg", s.median},
               {"gross_rate", s.gross_rate}};
 }
@@ -364,7 +365,8 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
      << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "
      << "Errors are geodesic angles in degrees: mean ± half-width of its 95 % confidence "
      << "interval (Student t over views; views of one object are not independent, so the "
-     << "interval is optimistic), gross = error > 15°. Runtime: median per estimate over all "
+     << "interval is optimistic; `eval.json` also holds `ci95_objects_deg`, the interval over "
+     << "per-object means), gross = error > 15°. Runtime: median per estimate over all "
      << "views of the track, in thread CPU time (begin + N steps, one thread; CPU time because "
      << "the machine is shared, so wall time would count other processes). *(paper: …)* is the "
      << "paper's ShapeNet number for the same method and N (couch = sofa; the paper has no "

@@ -99,6 +99,22 @@ Summary summarize(const std::vector<double>& e, double gross_deg) {
   return s;
 }
 
+double ci95_clustered(const std::vector<double>& x, const std::vector<int>& cluster) {
+  if (x.size() != cluster.size()) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::pair<int, double>> v;
+  for (size_t i = 0; i < x.size(); ++i) v.push_back({cluster[i], x[i]});
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<double> means;
+  for (size_t i = 0; i < v.size();) {
+    size_t j = i;
+    double s = 0;
+    while (j < v.size() && v[j].first == v[i].first) s += v[j++].second;
+    means.push_back(s / double(j - i));
+    i = j;
+  }
+  return summarize(means).ci95;
+}
+
 int azimuth_bin(double az_deg, int n) {
   const double w = 360.0 / n;
   double a = std::fmod(az_deg + 0.5 * w, 360.0);

@@ -11,6 +11,8 @@ struct Summary {
   double mean = 0, ci95 = 0;  // ci95: half-width of the 95 % interval of the mean (NaN for n < 2)
   double median = 0;
   double gross_rate = 0;      // fraction of errors > gross_deg
+  // Half-width over per-object means (set by aggregate(); NaN if unset or < 2 objects).
+  double ci95_objects = __builtin_nan("");
 };
 
 // Two-sided 95 % quantile of Student's t with dof degrees of freedom (dof >= 1).
@@ -18,6 +20,9 @@ double t_quantile_975(int dof);
 // Summary over errors in degrees; gross means strictly above gross_deg.
 Summary summarize(const std::vector<double>& err_deg, double gross_deg = 15.0);
 double median(std::vector<double> v);
+// Views of one object are correlated: the 95 % half-width of the mean of the
+// cluster means (t with clusters - 1 dof), each cluster one object.
+double ci95_clustered(const std::vector<double>& x, const std::vector<int>& cluster);
 
 // Azimuth bins of width 360/n centred on 0 deg (bin 0 = [-w/2, w/2)), so the
 // front view is one bin; any angle, wraps around. n >= 1.
