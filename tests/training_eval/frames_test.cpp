@@ -7,8 +7,12 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "hbeo/kernels/adapter.h"
+#include "hbeo/kernels/raycast.h"
 #include "procedural.h"
+#include "voxelize.h"
 #include "render.h"
 #include "sensor.h"
 
@@ -97,4 +101,56 @@ TEST_CASE("off-centre pinhole crops match the orthographic view at ray_R^T R", "
     ++n;
   }
   CHECK(better >= n - 1);
+}
+
+TEST_CASE("the runtime's raycast of the true shape at R matches the data renderer at R",
+          "[frames]") {
+  // The posterior scores candidates by raycasting the predicted shape at R;
+  // the truth comes from the data pipeline's renderer at R. Both must mean
+  // the same R, or the SDF prior would pull towards the wrong pose.
+  data::Mesh car;
+  data::SplitMix g{33};
+  std::string err;
+  REQUIRE(data::generate_shape("car", &g, &car, &err));
+  double ext[3];
+  REQUIRE(data::normalize_canonical(&car, ext, &err));
+  data::OrthoRenderer ortho;
+  REQUIRE(ortho.set_mesh(car, &err));
+  std::vector<uint8_t> occ;
+  data::VoxelStats vs;
+  REQUIRE(data::voxelize_solid(car, 32, &occ, &vs, &err));
+  auto grid = std::make_unique<kernels::VoxelGrid>();
+  REQUIRE(kernels::voxel_grid_build_u8(occ.data(), 32, grid.get()) == Status::kOk);
+  data::SplitMix rng{8};
+  const std::array<double, 9> B = data::view_rotation({0, 0, 0});
+  double sum_right = 0, sum_t = 0, sum_b = 0;
+  const int n = 40;
+  for (int i = 0; i < n; ++i) {
+    const auto R = data::view_rotation(data::sample_view(&rng));
+    auto sil = [&](const std::array<double, 9>& M) {
+      float Rf[9];
+      for (int k = 0; k < 9; ++k) Rf[k] = float(M[k]);
+      std::vector<uint8_t> s(64 * 64);
+      kernels::OrthoFit fit{};
+      REQUIRE(kernels::raycast_ortho_fitted(*grid, Rf, 64, 0.1f, nullptr, s.data(), &fit) ==
+              Status::kOk);
+      return s;
+    };
+    std::array<double, 9> Rt{}, RB{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        Rt[3 * r + c] = R[3 * c + r];
+        for (int k = 0; k < 3; ++k) RB[3 * r + c] += R[3 * r + k] * B[3 * k + c];
+      }
+    const auto truth = ortho_crop(ortho, R);
+    const double right = iou(truth, sil(R));
+    INFO("view " << i << " IoU " << right);
+    CHECK(right > 0.8);  // 32^3 voxels against the mesh
+    sum_right += right;
+    sum_t += iou(truth, sil(Rt));
+    sum_b += iou(truth, sil(RB));
+  }
+  // On average far better than the transposed pose or one more B turn.
+  CHECK(sum_right / n > sum_t / n + 0.1);
+  CHECK(sum_right / n > sum_b / n + 0.1);
 }
