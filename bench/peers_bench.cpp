@@ -23,6 +23,7 @@
 #include <vector>
 
 #if defined(HBEO_PEERS_FULL) && defined(HBEO_HAVE_OPENCV)
+#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <memory>
@@ -158,9 +159,18 @@ double rel_err(const float* got, const std::vector<float>& ref) {
   return d / (1.0 + r);
 }
 
+// libtorch's fc layers call the system BLAS; when that is OpenBLAS (Debian's
+// alternative), torch::set_num_threads does not reach it and its own pool
+// would run a second thread (measured: 2x the wall time of the CPU time).
+void single_thread_blas() {
+  using SetFn = void (*)(int);
+  if (auto f = reinterpret_cast<SetFn>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(1);
+}
+
 bool setup() {
   torch::set_num_threads(1);
   cv::setNumThreads(1);
+  single_thread_blas();
   const char* env = std::getenv("HBEO_PEERS_MODEL");
   const std::string path = (env && env[0]) ? std::string(env)
                                            : std::string(HBEO_SOURCE_DIR_BENCH) + "/models/default.hbw";
