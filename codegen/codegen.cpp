@@ -115,7 +115,7 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
 
   std::vector<uint8_t> bytes;
   if (!serialize_weights(wf, &bytes, err)) return false;
-  uint32_t crc = crc32_ieee(bytes.data(), bytes.size());
+  uint32_t crc = crc32_ieee(bytes.data(), bytes.size() - 4);  // the stored CRC (over all bytes before it)
   char crc_hex[16];
   std::snprintf(crc_hex, sizeof crc_hex, "0x%08Xu", crc);
   const std::string ns = name + "_model";
@@ -236,7 +236,7 @@ bool load_model(const WeightsFile& wf, const std::string& name, LoadedModel* out
   d.basis_scale = m.wf.find("subspace.scale")->f32();
   const Tensor* mean = m.wf.find("subspace.mean");
   d.shape_mean = mean ? mean->f32() : nullptr;
-  d.weights_crc = crc32_ieee(bytes.data(), bytes.size());
+  d.weights_crc = crc32_ieee(bytes.data(), bytes.size() - 4);  // = the stored CRC
   const char* why = nullptr;
   if (!ok(validate_model(&d, &why))) return fail(err, std::string("runtime check: ") + why);
   return true;

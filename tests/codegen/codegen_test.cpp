@@ -226,3 +226,22 @@ TEST_CASE("hbeo-codegen refuses damaged and inconsistent files, exit code 1") {
   CHECK(c1 == file_bytes(dir + "/twice_model.cpp"));
 }
 #endif
+
+TEST_CASE("weights_crc is the file's stored CRC, different for different models") {
+  uint32_t crcs[2];
+  for (int i = 0; i < 2; ++i) {
+    RandomModelOptions o;
+    o.seed = 11 + i;
+    const WeightsFile wf = make_random_model(o);
+    std::vector<uint8_t> bytes;
+    std::string err;
+    REQUIRE(serialize_weights(wf, &bytes, &err));
+    uint32_t stored = 0;
+    std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
+    LoadedModel lm;
+    REQUIRE(load_model(wf, "m", &lm, &err));
+    CHECK(lm.desc.weights_crc == stored);
+    crcs[i] = lm.desc.weights_crc;
+  }
+  CHECK(crcs[0] != crcs[1]);
+}
