@@ -19,8 +19,8 @@ namespace hbeo::eval {
 
 // Curves: the error of the method's answer after N = 1..steps anytime steps.
 enum Curve : int {
-  kPosteriorMap = 0,   // paper eq. 8/10, Mode::kPosterior
-  kPosteriorMle,       // the MLE of the same posterior run (eq. 7/9)
+  kPosteriorMap = 0,   // paper eq. 10, Mode::kPosterior
+  kPosteriorMle,       // the MLE of the same posterior run (eq. 9)
   kLikelihood,         // Mode::kLikelihood (no raycast): the paper's Likelihood rows
   kMeansFirstMap,      // posterior, first steps = component means
   kDepthResidualMap,   // posterior + depth-residual term

@@ -479,7 +479,7 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
        << "° off), the worst of the drawn samples (" << fmt("%.1f", fig.poor_err)
        << "° off), each raycast from the predicted shape. Top: depth (near = bright); bottom: "
           "SDF of the silhouette (blue inside, red outside, one colour scale). The good "
-          "candidate's SDF matches the input's; the poor one's does not (paper eq. 5).\n\n";
+          "candidate's SDF matches the input's; the poor one's does not (paper eq. 7).\n\n";
   return md.str();
 }
 

@@ -1,5 +1,5 @@
 // The trainer: Adam on lambda_p pose + lambda_s shape + lambda_c class
-// (paper eq. 9, all lambda = 1), checkpoints each epoch, bit-exact resume,
+// (paper eq. 6, all lambda = 1), checkpoints each epoch, bit-exact resume,
 // a wall-clock budget, validation each epoch. Host only.
 #pragma once
 #include <string>

@@ -73,7 +73,7 @@ torch::Tensor mdn_nll(const torch::Tensor& pose, const torch::Tensor& y, int K, 
   const auto mu = pose.slice(1, K, 4 * K).reshape({B, K, 3});
   const auto var = mdn_variance(pose.slice(1, 4 * K, 7 * K).reshape({B, K, 3}), var_eps);
   const auto d = y.unsqueeze(1) - mu;
-  // log N(y | mu_k, diag var_k), eq. 6 with k = 3.
+  // log N(y | mu_k, diag var_k), eq. 5 with k = 3.
   const auto log_n = -0.5 * (d * d / var + torch::log(var) + std::log(2.0 * M_PI)).sum(2);
   return -torch::logsumexp(torch::log_softmax(logits, 1) + log_n, 1);
 }

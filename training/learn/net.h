@@ -1,6 +1,6 @@
 // The default network hbeo-cnn-v1 (docs/weights-format.md) in libtorch, its
 // heads and losses: shape coefficients (linear), class (softmax), pose as a
-// 5-component diagonal MDN (paper eq. 3, 6) or as the HBEO axis-angle
+// 5-component diagonal MDN (paper eq. 3, 5) or as the HBEO axis-angle
 // regression. Host only.
 #pragma once
 #include <torch/torch.h>
@@ -42,7 +42,7 @@ struct HbeoNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(HbeoNet);
 
-// Pose NLL of paper eq. 6 per sample, diagonal covariances.
+// Pose NLL of paper eq. 5 per sample, diagonal covariances.
 // pose: [B, 7K] = [logits K | means K x 3 | variance pre-activations K x 3].
 torch::Tensor mdn_nll(const torch::Tensor& pose, const torch::Tensor& y, int K, float var_eps);
 torch::Tensor mdn_variance(const torch::Tensor& z, float var_eps);  // ELU(z) + 1 + eps
