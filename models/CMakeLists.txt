@@ -1,6 +1,5 @@
 # The committed default model(s), turned into static libraries at build time.
-# default.hbw: made by `hbeo-codegen --make-random --seed 1 --out models/default.hbw`
-# until a trained model replaces it (docs/runtime.md).
+# default.hbw: the trained HBEO-MDN model (models/README.md, scripts/train-default).
 include(HbeoModel)
 hbeo_add_model(TARGET hbeo_model_default WEIGHTS ${CMAKE_CURRENT_SOURCE_DIR}/default.hbw NAME default)
 add_library(hbeo::model_default ALIAS hbeo_model_default)

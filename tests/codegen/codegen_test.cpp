@@ -89,8 +89,9 @@ TEST_CASE("generated descriptor equals the weights file it came from") {
   const std::size_t nvox = std::size_t(a.grid) * a.grid * a.grid;
   CHECK(std::memcmp(a.basis, b.basis, nvox * std::size_t(a.shape_dim)) == 0);
   CHECK(std::memcmp(a.basis_scale, b.basis_scale, std::size_t(a.shape_dim) * 4) == 0);
-  REQUIRE(a.shape_mean != nullptr);
-  CHECK(std::memcmp(a.shape_mean, b.shape_mean, nvox * 4) == 0);
+  // The mean is optional (trained models keep it inside the span of W).
+  REQUIRE((a.shape_mean == nullptr) == (b.shape_mean == nullptr));
+  if (a.shape_mean != nullptr) CHECK(std::memcmp(a.shape_mean, b.shape_mean, nvox * 4) == 0);
   CHECK(reinterpret_cast<std::uintptr_t>(a.basis) % 64 == 0);
   CHECK(model::kArenaBytes == hbeo::arena_bytes(a));
   CHECK(model::kArenaBytes == hbeo::arena_bytes(b));
@@ -100,10 +101,12 @@ TEST_CASE("generated descriptor equals the weights file it came from") {
 
 TEST_CASE("the descriptor is a constant expression") {
   static_assert(model::kModel.n_layers == 7, "default network has 7 layers");
-  static_assert(hbeo::model_head_outputs(model::kModel) == 64 + 4 + 35, "head layout");
+  static_assert(hbeo::model_head_outputs(model::kModel) ==
+                    model::kModel.shape_dim + model::kModel.n_classes + 7 * model::kModel.mdn_k,
+                "head layout");
   static_assert(model::kLayers[6].out_c == hbeo::model_head_outputs(model::kModel), "head size");
   static_assert(model::kArenaBytes > 0, "arena size");
-  CHECK(true);
+  CHECK(model::kArenaBytes == hbeo::arena_bytes(model::kModel));
 }
 
 TEST_CASE("codegen output is byte-identical and deterministic") {
@@ -115,18 +118,19 @@ TEST_CASE("codegen output is byte-identical and deterministic") {
   CHECK(a.header == b.header);
   CHECK(a.source == b.source);
   CHECK(a.arena_bytes == model::kArenaBytes);
-  // The random default model itself is reproducible.
+  // The random stand-in model is reproducible (compared as one bool: Catch
+  // would print megabytes on a mismatch).
   std::vector<uint8_t> x, y;
   REQUIRE(serialize_weights(make_random_model({}), &x, &err));
   REQUIRE(serialize_weights(make_random_model({}), &y, &err));
-  CHECK(x == y);
-  CHECK(x == file_bytes(HBEO_DEFAULT_MODEL_HBW));
+  const bool same = x == y;
+  CHECK(same);
   CHECK_FALSE(generate_sources(wf, "Default", "x", &a, &err));
   CHECK_FALSE(generate_sources(wf, "9x", "x", &a, &err));
 }
 
 TEST_CASE("random model: orthonormal basis, a solid mean blob") {
-  WeightsFile wf = default_file();
+  WeightsFile wf = make_random_model({});
   ModelSpec spec;
   std::string err;
   REQUIRE(parse_model(wf, &spec, &err));
