@@ -317,16 +317,8 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
                        const float t[3], float scale, const Intrinsics& K,
                        int width, int height, float* depth,
                        uint8_t* silhouette) {
-  if (!R || !t || !silhouette || !grid_valid(grid))
-    return Status::kInvalidArgument;
-  if (width <= 0 || height <= 0 || !rotation_finite(R))
-    return Status::kInvalidArgument;
-  if (!finitef(scale) || !(scale > 0.0f) || !finitef(K.fx) || !finitef(K.fy) ||
-      !finitef(K.cx) || !finitef(K.cy) || K.fx == 0.0f || K.fy == 0.0f ||
-      !finitef(t[0]) || !finitef(t[1]) || !finitef(t[2]))
-    return Status::kInvalidArgument;
-  if (width > kRaycastMaxDim || height > kRaycastMaxDim)
-    return Status::kSizeTooLarge;
+  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
+  if (args != Status::kOk) return args;
   Tracer T;
   const bool any = occupied_box(grid, &T.box);
   if (any) tracer_init(grid, &T);

@@ -54,4 +54,22 @@ inline float crop_coord(const OrthoFit& fit, int axis, int k, int size) {
              fit.side;
 }
 
+// Argument checks of raycast_pinhole, shared by the fast path and the
+// reference so both refuse exactly the same calls.
+inline Status check_pinhole_args(const VoxelGrid& grid, const float* R, const float* t,
+                                 float scale, const Intrinsics& K, int width, int height,
+                                 const uint8_t* silhouette) {
+  if (!R || !t || !silhouette || !grid_valid(grid))
+    return Status::kInvalidArgument;
+  if (width <= 0 || height <= 0 || !rotation_finite(R))
+    return Status::kInvalidArgument;
+  if (!finitef(scale) || !(scale > 0.0f) || !finitef(K.fx) || !finitef(K.fy) ||
+      !finitef(K.cx) || !finitef(K.cy) || K.fx == 0.0f || K.fy == 0.0f ||
+      !finitef(t[0]) || !finitef(t[1]) || !finitef(t[2]))
+    return Status::kInvalidArgument;
+  if (width > kRaycastMaxDim || height > kRaycastMaxDim)
+    return Status::kSizeTooLarge;
+  return Status::kOk;
+}
+
 }  // namespace hbeo::kernels::raycast_detail

@@ -137,16 +137,8 @@ Status raycast_pinhole_ref(const VoxelGrid& grid, const float R[9],
                            const float t[3], float scale, const Intrinsics& K,
                            int width, int height, float* depth,
                            uint8_t* silhouette) {
-  if (!R || !t || !silhouette || !grid_valid(grid))
-    return Status::kInvalidArgument;
-  if (width <= 0 || height <= 0 || !rotation_finite(R))
-    return Status::kInvalidArgument;
-  if (!finitef(scale) || !(scale > 0.0f) || !finitef(K.fx) || !finitef(K.fy) ||
-      !finitef(K.cx) || !finitef(K.cy) || K.fx == 0.0f || K.fy == 0.0f ||
-      !finitef(t[0]) || !finitef(t[1]) || !finitef(t[2]))
-    return Status::kInvalidArgument;
-  if (width > kRaycastMaxDim || height > kRaycastMaxDim)
-    return Status::kSizeTooLarge;
+  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
+  if (args != Status::kOk) return args;
   const int g = grid.g;
   const size_t np = static_cast<size_t>(width) * height;
   static float best[kRaycastMaxDim * kRaycastMaxDim];  // test-only reference
