@@ -277,3 +277,104 @@ TEST_CASE("wall-clock budget stops after a checkpoint", "[fit]") {
   CHECK(std::filesystem::exists(d + "/state.txt"));
   std::filesystem::remove_all(d);
 }
+
+TEST_CASE("warm start: --init-from begins at the other run's weights", "[fit]") {
+  const data::Dataset ds = make_dataset(4, 1, 40, 10);
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 2;
+  std::string err;
+  const std::string base = tmpdir("base"), warm = tmpdir("warm"), cold = tmpdir("cold");
+  FitResult rb, rw, rc;
+  REQUIRE(fit(ds, sub, o, base, &rb, &err));
+  // lambda = 0 everywhere: the optimiser sees zero gradients, so the weights stay
+  // exactly where they started (Adam's step is 0 for a zero gradient).
+  FitOptions z = o;
+  z.epochs = 1;
+  z.lambda_p = z.lambda_s = z.lambda_c = 0;
+  z.init_from = base;
+  REQUIRE(fit(ds, sub, z, warm, &rw, &err));
+  const auto tb = checkpoint_tensors(base, sub, o, kCrop, 2), tw = checkpoint_tensors(warm, sub, o, kCrop, 2);
+  REQUIRE(tb.size() == tw.size());
+  size_t params = 0;
+  {
+    NetConfig cfg;
+    cfg.channels = o.channels;
+    cfg.fc = o.fc;
+    cfg.input = kCrop;
+    cfg.shape_dim = sub.dim;
+    cfg.num_classes = 2;
+    params = HbeoNet(cfg)->parameters().size();
+  }
+  for (size_t i = 0; i < params; ++i) REQUIRE(torch::equal(tb[i], tw[i]));
+  // Without the warm start the same zero-loss run keeps its fresh random weights.
+  FitOptions zc = z;
+  zc.init_from.clear();
+  zc.seed = 77;
+  REQUIRE(fit(ds, sub, zc, cold, &rc, &err));
+  const auto tc = checkpoint_tensors(cold, sub, o, kCrop, 2);
+  bool differs = false;
+  for (size_t i = 0; i < params; ++i) differs = differs || !torch::equal(tb[i], tc[i]);
+  CHECK(differs);
+  // The warm run's validation starts where the base run ended (same weights;
+  // BatchNorm statistics move with the forward passes, so compare loosely).
+  CHECK(std::abs(rw.history.back().val_mean_deg - rb.history.back().val_mean_deg) < 20.0);
+  // A run of another network cannot warm-start from it.
+  FitOptions bad = o;
+  bad.init_from = base;
+  bad.fc = 32;
+  CHECK_FALSE(fit(ds, sub, bad, tmpdir("bad"), &rc, &err));
+  CHECK(err.find("--init-from") != std::string::npos);
+  std::filesystem::remove_all(base);
+  std::filesystem::remove_all(warm);
+  std::filesystem::remove_all(cold);
+  std::filesystem::remove_all(tmpdir("bad"));
+}
+
+TEST_CASE("loss weights, voxel shape loss and lr schedule: trained, resumable, checked", "[fit]") {
+  const data::Dataset ds = make_dataset(4, 1, 40, 10);
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 3;
+  o.shape_loss = "voxel";
+  o.lambda_s = 3;
+  o.lr_final = 1e-4;
+  std::string err;
+  const std::string a = tmpdir("sa"), b = tmpdir("sb");
+  FitResult ra, rb;
+  REQUIRE(fit(ds, sub, o, a, &ra, &err));
+  REQUIRE(ra.epochs_done == 3);
+  for (const auto& h : ra.history) {
+    CHECK(std::isfinite(h.loss));
+    CHECK(h.shape >= 0);
+  }
+  // Same bits when resumed half way (the schedule depends on the epoch only).
+  FitOptions o1 = o;
+  o1.minutes = 1e-6;  // stop after the first epoch
+  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
+  REQUIRE(rb.epochs_done == 1);
+  FitOptions o2 = o;
+  o2.resume = true;
+  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
+  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
+  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
+  // A resume with another loss or schedule is refused.
+  FitOptions o3 = o2;
+  o3.lambda_s = 1;
+  CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
+  FitOptions o4 = o2;
+  o4.shape_loss = "standardised";
+  CHECK_FALSE(fit(ds, sub, o4, b, &rb, &err));
+  // Bad options.
+  FitOptions o5 = o;
+  o5.shape_loss = "l1";
+  CHECK_FALSE(fit(ds, sub, o5, tmpdir("sc"), &rb, &err));
+  FitOptions o6 = o;
+  o6.lambda_p = -1;
+  CHECK_FALSE(fit(ds, sub, o6, tmpdir("sc"), &rb, &err));
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+  std::filesystem::remove_all(tmpdir("sc"));
+}

@@ -73,6 +73,22 @@ std::string fmt(double v) {
   return o.str();
 }
 
+std::string join_strs(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + v[i];
+  return s;
+}
+
+// Loss weights, shape term, learning rate schedule and warm start of a run, in one
+// line of state.txt (a resumed run must match it).
+std::string schedule_string(const FitOptions& o) {
+  std::string s = "lambda=" + fmt(o.lambda_p) + "," + fmt(o.lambda_s) + "," + fmt(o.lambda_c) +
+                  " shape_loss=" + o.shape_loss + " lr=" + fmt(o.lr);
+  if (o.lr_final >= 0) s += " lr_final=" + fmt(o.lr_final) + " epochs=" + std::to_string(o.epochs);
+  if (!o.init_from.empty()) s += " init_from=" + o.init_from;
+  return s;
+}
+
 // Input batch from the dataset's stored crops (dataset.h decode_depth).
 torch::Tensor make_input(const data::Dataset& ds, const std::vector<int>& views, size_t b0, size_t b1) {
   const int c = int(ds.crop);
@@ -173,6 +189,10 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   const auto t_start = Clock::now();
   if (sub.grid != int(ds.grid)) return fail("subspace grid does not match the dataset grid");
   if (opt.batch < 1 || opt.threads < 1 || opt.epochs < 0) return fail("bad batch/threads/epochs");
+  if (opt.shape_loss != "standardised" && opt.shape_loss != "voxel")
+    return fail("shape loss must be standardised or voxel");
+  if (!(opt.lambda_p >= 0) || !(opt.lambda_s >= 0) || !(opt.lambda_c >= 0) || !(opt.lr > 0))
+    return fail("lambdas must be >= 0 and lr > 0");
   torch::set_num_threads(opt.threads);
   torch::manual_seed(opt.seed);
 
@@ -220,6 +240,22 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   }
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(opt.lr));
 
+  // Warm start: another run's weights (same network), a fresh optimiser.
+  std::string init_epochs, init_wall, init_command;
+  if (!opt.init_from.empty()) {
+    std::map<std::string, std::string> m;
+    if (!read_state(opt.init_from + "/state.txt", &m))
+      return fail(opt.init_from + "/state.txt: cannot read (--init-from)");
+    if (m["head"] != head_name(opt.head) || m["channels"] != join_ints(cfg.channels) ||
+        m["fc"] != std::to_string(cfg.fc) || m["shape_dim"] != std::to_string(cfg.shape_dim) ||
+        m["input"] != std::to_string(cfg.input) || m["classes"] != join_strs(ds.classes))
+      return fail("--init-from: head/network/classes differ from this run's");
+    init_epochs = m["epochs_done"];
+    init_wall = m["wall_s"];
+    init_command = m["command"];
+    if (!opt.resume) load_model(opt.init_from, net, &tmean, &tstd);
+  }
+
   State st;
   int start_epoch = 0;
   double wall_before = 0;
@@ -229,8 +265,9 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     if (!read_state(dir + "/state.txt", &m)) return fail(dir + "/state.txt: cannot read (nothing to resume)");
     if (m["head"] != head_name(opt.head) || m["channels"] != join_ints(cfg.channels) ||
         m["fc"] != std::to_string(cfg.fc) || m["seed"] != std::to_string(opt.seed) ||
-        m["batch"] != std::to_string(opt.batch) || m["threads"] != std::to_string(opt.threads))
-      return fail("--resume: head/network/seed/batch/threads differ from the checkpoint's");
+        m["batch"] != std::to_string(opt.batch) || m["threads"] != std::to_string(opt.threads) ||
+        (m.count("schedule") ? m["schedule"] : schedule_string(FitOptions{})) != schedule_string(opt))
+      return fail("--resume: head/network/seed/batch/threads/loss/schedule differ from the checkpoint's");
     start_epoch = std::stoi(m["epochs_done"]);
     wall_before = std::stod(m["wall_s"]);
     load_model(dir, net, &tmean, &tstd);
@@ -247,6 +284,9 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     }
   }
   const std::vector<float> vmean = to_vec(tmean), vstd = to_vec(tstd);
+  const torch::Tensor shape_w = opt.shape_loss == "voxel"
+                                    ? (tstd * tstd) / (tstd * tstd).mean()
+                                    : torch::ones_like(tstd);
 
   const size_t per_epoch = opt.views_per_epoch > 0 ? std::min<size_t>(opt.views_per_epoch, train.size())
                                                    : train.size();
@@ -268,6 +308,12 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     std::mt19937_64 rng(opt.seed * 0x9E3779B97F4A7C15ull + uint64_t(epoch));
     std::shuffle(order.begin(), order.end(), rng);
     order.resize(per_epoch);
+    if (opt.lr_final >= 0) {  // linear schedule; depends on the epoch only (resume-safe)
+      const double t = opt.epochs > 1 ? double(epoch) / double(opt.epochs - 1) : 1.0;
+      const double lr = opt.lr + (opt.lr_final - opt.lr) * t;
+      for (auto& g : adam.param_groups())
+        static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    }
     double sl = 0, sp = 0, ss = 0, sc = 0;
     long nb = 0;
     auto last_print = Clock::now();
@@ -288,13 +334,13 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
       const auto shape_out = out.slice(1, 0, d);
       const auto cls_out = out.slice(1, d, d + cfg.num_classes);
       const auto pose_out = out.slice(1, d + cfg.num_classes, cfg.head_outputs());
-      // Euclidean loss over (standardised) coefficients, mean per coefficient.
-      const auto l_shape = (shape_out - tgt).pow(2).mean();
+      // Euclidean loss over the standardised coefficients (weights: FitOptions::shape_loss).
+      const auto l_shape = ((shape_out - tgt).pow(2) * shape_w).mean();
       const auto l_cls = torch::nn::functional::cross_entropy(cls_out, torch::tensor(cls));
       const auto l_pose = opt.head == Head::kMdn
                               ? mdn_nll(pose_out, pose_t, cfg.components, cfg.var_eps).mean()
                               : (pose_out - pose_t).pow(2).sum(1).mean();
-      const auto loss = l_pose + l_shape + l_cls;  // lambda_p = lambda_s = lambda_c = 1
+      const auto loss = opt.lambda_p * l_pose + opt.lambda_s * l_shape + opt.lambda_c * l_cls;
       adam.zero_grad();
       loss.backward();
       adam.step();
@@ -352,6 +398,12 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     st.emplace_back("adapter_margin", fmt(ds.adapter_margin));
     st.emplace_back("adapter_background", fmt(ds.adapter_background));
     st.emplace_back("dataset_checksum", opt.dataset_checksum);
+    st.emplace_back("schedule", schedule_string(opt));
+    if (!opt.init_from.empty()) {
+      st.emplace_back("init_epochs", init_epochs);
+      st.emplace_back("init_wall_s", init_wall);
+      st.emplace_back("init_command", init_command);
+    }
     st.emplace_back("command", opt.command);
     for (const auto& h : history) {
       std::ostringstream o;
@@ -419,6 +471,12 @@ bool export_run(const std::string& dir, const Subspace& sub, const std::string& 
                      {"train.wall_s", m["wall_s"]},
                      {"train.dataset_checksum", m["dataset_checksum"]},
                      {"train.command", m["command"]}};
+  if (!m["schedule"].empty()) info.provenance.push_back({"train.schedule", m["schedule"]});
+  if (!m["init_command"].empty()) {
+    info.provenance.push_back({"train.init_epochs", m["init_epochs"]});
+    info.provenance.push_back({"train.init_wall_s", m["init_wall_s"]});
+    info.provenance.push_back({"train.init_command", m["init_command"]});
+  }
   return write_hbw(out_path, export_hbw(net, sub, info), error);
 }
 

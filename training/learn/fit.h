@@ -1,6 +1,7 @@
 // The trainer: Adam on lambda_p pose + lambda_s shape + lambda_c class
-// (paper eq. 6, all lambda = 1), checkpoints each epoch, bit-exact resume,
-// a wall-clock budget, validation each epoch. Host only.
+// (paper eq. 6; all lambda = 1 by default), checkpoints each epoch, bit-exact
+// resume, a wall-clock budget, validation each epoch, optional warm start from
+// another run and a linear learning-rate schedule. Host only.
 #pragma once
 #include <string>
 #include <vector>
@@ -22,6 +23,15 @@ struct FitOptions {
   int views_per_epoch = 0;   // 0: all training views
   int val_views = 2000;      // cap, evenly strided over the held-out views
   double lr = 1e-3;
+  double lr_final = -1;      // < 0: constant lr; else linear from lr (epoch 1) to lr_final (last)
+  double lambda_p = 1, lambda_s = 1, lambda_c = 1;
+  // Shape term over the standardised coefficients z = (o' - mean) / std:
+  //  "standardised": mean_j (dz_j)^2 — every coefficient alike;
+  //  "voxel": mean_j w_j (dz_j)^2, w_j = std_j^2 / mean(std^2) — the squared
+  //   voxel-space error of the decoded shape (orthonormal basis), so the
+  //   coefficients that carry most of the shape count most.
+  std::string shape_loss = "standardised";
+  std::string init_from;     // run directory whose weights start this run (fresh optimiser)
   std::vector<int> channels{16, 32, 64, 128, 64};
   int fc = 256;
   bool resume = false;

@@ -72,6 +72,12 @@ int main(int argc, char** argv) {
   fit->add_option("--views-per-epoch", fo.views_per_epoch, "0: all training views");
   fit->add_option("--val-views", fo.val_views);
   fit->add_option("--lr", fo.lr);
+  fit->add_option("--lr-final", fo.lr_final, "linear schedule from --lr to this over the epochs (default: constant)");
+  fit->add_option("--lambda-pose", fo.lambda_p, "weight of the pose term (paper eq. 6)");
+  fit->add_option("--lambda-shape", fo.lambda_s, "weight of the shape term");
+  fit->add_option("--lambda-class", fo.lambda_c, "weight of the class term");
+  fit->add_option("--shape-loss", fo.shape_loss, "standardised | voxel (weights by coefficient variance)");
+  fit->add_option("--init-from", fo.init_from, "start from this run directory's weights (fresh optimiser)");
   fit->add_option("--channels", f_channels, "conv widths (default network: 16,32,64,128,64)");
   fit->add_option("--fc", fo.fc);
   fit->add_flag("--resume", fo.resume, "continue from the run directory's last checkpoint");
