@@ -158,9 +158,20 @@ Status Estimator::run_network() {
   return Status::kOk;
 }
 
-Status Estimator::begin(const View& view, uint64_t seed, int budget_steps) {
+Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
+                        const k::VoxelGrid* known_shape) {
   begun_ = false;
   if (!ready_) return fail(Status::kNotReady, "begin: init has not succeeded");
+  if (known_shape != nullptr && (known_shape->g != model_->grid || known_shape->occupied <= 0))
+    return fail(Status::kInvalidArgument,
+                "begin: the known shape must have the model's grid size and an occupied voxel");
+  if (known_shape != nullptr && known_shape->g < 64) {
+    const int g = known_shape->g;
+    for (int i = 0; i < g * g; ++i)
+      if ((known_shape->rows[i] >> g) != 0)
+        return fail(Status::kInvalidArgument,
+                    "begin: the known shape has bits beyond its grid (build it with voxel_grid_build_u8)");
+  }
   if (budget_steps < 1) return fail(Status::kInvalidArgument, "begin: step budget must be >= 1");
   if (budget_steps > kMaxBudget) return fail(Status::kSizeTooLarge, "begin: step budget above 2^30");
   const ModelDesc& m = *model_;
@@ -195,6 +206,7 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps) {
   k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, coeff, shape_);
   s = k::voxel_grid_build_f32(shape_, m.grid, m.shape_threshold, grid_);
   if (!ok(s)) return fail(s, "begin: voxel grid build failed");
+  if (known_shape != nullptr) *grid_ = *known_shape;
   const bool needs_shape = opt_.mode == Mode::kPosterior || opt_.mode == Mode::kUniformSdf;
   if (needs_shape && grid_->occupied == 0)
     return fail(Status::kEmptyMask, "begin: the decoded shape is empty (no voxel above shape_threshold)");

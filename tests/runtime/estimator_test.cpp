@@ -6,10 +6,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 
 #include "codegen.h"
 #include "hbeo/kernels/isa.h"
+#include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/sdf.h"
 #include "hbeo/kernels/so3.h"
 #include "runtime_test_util.h"
 
@@ -466,4 +469,65 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
     REQUIRE(x.run() == Status::kOk);
     CHECK(x.result().steps_done == 5);
   }
+}
+
+TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begin") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[1], &f));
+  const hbeo::ModelDesc& m = model::kModel;
+  const int g = m.grid, c = m.input, px = c * c;
+  // A box of half extents (0.45, 0.2, 0.25): a car-like block, not the decoded shape.
+  std::vector<uint8_t> occ(std::size_t(g) * g * g, 0);
+  for (int z = 0; z < g; ++z)
+    for (int y = 0; y < g; ++y)
+      for (int x = 0; x < g; ++x) {
+        const float p[3] = {(x + 0.5f) / g - 0.5f, (y + 0.5f) / g - 0.5f, (z + 0.5f) / g - 0.5f};
+        occ[std::size_t((z * g + y) * g + x)] =
+            std::fabs(p[0]) < 0.45f && std::fabs(p[1]) < 0.2f && std::fabs(p[2]) < 0.25f;
+      }
+  auto known = std::make_unique<k::VoxelGrid>();
+  REQUIRE(k::voxel_grid_build_u8(occ.data(), g, known.get()) == Status::kOk);
+
+  hbeo::Options o;
+  o.top_k = hbeo::kMaxTopK;
+  Rig with(o), without(o);
+  REQUIRE(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
+  REQUIRE(with.est.run() == Status::kOk);
+  REQUIRE(without.est.begin(f.view(), 9, 12) == Status::kOk);
+  REQUIRE(without.est.run() == Status::kOk);
+  const hbeo::Result& a = with.est.result();
+  const hbeo::Result& b = without.est.result();
+  // Same network: same class, shape coefficients and mixture samples; other scores.
+  CHECK(a.class_id == b.class_id);
+  CHECK(std::memcmp(a.shape, b.shape, sizeof(float) * std::size_t(a.shape_dim)) == 0);
+  CHECK(hbeo::result_hash(a) != hbeo::result_hash(b));
+
+  // Every candidate's e_R is the SDF error of the known box at its pose.
+  std::vector<uint8_t> in_mask(px), sil(px), scratch(k::sdf_scratch_bytes(c, c));
+  std::vector<float> in_sdf(px), cand_sdf(px);
+  for (int p = 0; p < px; ++p) in_mask[p] = with.est.input_crop()[p] != m.adapter_background;
+  REQUIRE(k::sdf_f32_u8(in_mask.data(), c, c, in_sdf.data(), scratch.data(), scratch.size()) == Status::kOk);
+  for (int i = 0; i < a.n_top; ++i) {
+    float R[9];
+    k::so3_exp(a.top[i].r_crop, R);
+    REQUIRE(k::raycast_ortho_fitted(*known, R, c, m.adapter_margin, nullptr, sil.data(), nullptr) == Status::kOk);
+    REQUIRE(k::sdf_f32_u8(sil.data(), c, c, cand_sdf.data(), scratch.data(), scratch.size()) == Status::kOk);
+    CHECK(a.top[i].e_r == k::sdf_error_frobenius(in_sdf.data(), cand_sdf.data(), px));
+  }
+
+  // Refused: another grid size, an empty grid, stray bits beyond the grid.
+  auto other = std::make_unique<k::VoxelGrid>();
+  std::vector<uint8_t> occ16(16 * 16 * 16, 1);
+  REQUIRE(k::voxel_grid_build_u8(occ16.data(), 16, other.get()) == Status::kOk);
+  CHECK(with.est.begin(f.view(), 9, 12, other.get()) == Status::kInvalidArgument);
+  CHECK(std::strlen(with.est.message()) > 10);
+  CHECK(with.est.step() == Status::kNotReady);
+  std::vector<uint8_t> none(std::size_t(g) * g * g, 0);
+  REQUIRE(k::voxel_grid_build_u8(none.data(), g, other.get()) == Status::kOk);
+  CHECK(with.est.begin(f.view(), 9, 12, other.get()) == Status::kInvalidArgument);
+  *other = *known;
+  other->rows[5] |= uint64_t(1) << 40;
+  CHECK(with.est.begin(f.view(), 9, 12, other.get()) == Status::kInvalidArgument);
+  // And the estimator still works afterwards.
+  CHECK(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
 }

@@ -130,7 +130,14 @@ class Estimator {
   Status init(void* arena, std::size_t arena_size, const ModelDesc* model,
               const Options& options = Options());
   // Adapter, network, shape decode, mixture, input SDF; resets the candidates.
-  Status begin(const View& view, uint64_t seed, int budget_steps);
+  // known_shape (optional): the object's own occupancy grid (the model's grid
+  // size, canonical frame of kernels/raycast.h), for a caller that knows the
+  // instance (a CAD model): the verifier raycasts it instead of the decoded
+  // shape. Build it with kernels::voxel_grid_build_u8. It is copied; the
+  // network's shape coefficients are still reported.
+  // A grid of another size or without an occupied voxel -> kInvalidArgument.
+  Status begin(const View& view, uint64_t seed, int budget_steps,
+               const kernels::VoxelGrid* known_shape = nullptr);
   // One candidate. kBudgetExhausted once the budget is spent.
   Status step();
   // Steps until the budget of begin() is spent or, after the first step, the
