@@ -103,7 +103,8 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
       CHECK(e[k].get<double>() <= 180.0);
     }
     for (const char* k : {"posterior_map", "posterior_mle", "likelihood", "means_first",
-                          "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle"}) {
+                          "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle",
+                          "known_shape"}) {
       REQUIRE(e.contains(k));
       // N = 1, 5, 10 recorded (N <= steps); oracles never get worse with N.
       CHECK(e[k].size() == 3);
@@ -118,6 +119,7 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     CHECK(e["likelihood"]["10"].get<double>() == Approx(e["posterior_mle"]["10"].get<double>()));
     CHECK(r["time_s"]["posterior_map"]["10"].get<double>() > 0.0);
     CHECK(r["pred"].contains("posterior"));
+    CHECK(r["pred"].contains("known_shape"));
   }
   CHECK(ok == 6);
 

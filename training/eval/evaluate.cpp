@@ -14,6 +14,7 @@
 #include "hbeo/kernels/so3.h"
 #include "pipeline.h"
 #include "render.h"
+#include "voxelize.h"
 
 namespace hbeo::eval {
 
@@ -22,13 +23,13 @@ namespace k = hbeo::kernels;
 const char* curve_name(int c) {
   static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
                                       "means_first",   "depth_residual",  "mdn_oracle",
-                                      "uniform_sdf",   "uniform_oracle"};
+                                      "uniform_sdf",   "uniform_oracle",  "known_shape"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
 const char* pred_name(int p) {
   static const char* n[kNumPred] = {"hbeo_regression", "likelihood", "posterior", "means_first",
-                                    "depth_residual"};
+                                    "depth_residual", "known_shape"};
   return p >= 0 && p < kNumPred ? n[p] : "?";
 }
 
@@ -64,7 +65,8 @@ struct Evaluator::Slot {
   ~Slot() { std::free(arena); }
 };
 
-enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kNumSlots };
+enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
+              kNumSlots };
 
 Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
     : mdn_(mdn), reg_(reg), o_(o) {}
@@ -99,6 +101,7 @@ bool Evaluator::init(std::string* error) {
       case kSUniform: s->opt.mode = Mode::kUniformSdf; break;
       case kSMdnPoint: s->opt.mode = Mode::kPointEstimate; break;
       case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
+      case kSKnown: s->opt.mode = Mode::kPosterior; break;
     }
     if (s->model == nullptr) continue;
     const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
@@ -147,8 +150,10 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
         r->curve[c].assign(size_t(N), -1.0f);
         r->time[c].assign(size_t(N), -1.0f);
       }
+    const k::VoxelGrid* known = s == slots_[kSKnown] ? known_ : nullptr;
+    if (s == slots_[kSKnown] && known == nullptr) return;  // no voxels for this object
     const double t0 = cpu_now();
-    Status st = s->est.begin(v, seed, N);
+    Status st = s->est.begin(v, seed, N, known);
     double t = cpu_now() - t0;
     if (!ok(st)) return fail(s);
     float best_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
@@ -249,6 +254,7 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   anytime(slots_[kSMeansFirst], kMeansFirstMap, -1, -1, kPredMeansFirst, false);
   anytime(slots_[kSDepth], kDepthResidualMap, -1, -1, kPredDepthResidual, false);
   anytime(slots_[kSUniform], kUniformSdf, -1, kUniformOracle, -1, false);
+  anytime(slots_[kSKnown], kKnownShapeMap, -1, -1, kPredKnownShape, false);
 }
 
 bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
@@ -273,6 +279,18 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
   auto done = [&]() {
     if (on_view) on_view(on_view_ctx);
   };
+  // The object's own voxels in the model's grid (the data pipeline's
+  // voxelizer, as for the training targets): the known-shape rows.
+  auto known = std::make_unique<k::VoxelGrid>();
+  known_ = nullptr;
+  {
+    std::vector<uint8_t> occ;
+    data::VoxelStats vs;
+    std::string verr;
+    if (data::voxelize_solid(obj.mesh, m.grid, &occ, &vs, &verr) &&
+        ok(k::voxel_grid_build_u8(occ.data(), m.grid, known.get())) && known->occupied > 0)
+      known_ = known.get();
+  }
   if (o_.ortho) {
     data::OrthoRenderer ren;
     if (!ren.set_mesh(obj.mesh, error)) return false;
@@ -479,6 +497,7 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
             &ViewRecord::time_mdn_mean);
   for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
   for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
+  for (int n : ns) add_curve("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap, n);
   add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 
   for (const auto& c : a.classes) {

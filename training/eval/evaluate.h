@@ -27,13 +27,14 @@ enum Curve : int {
   kMdnOracle,          // closest MDN sample so far (upper bound of any verifier)
   kUniformSdf,         // uniform SO(3) samples scored by e_R alone
   kUniformOracle,      // closest uniform sample so far
+  kKnownShapeMap,      // posterior with the object's own voxels as the verifier's shape
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
 
 // Predictions whose azimuth / elevation enter table 3 (at N = steps).
 enum Pred : int { kPredRegression = 0, kPredLikelihood, kPredPosterior, kPredMeansFirst,
-                  kPredDepthResidual, kNumPred };
+                  kPredDepthResidual, kPredKnownShape, kNumPred };
 const char* pred_name(int p);
 
 struct EvalObject {
@@ -108,6 +109,7 @@ class Evaluator {
   EvalOptions o_;
   std::vector<Slot*> slots_;
   FigureExample fig_;
+  const kernels::VoxelGrid* known_ = nullptr;  // the current object's voxels (known-shape rows)
 };
 
 // Test objects of the manifest whose class is in classes (all if empty),
