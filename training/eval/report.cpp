@@ -348,7 +348,8 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
   std::ostringstream md;
   const EvalOptions& o = info.options;
   md << "## Evaluation (hbeo-eval)\n\n"
-     << "Made by (`scripts/eval` builds hbeo-eval and runs it with the defaults):\n\n    "
+     << "Made by `scripts/eval --views " << o.views_per_object << " --seed " << o.seed
+     << "`, which builds hbeo-eval and runs:\n\n    "
      << info.command << "\n\n"
      << "MDN model `" << info.model << "` (CRC-32 ";
   {
