@@ -182,6 +182,7 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   ap.margin = m.adapter_margin;
   ap.background = m.adapter_background;
   Status s = k::adapt_view(view.image, view.camera, ap, in_depth_, crop_mask_, &info_);
+  pinhole_ = view.camera.orthographic == 0;
   if (!ok(s)) {
     switch (s) {
       case Status::kEmptyMask: return fail(s, "begin: the mask has no object pixel");
@@ -327,9 +328,16 @@ Status Estimator::step() {
     float R[9];
     k::so3_exp(c.r_crop, R);
     k::OrthoFit fit{};
-    float* depth = opt_.depth_residual ? cand_depth_ : nullptr;
+    const bool persp = opt_.perspective && pinhole_;
+    float* depth = (opt_.depth_residual || persp) ? cand_depth_ : nullptr;
     float e = __builtin_inff();
-    Status s = k::raycast_ortho_fitted(*grid_, R, crop, m.adapter_margin, depth, sil_, &fit);
+    Status s = Status::kOk;
+    if (persp) {
+      const k::PinholeCrop pc{info_.d_min, info_.d_mean, info_.metric_width};
+      s = k::raycast_pinhole_fitted(*grid_, R, crop, m.adapter_margin, pc, depth, sil_, &fit);
+    } else {
+      s = k::raycast_ortho_fitted(*grid_, R, crop, m.adapter_margin, depth, sil_, &fit);
+    }
     if (ok(s)) {
       s = k::sdf_f32_u8(sil_, crop, crop, cand_sdf_, sdf_scratch_, plan_.sdf_scratch_bytes);
     }

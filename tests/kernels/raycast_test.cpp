@@ -6,9 +6,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <vector>
 
+#include "hbeo/kernels/adapter.h"
 #include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/raycast.h"
 
@@ -442,4 +444,110 @@ TEST_CASE("raycast: golden bits", "[raycast]") {
   }
   WARN("raycast golden hash " << h);
   REQUIRE(h == 3657390219837004038ull);
+}
+
+// A perspective view of a shape, cut into a crop by the input adapter, is
+// matched by raycast_pinhole_fitted far better than by the orthographic fit
+// when the camera is close (strong perspective), and as well when it is far.
+TEST_CASE("raycast_pinhole_fitted reproduces the adapter's crop of a pinhole view", "[raycast]") {
+  const int g = 32, W = 640, H = 480, C = 64;
+  const float margin = 0.1f;
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  std::vector<float> depth(size_t(W) * H), cdepth(size_t(C) * C), rdepth(size_t(C) * C);
+  std::vector<uint8_t> mask(size_t(W) * H), cmask(size_t(C) * C), sil(size_t(C) * C);
+  double iou_near_p = 0, iou_near_o = 0, iou_far_p = 0, iou_far_o = 0;
+  int n_near = 0, n_far = 0;
+  for (int it = 0; it < 60; ++it) {
+    // An asymmetric solid: a box with a block on one end (a car-like body).
+    std::vector<uint8_t> occ(size_t(g) * g * g, 0);
+    const float hx = 0.3f + 0.2f * U(rng), hy = 0.1f + 0.15f * U(rng), hz = 0.15f + 0.2f * U(rng);
+    for (int z = 0; z < g; ++z)
+      for (int y = 0; y < g; ++y)
+        for (int x = 0; x < g; ++x) {
+          const float p[3] = {(x + 0.5f) / g - 0.5f, (y + 0.5f) / g - 0.5f, (z + 0.5f) / g - 0.5f};
+          const bool body = std::fabs(p[0]) < hx && std::fabs(p[1]) < hy && std::fabs(p[2]) < hz;
+          const bool top = p[0] > 0.0f && p[0] < hx && p[1] < -hy + 0.01f && p[1] > -hy - 0.15f &&
+                           std::fabs(p[2]) < hz;
+          occ[size_t((z * g + y) * g + x)] = body || top;
+        }
+    auto grid = std::make_unique<VoxelGrid>();
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, grid.get()) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    const bool near = it % 2 == 0;
+    const float scale = 1.0f;                            // metres per object unit
+    const float z = near ? 1.6f + 0.6f * U(rng) : 25.0f;  // metres
+    const float t[3] = {0.0f, 0.0f, z};
+    const float f = near ? 525.0f : 525.0f * 25.0f / 1.9f;  // similar image size
+    const Intrinsics K{f, f, 0.5f * W, 0.5f * H};
+    REQUIRE(raycast_pinhole(*grid, R, t, scale, K, W, H, depth.data(), mask.data()) == Status::kOk);
+    DepthImage img;
+    img.width = W;
+    img.height = H;
+    img.depth_m = depth.data();
+    img.mask = mask.data();
+    AdapterParams ap;
+    ap.crop = C;
+    ap.margin = margin;
+    AdapterInfo info;
+    if (adapt_view(img, Camera{f, f, 0.5f * W, 0.5f * H, 0}, ap, cdepth.data(), cmask.data(), &info) !=
+        Status::kOk)
+      continue;
+    // The crop's virtual camera: R_crop = ray_R^T R (ray_R is close to I here).
+    float Rc[9];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        float s = 0;
+        for (int k = 0; k < 3; ++k) s += info.ray_R[k * 3 + i] * R[k * 3 + j];
+        Rc[i * 3 + j] = s;
+      }
+    auto iou = [&](const std::vector<uint8_t>& a) {
+      int I = 0, Un = 0;
+      for (int p = 0; p < C * C; ++p) {
+        I += a[p] && cmask[p];
+        Un += a[p] || cmask[p];
+      }
+      return Un ? double(I) / Un : 0.0;
+    };
+    OrthoFit fit{};
+    const PinholeCrop pc{info.d_min, info.d_mean, info.metric_width};
+    REQUIRE(raycast_pinhole_fitted(*grid, Rc, C, margin, pc, rdepth.data(), sil.data(), &fit) == Status::kOk);
+    CHECK(fit.side > 0.0f);
+    const double ip = iou(sil);
+    REQUIRE(raycast_ortho_fitted(*grid, Rc, C, margin, nullptr, sil.data(), nullptr) == Status::kOk);
+    const double io = iou(sil);
+    (near ? iou_near_p : iou_far_p) += ip;
+    (near ? iou_near_o : iou_far_o) += io;
+    ++(near ? n_near : n_far);
+  }
+  REQUIRE(n_near > 20);
+  REQUIRE(n_far > 20);
+  iou_near_p /= n_near, iou_near_o /= n_near, iou_far_p /= n_far, iou_far_o /= n_far;
+  INFO("mean IoU with the adapter crop: near perspective " << iou_near_p << ", near ortho " << iou_near_o
+                                                           << ", far perspective " << iou_far_p
+                                                           << ", far ortho " << iou_far_o);
+  CHECK(iou_near_p > 0.93);
+  CHECK(iou_near_p > iou_near_o + 0.02);
+  CHECK(iou_far_p > 0.93);
+  CHECK(std::fabs(iou_far_p - iou_far_o) < 0.02);
+  // Bad arguments.
+  auto grid = std::make_unique<VoxelGrid>();
+  std::vector<uint8_t> one(size_t(g) * g * g, 1);
+  REQUIRE(voxel_grid_build_u8(one.data(), g, grid.get()) == Status::kOk);
+  const float I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  OrthoFit fit{};
+  CHECK(raycast_pinhole_fitted(*grid, I3, C, margin, PinholeCrop{0.0f, 1.0f, 1.0f}, rdepth.data(), sil.data(), &fit) ==
+        Status::kInvalidArgument);
+  CHECK(raycast_pinhole_fitted(*grid, I3, C, margin, PinholeCrop{1.0f, NAN, 1.0f}, rdepth.data(), sil.data(), &fit) ==
+        Status::kInvalidArgument);
+  CHECK(raycast_pinhole_fitted(*grid, I3, C, margin, PinholeCrop{1.0f, 1.0f, 1.0f}, nullptr, sil.data(), &fit) ==
+        Status::kInvalidArgument);
+  CHECK(raycast_pinhole_fitted(*grid, I3, C, margin, PinholeCrop{1.0f, 1.0f, 1.0f}, rdepth.data(), sil.data(), nullptr) ==
+        Status::kInvalidArgument);
+  auto empty = std::make_unique<VoxelGrid>();
+  std::vector<uint8_t> none(size_t(g) * g * g, 0);
+  REQUIRE(voxel_grid_build_u8(none.data(), g, empty.get()) == Status::kOk);
+  CHECK(raycast_pinhole_fitted(*empty, I3, C, margin, PinholeCrop{1.0f, 1.2f, 1.0f}, rdepth.data(), sil.data(), &fit) ==
+        Status::kEmptyMask);
 }

@@ -531,3 +531,41 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   // And the estimator still works afterwards.
   CHECK(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
 }
+
+TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[2], &f));
+  hbeo::Options o;
+  o.perspective = true;
+  o.top_k = hbeo::kMaxTopK;
+  hbeo::Options plain = o;
+  plain.perspective = false;
+  Rig with(o), without(plain);
+  hbeo::Result a, b;
+  REQUIRE(with.est.estimate(f.view(), hbeo::Budget{20}, 5, &a) == Status::kOk);
+  REQUIRE(without.est.estimate(f.view(), hbeo::Budget{20}, 5, &b) == Status::kOk);
+  CHECK(hbeo::result_hash(a) != hbeo::result_hash(b));
+  CHECK(a.class_id == b.class_id);
+  CHECK(std::memcmp(&a.mle, &b.mle, sizeof a.mle) == 0);  // same draws, same densities
+  for (int i = 0; i < a.n_top; ++i) {
+    CHECK(std::isfinite(a.top[i].e_r));
+    CHECK(a.top[i].e_r > 0.0f);
+  }
+  // An orthographic view ignores the switch: the same bits.
+  const int C = model::kModel.input;
+  std::vector<float> depth(std::size_t(C) * C, 0.0f);
+  std::vector<uint8_t> mask(depth.size(), 0);
+  for (int y = 10; y < 50; ++y)
+    for (int x = 14; x < 44; ++x) {
+      mask[std::size_t(y) * C + x] = 1;
+      depth[std::size_t(y) * C + x] = 2.0f + 0.01f * float(x);
+    }
+  hbeo::View v;
+  v.image.width = v.image.height = C;
+  v.image.depth_m = depth.data();
+  v.image.mask = mask.data();
+  v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
+  REQUIRE(with.est.estimate(v, hbeo::Budget{10}, 5, &a) == Status::kOk);
+  REQUIRE(without.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
+  CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
+}

@@ -120,6 +120,8 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     CHECK(r["time_s"]["posterior_map"]["10"].get<double>() > 0.0);
     CHECK(r["pred"].contains("posterior"));
     CHECK(r["pred"].contains("known_shape"));
+    // The perspective verifier runs on the pinhole (sensor) track only.
+    CHECK(e.contains("perspective") == (r["track"] == "sensor"));
   }
   CHECK(ok == 6);
 

@@ -23,13 +23,14 @@ namespace k = hbeo::kernels;
 const char* curve_name(int c) {
   static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
                                       "means_first",   "depth_residual",  "mdn_oracle",
-                                      "uniform_sdf",   "uniform_oracle",  "known_shape"};
+                                      "uniform_sdf",   "uniform_oracle",  "known_shape",
+                                      "perspective"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
 const char* pred_name(int p) {
   static const char* n[kNumPred] = {"hbeo_regression", "likelihood", "posterior", "means_first",
-                                    "depth_residual", "known_shape"};
+                                    "depth_residual", "known_shape", "perspective"};
   return p >= 0 && p < kNumPred ? n[p] : "?";
 }
 
@@ -66,7 +67,7 @@ struct Evaluator::Slot {
 };
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
-              kNumSlots };
+              kSPersp, kNumSlots };
 
 Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
     : mdn_(mdn), reg_(reg), o_(o) {}
@@ -102,6 +103,7 @@ bool Evaluator::init(std::string* error) {
       case kSMdnPoint: s->opt.mode = Mode::kPointEstimate; break;
       case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
       case kSKnown: s->opt.mode = Mode::kPosterior; break;
+      case kSPersp: s->opt.mode = Mode::kPosterior; s->opt.perspective = true; break;
     }
     if (s->model == nullptr) continue;
     const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
@@ -145,13 +147,14 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   // One anytime run: the best-so-far after every step is the N-sample answer.
   auto anytime = [&](Slot* s, int map_curve, int mle_curve, int oracle_curve, int pred,
                      bool figure) {
+    const k::VoxelGrid* known = s == slots_[kSKnown] ? known_ : nullptr;
+    if (s == slots_[kSKnown] && known == nullptr) return;  // no voxels for this object
+    if (s == slots_[kSPersp] && r->track != "sensor") return;  // same as the posterior there
     for (int c : {map_curve, mle_curve, oracle_curve})
       if (c >= 0) {
         r->curve[c].assign(size_t(N), -1.0f);
         r->time[c].assign(size_t(N), -1.0f);
       }
-    const k::VoxelGrid* known = s == slots_[kSKnown] ? known_ : nullptr;
-    if (s == slots_[kSKnown] && known == nullptr) return;  // no voxels for this object
     const double t0 = cpu_now();
     Status st = s->est.begin(v, seed, N, known);
     double t = cpu_now() - t0;
@@ -255,6 +258,7 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   anytime(slots_[kSDepth], kDepthResidualMap, -1, -1, kPredDepthResidual, false);
   anytime(slots_[kSUniform], kUniformSdf, -1, kUniformOracle, -1, false);
   anytime(slots_[kSKnown], kKnownShapeMap, -1, -1, kPredKnownShape, false);
+  anytime(slots_[kSPersp], kPerspectiveMap, -1, -1, kPredPerspective, false);
 }
 
 bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
@@ -498,6 +502,7 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
   for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
   for (int n : ns) add_curve("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap, n);
+  for (int n : ns) add_curve("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap, n);
   add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 
   for (const auto& c : a.classes) {

@@ -28,13 +28,14 @@ enum Curve : int {
   kUniformSdf,         // uniform SO(3) samples scored by e_R alone
   kUniformOracle,      // closest uniform sample so far
   kKnownShapeMap,      // posterior with the object's own voxels as the verifier's shape
+  kPerspectiveMap,     // posterior with the perspective verifier (sensor track only)
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
 
 // Predictions whose azimuth / elevation enter table 3 (at N = steps).
 enum Pred : int { kPredRegression = 0, kPredLikelihood, kPredPosterior, kPredMeansFirst,
-                  kPredDepthResidual, kPredKnownShape, kNumPred };
+                  kPredDepthResidual, kPredKnownShape, kPredPerspective, kNumPred };
 const char* pred_name(int p);
 
 struct EvalObject {

@@ -41,6 +41,11 @@ struct Options {
   bool depth_residual = false; // add -w * mean squared depth residual to ln posterior
   float depth_residual_weight = 1.0f;
   float prior_eps = 1.0f;      // eps of the prior 1 / (e_R^4 + eps), paper eq. 8
+  // Pinhole views only (ignored for orthographic ones): render each candidate
+  // through the crop's virtual pinhole camera, at the distance the input's
+  // depth gives, instead of orthographically (docs/runtime.md). Off: the paper's
+  // orthographic silhouette.
+  bool perspective = false;
 };
 
 // Deadline clock: nanoseconds from any fixed origin, supplied by the caller.
@@ -180,6 +185,7 @@ class Estimator {
   uint8_t* arena_ = nullptr;
   bool ready_ = false;   // init succeeded
   bool begun_ = false;   // begin succeeded
+  bool pinhole_ = false;  // the view of the last begin() came from a pinhole camera
   const char* message_ = "not initialised";
 
   float* act_[2] = {nullptr, nullptr};

@@ -79,6 +79,31 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
                        int width, int height, float* depth,
                        uint8_t* silhouette);
 
+// Where a pinhole input crop came from (adapter.h AdapterInfo): its nearest
+// and mean masked depth and the crop's metric width, metres.
+struct PinholeCrop {
+  float d_min, d_mean, metric_width;
+};
+
+// (c) Perspective render fitted like an input crop of a pinhole camera: the
+// shape seen through the crop's virtual camera (looking through the crop
+// centre) from the distance the input's depth gives. First the orthographic
+// fitted render (a) of the same R into depth / silhouette, which fixes the
+// scale k = metric_width / fit.side metres per object unit; then the object
+// goes to t = (-fit.center, d_min / k - z_near), z_near its nearest visible
+// camera z, so its nearest point sits at the input's nearest depth and its box
+// centre on the optical axis; focal length size * d_mean / metric_width px.
+// A second pinhole pass maps the first one's silhouette box onto the image
+// with the adapter's rule (bounding box, square side max(w, h) * (1 + 2
+// margin), centred), as the input crop was cut. depth (required): camera z
+// of the hit, object units, 0 where there is no hit; *fit: the orthographic
+// fit (fit->side is the object-unit width of the crop). kEmptyMask for an
+// empty grid or a render with no hit; kInvalidArgument for a null pointer,
+// bad size or margin, or non-positive / non-finite crop values.
+Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
+                              float margin, const PinholeCrop& crop, float* depth,
+                              uint8_t* silhouette, OrthoFit* fit);
+
 // Brute-force references for tests: the fitted box from every occupied voxel,
 // and a ray/box slab test of every occupied voxel against each pixel its
 // projection may cover. They use a static scratch image: not reentrant.

@@ -1,0 +1,59 @@
+// raycast_pinhole_fitted: the perspective counterpart of raycast_ortho_fitted
+// (raycast.h (c)). Scalar float ops in a fixed order, no FMA.
+#include <cstddef>
+#include <cstdint>
+
+#include "hbeo/kernels/raycast.h"
+
+namespace hbeo::kernels {
+
+namespace {
+
+bool positive_finite(float x) { return x > 0.0f && x < __builtin_inff(); }
+
+}  // namespace
+
+Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
+                              float margin, const PinholeCrop& crop, float* depth,
+                              uint8_t* silhouette, OrthoFit* fit) {
+  if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
+  if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
+      !positive_finite(crop.metric_width))
+    return Status::kInvalidArgument;
+  Status s = raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
+  if (s != Status::kOk) return s;
+  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
+  float z_near = __builtin_inff();
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
+  if (!(z_near < __builtin_inff()) || !positive_finite(fit->side)) return Status::kEmptyMask;
+  const float units_per_m = fit->side / crop.metric_width;
+  const float t[3] = {-fit->center[0], -fit->center[1], crop.d_min * units_per_m - z_near};
+  const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
+  const float c = 0.5f * static_cast<float>(size);
+  Intrinsics K{f, f, c, c};
+  for (int pass = 0; pass < 2; ++pass) {
+    s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+    if (s != Status::kOk) return s;
+    int x0 = size, y0 = size, x1 = -1, y1 = -1;
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x)
+        if (silhouette[static_cast<size_t>(y) * size + x] != 0) {
+          x0 = x < x0 ? x : x0;
+          x1 = x > x1 ? x : x1;
+          y0 = y < y0 ? y : y0;
+          y1 = y > y1 ? y : y1;
+        }
+    if (x1 < 0) return Status::kEmptyMask;
+    if (pass == 1) break;
+    const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+    const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
+    const float g = static_cast<float>(size) / side;
+    const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
+    const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
+    K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+  }
+  return Status::kOk;
+}
+
+}  // namespace hbeo::kernels
