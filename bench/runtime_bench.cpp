@@ -137,9 +137,11 @@ void BM_net_xnnpack(benchmark::State& st) {
 BENCHMARK(BM_net_xnnpack)->Name("net/xnnpack")->Unit(benchmark::kMicrosecond);
 #endif
 
-void BM_step_posterior(benchmark::State& st) {
+void BM_step_posterior(benchmark::State& st, bool perspective) {
   static hbeo::Estimator est;
-  if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel) != hbeo::Status::kOk ||
+  hbeo::Options o;
+  o.perspective = perspective;  // the frames come from a pinhole camera
+  if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk ||
       est.begin(frames().view[1], 1, 1 << 30) != hbeo::Status::kOk) {
     st.SkipWithError("setup failed");
     return;
@@ -151,7 +153,9 @@ void BM_step_posterior(benchmark::State& st) {
     }
   }
 }
-BENCHMARK(BM_step_posterior)->Name("step/posterior")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_step_posterior, ortho, false)->Name("step/posterior")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_step_posterior, perspective, true)
+    ->Name("step/posterior_perspective")->Unit(benchmark::kMicrosecond);
 
 void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps) {
   static hbeo::Estimator est;
