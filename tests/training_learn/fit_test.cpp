@@ -175,8 +175,7 @@ std::string tmpdir(const std::string& tag) {
   return d;
 }
 
-std::vector<torch::Tensor> checkpoint_tensors(const std::string& dir, const Subspace& sub, const FitOptions& o,
-                                              int input, int classes) {
+NetConfig net_config(const Subspace& sub, const FitOptions& o, int input, int classes) {
   NetConfig cfg;
   cfg.channels = o.channels;
   cfg.fc = o.fc;
@@ -184,7 +183,13 @@ std::vector<torch::Tensor> checkpoint_tensors(const std::string& dir, const Subs
   cfg.shape_dim = sub.dim;
   cfg.num_classes = classes;
   cfg.head = o.head;
-  HbeoNet net(cfg);
+  return cfg;
+}
+
+// Parameters first (net->parameters() order), then buffers.
+std::vector<torch::Tensor> checkpoint_tensors(const std::string& dir, const Subspace& sub, const FitOptions& o,
+                                              int input, int classes) {
+  HbeoNet net(net_config(sub, o, input, classes));
   torch::serialize::InputArchive a;
   a.load_from(dir + "/checkpoint.pt");
   net->load(a);
@@ -297,16 +302,7 @@ TEST_CASE("warm start: --init-from begins at the other run's weights", "[fit]") 
   REQUIRE(fit(ds, sub, z, warm, &rw, &err));
   const auto tb = checkpoint_tensors(base, sub, o, kCrop, 2), tw = checkpoint_tensors(warm, sub, o, kCrop, 2);
   REQUIRE(tb.size() == tw.size());
-  size_t params = 0;
-  {
-    NetConfig cfg;
-    cfg.channels = o.channels;
-    cfg.fc = o.fc;
-    cfg.input = kCrop;
-    cfg.shape_dim = sub.dim;
-    cfg.num_classes = 2;
-    params = HbeoNet(cfg)->parameters().size();
-  }
+  const size_t params = HbeoNet(net_config(sub, o, kCrop, 2))->parameters().size();
   for (size_t i = 0; i < params; ++i) REQUIRE(torch::equal(tb[i], tw[i]));
   // Without the warm start the same zero-loss run keeps its fresh random weights.
   FitOptions zc = z;
