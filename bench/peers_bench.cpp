@@ -193,12 +193,7 @@ bool setup() {
   const std::string frame = std::string(HBEO_SOURCE_DIR_BENCH) + "/firmware_demo/frames/car_az40_el20.hbf";
   if (!hbeo::demo::read_frame(frame.c_str(), &h, depth.data(), mask.data(), cap))
     return fail("cannot read " + frame);
-  hbeo::View v;
-  v.image.width = int(h.width);
-  v.image.height = int(h.height);
-  v.image.depth_mm = depth.data();
-  v.image.mask = mask.data();
-  v.camera = k::Camera{h.fx, h.fy, h.cx, h.cy, 0};
+  const hbeo::View v = hbeo::demo::frame_view(h, depth.data(), mask.data());
   hbeo::Options o;
   o.mode = hbeo::Mode::kLikelihood;
   std::vector<uint8_t> arena(hbeo::arena_bytes(m) + 64);

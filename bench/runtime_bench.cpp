@@ -38,11 +38,7 @@ struct Frames {
       hbeo::demo::FrameHeader h;
       std::string p = std::string(HBEO_FRAMES_DIR) + "/" + names[i] + ".hbf";
       ok = ok && hbeo::demo::read_frame(p.c_str(), &h, depth[i].data(), mask[i].data(), cap);
-      view[i].image.width = int(h.width);
-      view[i].image.height = int(h.height);
-      view[i].image.depth_mm = depth[i].data();
-      view[i].image.mask = mask[i].data();
-      view[i].camera = k::Camera{h.fx, h.fy, h.cx, h.cy, 0};
+      view[i] = hbeo::demo::frame_view(h, depth[i].data(), mask[i].data());
     }
   }
 };

@@ -13,5 +13,5 @@ target_compile_definitions(hbeo-firmware-demo PRIVATE
   HBEO_DEMO_FRAMES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/frames")
 
 add_executable(hbeo-make-frames make_frames.cpp)
-target_link_libraries(hbeo-make-frames PRIVATE hbeo_kernels)
+target_link_libraries(hbeo-make-frames PRIVATE hbeo_runtime)  # frame.h: hbeo::View
 target_compile_options(hbeo-make-frames PRIVATE -ffp-contract=off)

@@ -13,6 +13,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "hbeo/estimator.h"
+
 namespace hbeo::demo {
 
 constexpr char kFrameMagic[8] = {'H', 'B', 'E', 'O', 'F', 'R', 'M', '1'};
@@ -28,6 +30,17 @@ struct FrameHeader {
   uint32_t roi[4];  // x0, y0, w, h
   char name[32];
 };
+
+// The estimator's view of a frame read into depth_mm / mask (pinhole camera).
+inline hbeo::View frame_view(const FrameHeader& h, const uint16_t* depth_mm, const uint8_t* mask) {
+  hbeo::View v;
+  v.image.width = int(h.width);
+  v.image.height = int(h.height);
+  v.image.depth_mm = depth_mm;
+  v.image.mask = mask;
+  v.camera = hbeo::kernels::Camera{h.fx, h.fy, h.cx, h.cy, 0};
+  return v;
+}
 
 // Fills depth_mm / mask (width x height, capacity cap each) from path.
 // Returns false on any malformed or oversize file.

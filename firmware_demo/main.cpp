@@ -137,12 +137,7 @@ int main(int argc, char** argv) {
       ++failures;
       continue;
     }
-    hbeo::View view;
-    view.image.width = int(fh.width);
-    view.image.height = int(fh.height);
-    view.image.depth_mm = g_depth;
-    view.image.mask = g_mask;
-    view.camera = hbeo::kernels::Camera{fh.fx, fh.fy, fh.cx, fh.cy, 0};
+    const hbeo::View view = hbeo::demo::frame_view(fh, g_depth, g_mask);
     hbeo::Budget b;
     b.steps = int(budget);
     hbeo::Result r;

@@ -307,12 +307,7 @@ TEST_CASE("parity: rendered ellipsoid blobs and the committed sample frames") {
     hbeo::demo::FrameHeader h{};
     const std::string path = std::string(HBEO_SOURCE_DIR) + "/firmware_demo/frames/" + name + ".hbf";
     REQUIRE(hbeo::demo::read_frame(path.c_str(), &h, depth.data(), mask.data(), cap));
-    hbeo::View v;
-    v.image.width = int(h.width);
-    v.image.height = int(h.height);
-    v.image.depth_mm = depth.data();
-    v.image.mask = mask.data();
-    v.camera = k::Camera{h.fx, h.fy, h.cx, h.cy, 0};
+    const hbeo::View v = hbeo::demo::frame_view(h, depth.data(), mask.data());
     INFO("frame " << name);
     REQUIRE(compare_view(v, &tot));
     heads.push_back(tot.last);

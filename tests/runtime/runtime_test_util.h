@@ -21,15 +21,7 @@ struct Frame {
   hbeo::demo::FrameHeader h{};
   std::vector<uint16_t> depth;
   std::vector<uint8_t> mask;
-  hbeo::View view() const {
-    hbeo::View v;
-    v.image.width = int(h.width);
-    v.image.height = int(h.height);
-    v.image.depth_mm = depth.data();
-    v.image.mask = mask.data();
-    v.camera = hbeo::kernels::Camera{h.fx, h.fy, h.cx, h.cy, 0};
-    return v;
-  }
+  hbeo::View view() const { return hbeo::demo::frame_view(h, depth.data(), mask.data()); }
 };
 
 inline bool load_frame(const std::string& name, Frame* f) {

@@ -32,28 +32,31 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
   const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
   const float c = 0.5f * static_cast<float>(size);
   Intrinsics K{f, f, c, c};
-  for (int pass = 0; pass < 2; ++pass) {
-    s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
-    if (s != Status::kOk) return s;
-    int x0 = size, y0 = size, x1 = -1, y1 = -1;
-    for (int y = 0; y < size; ++y)
-      for (int x = 0; x < size; ++x)
-        if (silhouette[static_cast<size_t>(y) * size + x] != 0) {
-          x0 = x < x0 ? x : x0;
-          x1 = x > x1 ? x : x1;
-          y0 = y < y0 ? y : y0;
-          y1 = y > y1 ? y : y1;
-        }
-    if (x1 < 0) return Status::kEmptyMask;
-    if (pass == 1) break;
-    const int w = x1 - x0 + 1, h = y1 - y0 + 1;
-    const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
-    const float g = static_cast<float>(size) / side;
-    const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
-    const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
-    K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
-  }
-  return Status::kOk;
+  // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
+  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+  if (s != Status::kOk) return s;
+  int x0 = size, y0 = size, x1 = -1, y1 = -1;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+      if (silhouette[static_cast<size_t>(y) * size + x] != 0) {
+        x0 = x < x0 ? x : x0;
+        x1 = x > x1 ? x : x1;
+        y0 = y < y0 ? y : y0;
+        y1 = y > y1 ? y : y1;
+      }
+  if (x1 < 0) return Status::kEmptyMask;
+  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+  const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
+  const float g = static_cast<float>(size) / side;
+  const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
+  const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
+  K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+  // Pass 2: the same view scaled and shifted onto the crop.
+  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+  if (s != Status::kOk) return s;
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0) return Status::kOk;
+  return Status::kEmptyMask;
 }
 
 }  // namespace hbeo::kernels
