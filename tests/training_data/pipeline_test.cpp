@@ -5,8 +5,13 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <memory>
 #include <unistd.h>
+
+#include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/so3.h"
 
 #include "manifest.h"
 #include "pipeline.h"
@@ -261,4 +266,82 @@ TEST_CASE("fetch: an unknown package gives a clear error, not a crash", "[fetch]
   o.cache = d.path;
   o.packages = {"pkg"};
   CHECK(fetch_packages(o, &err));
+}
+
+// Sensor views: the crop comes from the pinhole camera through the adapter and
+// the label is the pose in the crop's virtual camera, so the object's own
+// voxels rendered at the label fill the crop's silhouette (orthographic
+// render, so perspective keeps the overlap below 1; a label off by the
+// virtual camera's turn, or taken in the real camera, overlaps less).
+TEST_CASE("render_object: sensor views carry the crop-frame pose", "[build][sensor]") {
+  namespace k = hbeo::kernels;
+  SplitMix g{7};
+  Mesh mesh;
+  std::string err;
+  REQUIRE(generate_shape("car", &g, &mesh, &err));
+  BuildOptions o;
+  o.sensor.off_centre_fraction = 1.0;  // every view off-centre: the virtual camera turns
+  ObjectResult ortho, sensor, again;
+  REQUIRE(render_object(mesh, o, 11, 24, &ortho, &err));
+  o.sensor_fraction = 1.0;
+  REQUIRE(render_object(mesh, o, 11, 24, &sensor, &err));
+  REQUIRE(render_object(mesh, o, 11, 24, &again, &err));
+  REQUIRE(sensor.views.size() == 24);
+  for (size_t i = 0; i < sensor.views.size(); ++i) {  // deterministic
+    CHECK(sensor.views[i].depth == again.views[i].depth);
+    CHECK(std::memcmp(sensor.views[i].axis_angle, again.views[i].axis_angle, 12) == 0);
+  }
+  const int gsz = o.grid, C = o.crop;
+  std::vector<uint8_t> occ(size_t(gsz) * gsz * gsz);
+  for (int z = 0; z < gsz; ++z)
+    for (int y = 0; y < gsz; ++y)
+      for (int x = 0; x < gsz; ++x) occ[(size_t(z) * gsz + y) * gsz + x] = sensor.object.voxel(gsz, x, y, z);
+  auto grid = std::make_unique<k::VoxelGrid>();
+  REQUIRE(k::voxel_grid_build_u8(occ.data(), gsz, grid.get()) == hbeo::Status::kOk);
+  std::vector<uint8_t> sil(size_t(C) * C);
+  auto iou = [&](const View& v, const float R[9]) {
+    k::OrthoFit fit{};
+    if (k::raycast_ortho_fitted(*grid, R, C, o.margin, nullptr, sil.data(), &fit) != hbeo::Status::kOk) return 0.0;
+    int I = 0, U = 0;
+    for (int p = 0; p < C * C; ++p) {
+      const bool a = sil[p] != 0, b = v.depth[p] != 0;
+      I += a && b;
+      U += a || b;
+    }
+    return U ? double(I) / U : 0.0;
+  };
+  double ortho_iou = 0, sensor_iou = 0, turned_iou = 0;
+  int differ = 0;
+  for (size_t i = 0; i < sensor.views.size(); ++i) {
+    float R[9], Ro[9], T[9], Rt[9];
+    k::so3_exp(ortho.views[i].axis_angle, Ro);
+    ortho_iou += iou(ortho.views[i], Ro);
+    k::so3_exp(sensor.views[i].axis_angle, R);
+    sensor_iou += iou(sensor.views[i], R);
+    // The same label turned 20 degrees about the crop's vertical axis.
+    const float r[3] = {0.0f, 0.349066f, 0.0f};
+    k::so3_exp(r, T);
+    k::so3_mul(T, R, Rt);
+    turned_iou += iou(sensor.views[i], Rt);
+    differ += ortho.views[i].depth != sensor.views[i].depth;
+  }
+  const double n = double(sensor.views.size());
+  INFO("mean silhouette IoU: ortho " << ortho_iou / n << ", sensor " << sensor_iou / n << ", turned "
+                                     << turned_iou / n);
+  CHECK(differ == int(n));
+  CHECK(ortho_iou / n > 0.85);
+  CHECK(sensor_iou / n > 0.75);
+  CHECK(sensor_iou / n > turned_iou / n + 0.02);
+}
+
+TEST_CASE("build: a sensor fraction outside [0, 1] is refused", "[build][sensor]") {
+  BuildOptions o;
+  o.out = "/tmp/hbeo_never_written.hbds";
+  BuildReport rep;
+  std::string err;
+  o.sensor_fraction = 1.5;
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("sensor-fraction") != std::string::npos);
+  o.sensor_fraction = -0.1;
+  CHECK_FALSE(build_dataset(o, &rep, &err));
 }

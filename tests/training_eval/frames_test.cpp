@@ -56,9 +56,9 @@ TEST_CASE("off-centre pinhole crops match the orthographic view at ray_R^T R", "
   REQUIRE(data::normalize_canonical(&car, ext, &err));  // 1 m long: metric scale 1
   data::OrthoRenderer ortho;
   REQUIRE(ortho.set_mesh(car, &err));
-  eval::PinholeRenderer pin;
+  data::PinholeRenderer pin;
   REQUIRE(pin.set_mesh(car, &err));
-  eval::SensorParams p;
+  data::SensorParams p;
   std::vector<float> depth(size_t(p.width) * p.height), cd(64 * 64);
   std::vector<uint8_t> mask(depth.size()), cm(64 * 64);
   const kernels::Camera cam{float(p.fx), float(p.fy), float(p.cx), float(p.cy), 0};

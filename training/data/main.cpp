@@ -28,6 +28,7 @@ int usage() {
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
+               "      [--sensor-fraction 0]\n"
                "      [--threads 2] [--skip-bad] [--quiet]\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8]\n");
@@ -171,6 +172,15 @@ int main(int argc, char** argv) {
   }
   if (kv.count("--seed")) o.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
   if (kv.count("--margin")) o.margin = std::strtof(kv["--margin"].c_str(), nullptr);
+  if (kv.count("--sensor-fraction")) {
+    char* end = nullptr;
+    const std::string& t = kv["--sensor-fraction"];
+    o.sensor_fraction = std::strtod(t.c_str(), &end);
+    if (t.empty() || *end != 0 || !(o.sensor_fraction >= 0.0 && o.sensor_fraction <= 1.0)) {
+      std::fprintf(stderr, "hbeo-data: --sensor-fraction must be a number in [0, 1]\n");
+      return 2;
+    }
+  }
   if (kv.count("--procedural-counts")) {  // e.g. table=150,bed=150
     std::string s = kv["--procedural-counts"] + ",", cur;
     for (char ch : s) {
@@ -204,7 +214,8 @@ int main(int argc, char** argv) {
     static const char* known[] = {"--manifest", "--cache", "--out", "--seed", "--margin", "--classes",
                                   "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
                                   "--views-per-object", "--test-views", "--procedural",
-                                  "--views-per-procedural", "--threads", "--procedural-counts"};
+                                  "--views-per-procedural", "--threads", "--procedural-counts",
+                                  "--sensor-fraction"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;
     if (!ok) {

@@ -1,12 +1,15 @@
 #include "pipeline.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <atomic>
 #include <cstring>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <condition_variable>
 #include <sys/stat.h>
@@ -16,6 +19,7 @@
 #include "manifest.h"
 #include "procedural.h"
 #include "render.h"
+#include "sensor.h"
 #include "voxelize.h"
 
 namespace hbeo::data {
@@ -119,21 +123,53 @@ bool render_object(const Mesh& in, const BuildOptions& o, uint64_t rng_seed, int
   ap.crop = o.crop;
   ap.margin = o.margin;
   ap.background = -1.0f;
+  // Sensor views draw from their own stream, so sensor_fraction = 0 leaves
+  // every ortho view as it was.
+  SplitMix srng{rng_seed ^ 0x5E4502B1A5EDull};
+  std::unique_ptr<PinholeRenderer> pin;
+  SensorBuffers sbuf;
+  double max_extent = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    double lo = 1e300, hi = -1e300;
+    for (size_t k = size_t(a); k < m.v.size(); k += 3) lo = std::min(lo, double(m.v[k])), hi = std::max(hi, double(m.v[k]));
+    max_extent = std::max(max_extent, hi - lo);
+  }
+  if (o.sensor_fraction > 0.0) {
+    pin = std::make_unique<PinholeRenderer>();
+    if (!pin->set_mesh(m, error)) return false;
+    sbuf.resize(o.sensor);
+  }
   for (int i = 0; i < n_views; ++i) {
+    const bool sensor = o.sensor_fraction > 0.0 && srng.uniform() < o.sensor_fraction;
     // A view whose silhouette is degenerate (e.g. a flat part seen edge-on) is
     // redrawn; the draw count is bounded so a bad mesh cannot loop forever.
     bool done = false;
     for (int attempt = 0; attempt < 20 && !done; ++attempt) {
       const ViewAngles a = sample_view(&rng);
-      const auto R = view_rotation(a);
-      ren.render(R, res, o.window, depth.data(), mask.data());
-      kernels::DepthImage img;
-      img.width = res;
-      img.height = res;
-      img.depth_m = depth.data();
-      img.mask = mask.data();
+      auto R = view_rotation(a);
       kernels::AdapterInfo info;
-      const Status st = kernels::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info);
+      Status st;
+      if (!sensor) {
+        ren.render(R, res, o.window, depth.data(), mask.data());
+        kernels::DepthImage img;
+        img.width = res;
+        img.height = res;
+        img.depth_m = depth.data();
+        img.mask = mask.data();
+        st = kernels::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info);
+      } else {
+        // Metric size (largest extent) log-uniform in sensor_size_m: it sets
+        // the distance, so the noise, relative to the object.
+        const double lo = o.sensor_size_m[0], hi = o.sensor_size_m[1];
+        const double scale = lo * std::pow(hi / lo, srng.uniform()) / max_extent;
+        SensorView sv;
+        st = sensor_view(o.sensor, *pin, m, R.data(), scale, &srng, srng.next(), &sbuf, ap, crop.data(),
+                         cmask.data(), &info, &sv)
+                 ? Status::kOk
+                 : Status::kInvalidArgument;
+        // The label is the pose in the crop's virtual camera: ray_R^T R.
+        if (st == Status::kOk) R = crop_frame_rotation(info.ray_R, R);
+      }
       if (st != Status::kOk) continue;
       View v;
       axis_angle_from_rotation(R, v.axis_angle);
@@ -186,6 +222,14 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
   }
   if (o.render_res < 16 || o.render_res > kernels::kAdapterMaxHeight) {
     *error = "build: --render-res must be in 16.." + std::to_string(kernels::kAdapterMaxHeight);
+    return false;
+  }
+  if (!(o.sensor_fraction >= 0.0 && o.sensor_fraction <= 1.0)) {
+    *error = "build: --sensor-fraction must be in [0, 1]";
+    return false;
+  }
+  if (!(o.sensor_size_m[0] > 0.0 && o.sensor_size_m[1] >= o.sensor_size_m[0])) {
+    *error = "build: the sensor size range must be positive and ordered";
     return false;
   }
   std::vector<ManifestEntry> entries;

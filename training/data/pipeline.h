@@ -8,6 +8,7 @@
 
 #include "dataset.h"
 #include "mesh.h"
+#include "sensor.h"
 
 namespace hbeo::data {
 
@@ -33,6 +34,14 @@ struct BuildOptions {
   int views_per_procedural = 120;
   double procedural_val_fraction = 0.1;
   std::vector<std::string> classes = {"car", "airplane", "sofa", "chair", "table", "bed"};
+  // Share of the views seen by the sensor model's pinhole camera (sensor.h:
+  // perspective, placement, depth noise, mask jitter, the adapter's crop)
+  // instead of the orthographic one; the label is then the pose in the crop's
+  // virtual camera. The object's metric size (largest extent) is drawn
+  // log-uniform in sensor_size_m.
+  double sensor_fraction = 0.0;
+  double sensor_size_m[2] = {0.3, 5.0};
+  SensorParams sensor;
   int threads = 2;
   bool skip_bad = false;         // skip real meshes that fail to load instead of failing
   bool quiet = false;

@@ -328,16 +328,14 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
     }
   }
   if (o_.sensor) {
-    const SensorParams& sp = o_.sensor_params;
+    const data::SensorParams& sp = o_.sensor_params;
     data::Mesh metric = obj.mesh;
     for (float& x : metric.v) x = float(x * obj.metric_scale);
-    PinholeRenderer ren;
+    data::PinholeRenderer ren;
     if (!ren.set_mesh(metric, error)) return false;
-    const size_t npx = size_t(sp.width) * sp.height;
-    std::vector<float> depth(npx);
-    std::vector<uint8_t> mask(npx), nmask(npx);
-    std::vector<uint16_t> dmm(npx);
-    const k::Camera cam{float(sp.fx), float(sp.fy), float(sp.cx), float(sp.cy), 0};
+    data::SensorBuffers buf;
+    buf.resize(sp);
+    const k::Camera cam = data::sensor_camera(sp);
     for (int i = 0; i < o_.views_per_object; ++i) {
       ViewRecord r = base_record("sensor", i);
       data::SplitMix rng{mix(o_.seed, 0x5E25ull, uint64_t(oi), uint64_t(i))};
@@ -346,38 +344,23 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
       for (int attempt = 0; attempt < 20 && !have; ++attempt) {
         const data::ViewAngles a = data::sample_view(&rng);
         const auto R = data::view_rotation(a);
-        Placement pl;
-        if (!place_object(sp, metric, R.data(), &rng, &pl)) continue;
-        ren.render(sp, R.data(), pl.t, depth.data(), mask.data());
-        // The object must be seen whole: no mask pixel near the image border.
-        int x0 = sp.width, x1 = -1, y0 = sp.height, y1 = -1;
-        for (int y = 0; y < sp.height; ++y)
-          for (int x = 0; x < sp.width; ++x)
-            if (mask[size_t(y) * sp.width + x]) {
-              x0 = std::min(x0, x), x1 = std::max(x1, x);
-              y0 = std::min(y0, y), y1 = std::max(y1, y);
-            }
-        if (x1 < 0 || x0 < sp.border_px || y0 < sp.border_px || x1 >= sp.width - sp.border_px ||
-            y1 >= sp.height - sp.border_px) {
-          r.error = "no placement kept the object inside the image";
+        data::SensorView sv;
+        k::AdapterInfo info;
+        if (!data::sensor_view(sp, ren, metric, R.data(), 1.0, &rng, r.seed, &buf, ap, crop.data(),
+                               cmask.data(), &info, &sv)) {
+          r.error = sv.reject;
           continue;
         }
-        apply_sensor_noise(sp, depth.data(), mask.data(), r.seed, dmm.data(), nmask.data());
         k::DepthImage img;
         img.width = sp.width;
         img.height = sp.height;
-        img.depth_mm = dmm.data();
-        img.mask = nmask.data();
-        k::AdapterInfo info;
-        if (!ok(k::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info))) {
-          r.error = "the adapter rejected every placement";
-          continue;
-        }
+        img.depth_mm = buf.depth_mm.data();
+        img.mask = buf.noisy_mask.data();
         for (int j = 0; j < 9; ++j) r.R_true[j] = float(R[j]);
         r.truth = view_angles_from_rotation(R.data());
-        r.distance_m = pl.t[2];
-        r.fill = double(y1 - y0 + 1) / sp.height;
-        r.off_centre = pl.off_centre;
+        r.distance_m = sv.placement.t[2];
+        r.fill = sv.fill;
+        r.off_centre = sv.placement.off_centre;
         r.error.clear();
         have = true;
         run_view(View{img, cam}, &r);

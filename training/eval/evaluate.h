@@ -51,7 +51,7 @@ struct EvalOptions {
   int steps = 100;
   int render_res = 160;  // the data pipeline's defaults (pipeline.h BuildOptions)
   double window = 1.8;
-  SensorParams sensor_params;
+  data::SensorParams sensor_params;
   bool progress = true;
 };
 

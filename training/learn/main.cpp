@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "fit.h"
 #include "subspace.h"
@@ -42,6 +45,16 @@ std::string dataset_checksum(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // The fit frees and reallocates its large per-batch tensors. With glibc's
+  // default thresholds each is a fresh mmap, and re-touching it page-faults:
+  // measured on the 2-core build VM, ~56 000 faults/s, a third of the time in
+  // the kernel and 246 img/s; kept on the heap, no faults and ~730 img/s
+  // (docs/training.md). Same bits either way.
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 256 << 20);
+#endif
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
 

@@ -8,7 +8,7 @@
 
 #include "hbeo/kernels/rng.h"
 
-namespace hbeo::eval {
+namespace hbeo::data {
 
 namespace {
 constexpr uint32_t kStreamJitter = 0x51;  // Philox streams of the noise model
@@ -60,7 +60,7 @@ PinholeRenderer::~PinholeRenderer() {
   if (device_) rtcReleaseDevice(static_cast<RTCDevice>(device_));
 }
 
-bool PinholeRenderer::set_mesh(const data::Mesh& m, std::string* error) {
+bool PinholeRenderer::set_mesh(const Mesh& m, std::string* error) {
   RTCDevice dev = static_cast<RTCDevice>(device_);
   if (!dev) {
     *error = "embree: cannot create a device";
@@ -158,8 +158,8 @@ void PinholeRenderer::render(const SensorParams& p, const double R[9], const dou
     }
 }
 
-bool place_object(const SensorParams& p, const data::Mesh& m, const double R[9],
-                  data::SplitMix* rng, Placement* out) {
+bool place_object(const SensorParams& p, const Mesh& m, const double R[9],
+                  SplitMix* rng, Placement* out) {
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (size_t i = 0; i + 2 < m.v.size(); i += 3)
     for (int r = 0; r < 3; ++r) {
@@ -198,4 +198,70 @@ bool place_object(const SensorParams& p, const data::Mesh& m, const double R[9],
   return true;
 }
 
-}  // namespace hbeo::eval
+void SensorBuffers::resize(const SensorParams& p) {
+  const size_t n = size_t(p.width) * p.height;
+  depth.resize(n);
+  mask.resize(n);
+  noisy_mask.resize(n);
+  depth_mm.resize(n);
+}
+
+std::array<double, 9> crop_frame_rotation(const float ray_R[9], const std::array<double, 9>& R) {
+  std::array<double, 9> Rc{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) Rc[3 * r + c] += double(ray_R[3 * k + r]) * R[3 * k + c];
+  return Rc;
+}
+
+kernels::Camera sensor_camera(const SensorParams& p) {
+  return kernels::Camera{float(p.fx), float(p.fy), float(p.cx), float(p.cy), 0};
+}
+
+bool sensor_view(const SensorParams& p, const PinholeRenderer& ren, const Mesh& mesh,
+                 const double R[9], double scale, SplitMix* rng, uint64_t noise_seed,
+                 SensorBuffers* buf, const kernels::AdapterParams& ap, float* crop,
+                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out) {
+  out->reject = nullptr;
+  // The mesh scaled by s at distance z looks like the mesh at z / s with its
+  // depth times s: place and render in mesh units, then scale the depth.
+  SensorParams q = p;
+  q.max_range_m = p.max_range_m / scale;
+  if (!place_object(q, mesh, R, rng, &out->placement)) {
+    out->reject = "the object does not fit the sensor's range at the lowest fill";
+    return false;
+  }
+  ren.render(p, R, out->placement.t, buf->depth.data(), buf->mask.data());
+  if (scale != 1.0) {
+    for (float& z : buf->depth) z = float(double(z) * scale);
+    for (double& t : out->placement.t) t *= scale;
+  }
+  // The object must be seen whole: no mask pixel near the image border.
+  int x0 = p.width, x1 = -1, y0 = p.height, y1 = -1;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+      if (buf->mask[size_t(y) * p.width + x]) {
+        x0 = std::min(x0, x), x1 = std::max(x1, x);
+        y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+  if (x1 < 0 || x0 < p.border_px || y0 < p.border_px || x1 >= p.width - p.border_px ||
+      y1 >= p.height - p.border_px) {
+    out->reject = "no placement kept the object inside the image";
+    return false;
+  }
+  apply_sensor_noise(p, buf->depth.data(), buf->mask.data(), noise_seed, buf->depth_mm.data(),
+                     buf->noisy_mask.data());
+  kernels::DepthImage img;
+  img.width = p.width;
+  img.height = p.height;
+  img.depth_mm = buf->depth_mm.data();
+  img.mask = buf->noisy_mask.data();
+  if (kernels::adapt_view(img, sensor_camera(p), ap, crop, crop_mask, info) != Status::kOk) {
+    out->reject = "the adapter rejected every placement";
+    return false;
+  }
+  out->fill = double(y1 - y0 + 1) / p.height;
+  return true;
+}
+
+}  // namespace hbeo::data

@@ -3,14 +3,16 @@
 // of the image height, centred or off-centre; depth noise growing with the
 // square of the distance, millimetre quantisation, a jittered mask border.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "hbeo/kernels/adapter.h"
 #include "mesh.h"
 #include "render.h"
 
-namespace hbeo::eval {
+namespace hbeo::data {
 
 struct SensorParams {
   int width = 640, height = 480;
@@ -41,7 +43,7 @@ class PinholeRenderer {
   ~PinholeRenderer();
   PinholeRenderer(const PinholeRenderer&) = delete;
   PinholeRenderer& operator=(const PinholeRenderer&) = delete;
-  bool set_mesh(const data::Mesh& m, std::string* error);
+  bool set_mesh(const Mesh& m, std::string* error);
   void render(const SensorParams& p, const double R[9], const double t[3], float* depth_m,
               uint8_t* mask) const;
 
@@ -61,7 +63,40 @@ struct Placement {
 // height, pushed back until the width fits too), centre either the principal
 // point or uniform where the extents stay inside the image. False when the
 // object cannot be seen within max_range_m at the lowest fill.
-bool place_object(const SensorParams& p, const data::Mesh& metric_mesh, const double R[9],
-                  data::SplitMix* rng, Placement* out);
+bool place_object(const SensorParams& p, const Mesh& metric_mesh, const double R[9],
+                  SplitMix* rng, Placement* out);
 
-}  // namespace hbeo::eval
+// Image buffers of one sensor view (clean render, noisy millimetre depth and
+// mask), sized for the params' image.
+struct SensorBuffers {
+  std::vector<float> depth;
+  std::vector<uint8_t> mask, noisy_mask;
+  std::vector<uint16_t> depth_mm;
+  void resize(const SensorParams& p);
+};
+
+struct SensorView {
+  Placement placement;
+  double fill = 0;               // mask bounding-box height / image height
+  const char* reject = nullptr;  // why the draw gave no view (null when it did)
+};
+
+// One sensor view end to end: place the mesh (scaled by `scale` metres per
+// mesh unit; scale 1 renders the mesh as given), render, keep it only if the
+// mask stays border_px inside the image, apply the noise model with
+// noise_seed, run the input adapter on the noisy millimetre image (the crop
+// the runtime would see). The placement draws come from rng. False with
+// out->reject when the draw gave no view; the caller draws again.
+bool sensor_view(const SensorParams& p, const PinholeRenderer& ren, const Mesh& mesh,
+                 const double R[9], double scale, SplitMix* rng, uint64_t noise_seed,
+                 SensorBuffers* buf, const kernels::AdapterParams& ap, float* crop,
+                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out);
+
+// The pose in the crop's virtual camera, ray_R^T R (adapter.h: pose in the
+// real camera = ray_R * pose in the crop): the label of a sensor view.
+std::array<double, 9> crop_frame_rotation(const float ray_R[9], const std::array<double, 9>& R);
+
+// The camera of the sensor params, as the adapter takes it.
+kernels::Camera sensor_camera(const SensorParams& p);
+
+}  // namespace hbeo::data

@@ -5,15 +5,21 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
+#include "hbeo/kernels/raycast.h"
+#include "mesh.h"
 #include "procedural.h"
+#include "render.h"
 #include "sensor.h"
+#include "voxelize.h"
 
 using namespace hbeo;
 
 namespace {
 
 struct Frame {
-  eval::SensorParams p;
+  data::SensorParams p;
   std::vector<float> depth;
   std::vector<uint8_t> mask;
 };
@@ -53,9 +59,9 @@ TEST_CASE("noise is a pure function of the seed", "[sensor]") {
   const size_t n = f.depth.size();
   std::vector<uint16_t> a(n), b(n), c(n);
   std::vector<uint8_t> ma(n), mb(n), mc(n);
-  eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 42, a.data(), ma.data());
-  eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 42, b.data(), mb.data());
-  eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 43, c.data(), mc.data());
+  data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 42, a.data(), ma.data());
+  data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 42, b.data(), mb.data());
+  data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 43, c.data(), mc.data());
   CHECK(a == b);
   CHECK(ma == mb);
   CHECK(a != c);
@@ -71,7 +77,7 @@ TEST_CASE("depth noise has sigma k z^2 and is quantised to millimetres", "[senso
     double s1 = 0, s2 = 0;
     int cnt = 0;
     for (uint64_t seed = 1; seed <= 20; ++seed) {
-      eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), seed, mm.data(), m.data());
+      data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), seed, mm.data(), m.data());
       for (size_t i = 0; i < n; ++i) {
         if (!m[i]) {
           CHECK(mm[i] == 0);
@@ -101,7 +107,7 @@ TEST_CASE("the mask jitter flips border pixels only, about jitter_prob of them",
   std::vector<uint8_t> m(n);
   int flips = 0, borders = 0;
   for (uint64_t seed = 100; seed < 140; ++seed) {
-    eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), seed, mm.data(), m.data());
+    data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), seed, mm.data(), m.data());
     for (int y = 0; y < f.p.height; ++y)
       for (int x = 0; x < f.p.width; ++x) {
         const size_t i = size_t(y) * f.p.width + x;
@@ -117,17 +123,17 @@ TEST_CASE("the mask jitter flips border pixels only, about jitter_prob of them",
   }
   CHECK(std::fabs(double(flips) / borders - 0.5) < 0.03);
   f.p.jitter_prob = 0.0;
-  eval::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 1, mm.data(), m.data());
+  data::apply_sensor_noise(f.p, f.depth.data(), f.mask.data(), 1, mm.data(), m.data());
   CHECK(m == f.mask);
 }
 
 TEST_CASE("pinhole render of a box: silhouette and depth by hand", "[sensor]") {
   data::Mesh box;
   data::add_box(&box, 0, 0, 0, 0.2, 0.1, 0.05);  // half extents (m)
-  eval::PinholeRenderer ren;
+  data::PinholeRenderer ren;
   std::string err;
   REQUIRE(ren.set_mesh(box, &err));
-  eval::SensorParams p;
+  data::SensorParams p;
   const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   const double t[3] = {0.1, -0.05, 2.0};
   std::vector<float> depth(size_t(p.width) * p.height);
@@ -157,13 +163,13 @@ TEST_CASE("pinhole render of a box: silhouette and depth by hand", "[sensor]") {
 TEST_CASE("placement fills the asked share of the image height", "[sensor]") {
   data::Mesh box;
   data::add_box(&box, 0, 0, 0, 0.5, 0.3, 0.2);
-  eval::SensorParams p;
+  data::SensorParams p;
   data::SplitMix rng{3};
   const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   int off = 0;
   for (int i = 0; i < 200; ++i) {
-    eval::Placement pl;
-    REQUIRE(eval::place_object(p, box, I, &rng, &pl));
+    data::Placement pl;
+    REQUIRE(data::place_object(p, box, I, &rng, &pl));
     REQUIRE(pl.fill_target >= p.fill_lo);
     REQUIRE(pl.fill_target <= p.fill_hi);
     // Height 0.6 m at the centre distance (the width 1.0 m may push it back).
@@ -181,6 +187,77 @@ TEST_CASE("placement fills the asked share of the image height", "[sensor]") {
   // A 60 m object cannot fit 30 % of the height within 10 m.
   data::Mesh big;
   data::add_box(&big, 0, 0, 0, 30, 10, 30);
-  eval::Placement pl;
-  CHECK_FALSE(eval::place_object(p, big, I, &rng, &pl));
+  data::Placement pl;
+  CHECK_FALSE(data::place_object(p, big, I, &rng, &pl));
+}
+
+// sensor_view + crop_frame_rotation: the object's own voxels rendered through
+// the crop's virtual pinhole camera at the crop-frame pose fill the crop's
+// silhouette; the pose in the real camera (no ray_R), or turned the wrong
+// way, does worse off-centre.
+TEST_CASE("sensor_view: the crop-frame pose reproduces the crop", "[sensor]") {
+  namespace k = hbeo::kernels;
+  data::SplitMix g{3};
+  data::Mesh mesh;
+  std::string err;
+  REQUIRE(data::generate_shape("sofa", &g, &mesh, &err));
+  double ext[3];
+  REQUIRE(data::normalize_canonical(&mesh, ext, &err));
+  const int gsz = 32, C = 64;
+  std::vector<uint8_t> occ;
+  data::VoxelStats vs;
+  REQUIRE(data::voxelize_solid(mesh, gsz, &occ, &vs, &err));
+  auto grid = std::make_unique<k::VoxelGrid>();
+  REQUIRE(k::voxel_grid_build_u8(occ.data(), gsz, grid.get()) == hbeo::Status::kOk);
+  data::SensorParams p;
+  p.off_centre_fraction = 1.0;
+  data::PinholeRenderer ren;
+  REQUIRE(ren.set_mesh(mesh, &err));
+  data::SensorBuffers buf;
+  buf.resize(p);
+  k::AdapterParams ap;
+  ap.crop = C;
+  std::vector<float> crop(C * C), cd(C * C);
+  std::vector<uint8_t> cmask(C * C), sil(C * C);
+  auto iou = [&](const std::array<double, 9>& Rd, const k::AdapterInfo& info) {
+    float R[9];
+    for (int i = 0; i < 9; ++i) R[i] = float(Rd[i]);
+    const k::PinholeCrop pc{info.d_min, info.d_mean, info.metric_width};
+    k::OrthoFit fit{};
+    if (k::raycast_pinhole_fitted(*grid, R, C, ap.margin, pc, cd.data(), sil.data(), &fit) != hbeo::Status::kOk)
+      return 0.0;
+    int I = 0, U = 0;
+    for (int q = 0; q < C * C; ++q) I += sil[q] && cmask[q], U += sil[q] || cmask[q];
+    return U ? double(I) / U : 0.0;
+  };
+  data::SplitMix rng{5};
+  double crop_iou = 0, real_iou = 0, wrong_iou = 0;
+  int n = 0;
+  for (int i = 0; i < 40; ++i) {
+    const auto R = data::view_rotation(data::sample_view(&rng));
+    data::SensorView sv;
+    k::AdapterInfo info;
+    if (!data::sensor_view(p, ren, mesh, R.data(), 1.5, &rng, uint64_t(i), &buf, ap, crop.data(), cmask.data(),
+                           &info, &sv)) {
+      CHECK(sv.reject != nullptr);
+      continue;
+    }
+    CHECK(sv.fill >= p.fill_lo - 0.1);
+    CHECK(sv.placement.t[2] <= p.max_range_m);
+    crop_iou += iou(data::crop_frame_rotation(info.ray_R, R), info);
+    real_iou += iou(R, info);
+    // The turn the wrong way round: ray_R R.
+    std::array<double, 9> W{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        for (int q = 0; q < 3; ++q) W[3 * r + c] += double(info.ray_R[3 * r + q]) * R[3 * q + c];
+    wrong_iou += iou(W, info);
+    ++n;
+  }
+  REQUIRE(n >= 30);
+  INFO("mean IoU, crop-frame pose " << crop_iou / n << ", real-camera pose " << real_iou / n
+                                    << ", turned the wrong way " << wrong_iou / n);
+  CHECK(crop_iou / n > 0.85);
+  CHECK(crop_iou / n > real_iou / n + 0.01);
+  CHECK(crop_iou / n > wrong_iou / n + 0.02);
 }
