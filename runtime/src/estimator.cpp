@@ -1,5 +1,6 @@
 #include "hbeo/estimator.h"
 
+#include <algorithm>
 #include <cstdint>
 
 #include "hbeo/kernels/decode.h"
@@ -80,6 +81,8 @@ Status Estimator::init(void* arena, std::size_t arena_size,
     return fail(Status::kInvalidArgument, "init: prior_eps must be finite and > 0");
   if (!finite(options.depth_residual_weight) || options.depth_residual_weight < 0.0f)
     return fail(Status::kInvalidArgument, "init: depth_residual_weight must be finite and >= 0");
+  if (!finite(options.depth_residual_clip) || options.depth_residual_clip <= 0.0f)
+    return fail(Status::kInvalidArgument, "init: depth_residual_clip must be finite and > 0");
   switch (options.mode) {
     case Mode::kPosterior:
     case Mode::kLikelihood:
@@ -351,19 +354,31 @@ Status Estimator::step() {
     // Paper eq. 10 in logs.
     c.log_post = base + log_prior;
     if (opt_.depth_residual && ok(s) && fit.side > 0.0f) {
-      // Both depths relative to their nearest point, in crop widths.
+      // Depth agreement where both silhouettes cover: both depths relative
+      // to their nearest point, in crop widths; the differences aligned at
+      // their median (a stray nearest point only shifts them) and clipped,
+      // then their mean absolute value. cand_sdf_ is free again: e is taken.
       float zmin = __builtin_inff();
       for (int p = 0; p < px; ++p)
         if (sil_[p] != 0 && depth[p] < zmin) zmin = depth[p];
-      float sum = 0.0f;
+      float* diff = cand_sdf_;
       int n = 0;
       for (int p = 0; p < px; ++p) {
         if (sil_[p] == 0 || crop_mask_[p] == 0) continue;
-        float d = in_depth_[p] - (depth[p] - zmin) / fit.side;
-        sum = sum + d * d;
-        ++n;
+        diff[n++] = in_depth_[p] - (depth[p] - zmin) / fit.side;
       }
-      if (n > 0) c.log_post = c.log_post - opt_.depth_residual_weight * (sum / float(n));
+      if (n > 0) {
+        // The n/2-th order statistic: the same value whatever the algorithm.
+        std::nth_element(diff, diff + n / 2, diff + n);
+        const float med = diff[n / 2];
+        const float clip = opt_.depth_residual_clip;
+        float sum = 0.0f;
+        for (int i = 0; i < n; ++i) {
+          const float a = __builtin_fabsf(diff[i] - med);
+          sum = sum + (a < clip ? a : clip);
+        }
+        c.log_post = c.log_post - opt_.depth_residual_weight * (sum / float(n));
+      }
     }
   }
   if (!(c.log_post == c.log_post)) c.log_post = kNegInf;

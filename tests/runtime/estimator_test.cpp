@@ -212,8 +212,23 @@ TEST_CASE("modes") {
     hbeo::Result a, b;
     REQUIRE(with.est.estimate(f.view(), hbeo::Budget{20}, 5, &a) == Status::kOk);
     REQUIRE(without.est.estimate(f.view(), hbeo::Budget{20}, 5, &b) == Status::kOk);
-    for (int i = 0; i < a.n_top; ++i) CHECK(a.top[i].log_post <= a.top[i].log_lik - std::log(std::pow(a.top[i].e_r, 4.0f) + 1.0f) + 1e-3f);
+    // The penalty is w times a mean of values clipped to [0, clip].
+    for (int i = 0; i < a.n_top; ++i) {
+      const float paper = a.top[i].log_lik - std::log(std::pow(a.top[i].e_r, 4.0f) + 1.0f);
+      CHECK(a.top[i].log_post <= paper + 1e-3f);
+      CHECK(a.top[i].log_post >= paper - o.depth_residual_weight * o.depth_residual_clip - 1e-3f);
+    }
     CHECK(hbeo::result_hash(a) != hbeo::result_hash(b));
+    for (float bad : {0.0f, -1.0f, std::nanf("")}) {
+      hbeo::Options q = o;
+      q.depth_residual_clip = bad;
+      Arena arena(model::kArenaBytes);
+      hbeo::Estimator est;
+      CHECK(est.init(arena.base, model::kArenaBytes, &model::kModel, q) == Status::kInvalidArgument);
+      q = o;
+      q.depth_residual_weight = bad == 0.0f ? -2.0f : bad;
+      CHECK(est.init(arena.base, model::kArenaBytes, &model::kModel, q) == Status::kInvalidArgument);
+    }
   }
 }
 

@@ -9,7 +9,7 @@
 using namespace hbeo;
 namespace fs = std::filesystem;
 
-TEST_CASE("load_test_objects reads a dir: manifest, its test rows and classes", "[manifest]") {
+TEST_CASE("load_test_objects reads a dir: manifest, its test (or val) rows and classes", "[manifest]") {
   const fs::path root = fs::temp_directory_path() / "hbeo_eval_manifest_test";
   fs::remove_all(root);
   fs::create_directories(root / "meshes");
@@ -28,13 +28,14 @@ TEST_CASE("load_test_objects reads a dir: manifest, its test rows and classes", 
          "name\tclass\tsplit\tfamily\tsource\tmesh\taxis\trotation\tsize\n"
          "box-test\tcar\ttest\tbox\tdir:meshes\tbox.obj\tx,y,z\t-\tauto\n"
          "box-train\tcar\ttrain\tbox2\tdir:meshes\tbox.obj\tx,y,z\t-\tauto\n"
+         "box-val\tcar\tval\tbox5\tdir:meshes\tbox.obj\tx,y,z\t-\tauto\n"
          "box-other\tmug\ttest\tbox3\tdir:meshes\tbox.obj\tx,y,z\t-\tauto\n"
          "box-missing\tcar\ttest\tbox4\tdir:meshes\tnone.obj\tx,y,z\t-\tauto\n";
   }
   std::vector<eval::EvalObject> objs;
   std::vector<std::string> skipped;
   std::string err;
-  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", {"car"}, &objs, &skipped, &err));
+  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", data::Split::kTest, {"car"}, &objs, &skipped, &err));
   REQUIRE(objs.size() == 1);
   CHECK(objs[0].name == "box-test");
   CHECK(objs[0].cls == "car");
@@ -47,10 +48,16 @@ TEST_CASE("load_test_objects reads a dir: manifest, its test rows and classes", 
   // All classes when none is asked for.
   objs.clear();
   skipped.clear();
-  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", {}, &objs, &skipped, &err));
+  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", data::Split::kTest, {}, &objs, &skipped, &err));
   CHECK(objs.size() == 2);
+  // The val split instead (to choose options without the test objects).
+  objs.clear();
+  skipped.clear();
+  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", data::Split::kVal, {}, &objs, &skipped, &err));
+  REQUIRE(objs.size() == 1);
+  CHECK(objs[0].name == "box-val");
   // A missing manifest is an error, not a crash.
-  CHECK_FALSE(eval::load_test_objects((root / "nope.tsv").string(), "", {}, &objs, &skipped, &err));
+  CHECK_FALSE(eval::load_test_objects((root / "nope.tsv").string(), "", data::Split::kTest, {}, &objs, &skipped, &err));
   CHECK_FALSE(err.empty());
   fs::remove_all(root);
 }

@@ -98,7 +98,12 @@ bool Evaluator::init(std::string* error) {
       case kSPost: s->opt.mode = Mode::kPosterior; break;
       case kSLik: s->opt.mode = Mode::kLikelihood; break;
       case kSMeansFirst: s->opt.mode = Mode::kPosterior; s->opt.means_first = true; break;
-      case kSDepth: s->opt.mode = Mode::kPosterior; s->opt.depth_residual = true; break;
+      case kSDepth:
+        s->opt.mode = Mode::kPosterior;
+        s->opt.depth_residual = true;
+        s->opt.depth_residual_weight = o_.depth_residual_weight;
+        s->opt.depth_residual_clip = o_.depth_residual_clip;
+        break;
       case kSUniform: s->opt.mode = Mode::kUniformSdf; break;
       case kSMdnPoint: s->opt.mode = Mode::kPointEstimate; break;
       case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
@@ -372,7 +377,7 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
   return true;
 }
 
-bool load_test_objects(const std::string& manifest, const std::string& cache,
+bool load_test_objects(const std::string& manifest, const std::string& cache, data::Split split,
                        const std::vector<std::string>& classes, std::vector<EvalObject>* out,
                        std::vector<std::string>* skipped, std::string* error) {
   std::vector<data::ManifestEntry> entries;
@@ -382,7 +387,7 @@ bool load_test_objects(const std::string& manifest, const std::string& cache,
   base = slash == std::string::npos ? "." : base.substr(0, slash);
   const std::set<std::string> want(classes.begin(), classes.end());
   for (const auto& e : entries) {
-    if (e.split != data::Split::kTest) continue;
+    if (e.split != split) continue;
     if (!want.empty() && !want.count(e.cls)) continue;
     EvalObject o;
     o.name = e.name;

@@ -53,6 +53,12 @@ struct EvalOptions {
   double window = 1.8;
   data::SensorParams sensor_params;
   bool progress = true;
+  // Objects of this manifest split: the test split for the report; the val
+  // split to choose options without looking at the test objects.
+  data::Split split = data::Split::kTest;
+  // The depth-residual ablation's parameters (hbeo::Options).
+  float depth_residual_weight = Options{}.depth_residual_weight;
+  float depth_residual_clip = Options{}.depth_residual_clip;
 };
 
 struct ViewRecord {
@@ -115,7 +121,7 @@ class Evaluator {
 
 // Test objects of the manifest whose class is in classes (all if empty),
 // loaded and normalised. Objects that fail to load are listed in *skipped.
-bool load_test_objects(const std::string& manifest, const std::string& cache,
+bool load_test_objects(const std::string& manifest, const std::string& cache, data::Split split,
                        const std::vector<std::string>& classes, std::vector<EvalObject>* out,
                        std::vector<std::string>* skipped, std::string* error);
 

@@ -65,6 +65,13 @@ int main(int argc, char** argv) {
   app.add_option("--classes", classes, "classes to evaluate (default: the model's classes)")->delimiter(',');
   app.add_option("--max-range", o.sensor_params.max_range_m, "sensor track: farthest object distance (m)")->capture_default_str();
   app.add_option("--noise", o.sensor_params.noise_mm_per_m2, "sensor track: depth sigma in mm per m^2")->capture_default_str();
+  std::string split = "test";
+  app.add_option("--split", split, "manifest split to evaluate: test (the report) or val (to choose options)")
+      ->check(CLI::IsMember({"test", "val"}))->capture_default_str();
+  app.add_option("--depth-residual-weight", o.depth_residual_weight,
+                 "weight w of the depth-residual ablation row")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--depth-residual-clip", o.depth_residual_clip,
+                 "clip of the depth-residual ablation row (crop widths)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress bar");
   app.add_flag("--no-plots", no_plots, "skip gnuplot");
   CLI11_PARSE(app, argc, argv);
@@ -88,15 +95,16 @@ int main(int argc, char** argv) {
   if (classes.empty())
     for (int i = 0; i < mdn->desc.n_classes; ++i) classes.push_back(mdn->desc.class_names[i]);
 
+  o.split = split == "val" ? hbeo::data::Split::kVal : hbeo::data::Split::kTest;
   std::vector<hbeo::eval::EvalObject> objects;
   std::vector<std::string> skipped;
-  if (!hbeo::eval::load_test_objects(manifest, cache, classes, &objects, &skipped, &err)) {
+  if (!hbeo::eval::load_test_objects(manifest, cache, o.split, classes, &objects, &skipped, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
     return 1;
   }
   for (const auto& s : skipped) std::fprintf(stderr, "hbeo-eval: skipped %s\n", s.c_str());
   if (objects.empty()) {
-    std::fprintf(stderr, "hbeo-eval: no test object of the classes asked for in %s\n", manifest.c_str());
+    std::fprintf(stderr, "hbeo-eval: no %s object of the classes asked for in %s\n", split.c_str(), manifest.c_str());
     return 1;
   }
   o.ortho = track != "sensor";
@@ -130,8 +138,8 @@ int main(int argc, char** argv) {
   cfg.info.model_note = mdn_note;
   cfg.info.baseline_note = reg_note;
   cfg.info.skipped = skipped;
-  std::fprintf(stderr, "hbeo-eval: %zu test objects, %d views each per track, tracks:%s%s\n",
-               objects.size(), o.views_per_object, o.ortho ? " ortho" : "", o.sensor ? " sensor" : "");
+  std::fprintf(stderr, "hbeo-eval: %zu %s objects, %d views each per track, tracks:%s%s\n",
+               objects.size(), split.c_str(), o.views_per_object, o.ortho ? " ortho" : "", o.sensor ? " sensor" : "");
   if (!hbeo::eval::run_evaluation(cfg, objects, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
     return 1;

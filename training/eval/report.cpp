@@ -111,6 +111,8 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
                  {"views_per_object", o.views_per_object},
                  {"seed", o.seed},
                  {"steps", o.steps},
+                 {"split", o.split == data::Split::kVal ? "val" : "test"},
+                 {"depth_residual", {{"weight", o.depth_residual_weight}, {"clip", o.depth_residual_clip}}},
                  {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
                  {"sensor",
                   {{"width", o.sensor_params.width},
@@ -365,7 +367,9 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
          << (info.baseline_note.empty() ? "" : "; " + info.baseline_note) << ")";
     }
   }
-  md << "; " << info.objects << " held-out objects (the manifest's test split), "
+  md << "; " << info.objects
+     << (o.split == data::Split::kVal ? " validation objects (the manifest's val split), "
+                                      : " held-out objects (the manifest's test split), ")
      << o.views_per_object << " views per object and track, seed " << o.seed
      << ", anytime budget " << o.steps << " steps; one thread; " << fmt("%.0f", info.wall_s)
      << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "

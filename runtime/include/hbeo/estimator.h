@@ -38,8 +38,11 @@ struct Options {
   Backend backend = Backend::kReference;
   int top_k = 8;               // candidates kept, 1..kMaxTopK
   bool means_first = false;    // first steps = mixture means, highest weight first
-  bool depth_residual = false; // add -w * mean squared depth residual to ln posterior
-  float depth_residual_weight = 1.0f;
+  // Ablation: add -w * (mean clipped absolute depth residual, median-aligned,
+  // crop widths) to ln posterior (docs/runtime.md).
+  bool depth_residual = false;
+  float depth_residual_weight = 100.0f;
+  float depth_residual_clip = 0.1f;  // crop widths
   float prior_eps = 1.0f;      // eps of the prior 1 / (e_R^4 + eps), paper eq. 8
   // Pinhole views only (ignored for orthographic ones): render each candidate
   // through the crop's virtual pinhole camera, at the distance the input's
