@@ -133,10 +133,11 @@ void BM_net_xnnpack(benchmark::State& st) {
 BENCHMARK(BM_net_xnnpack)->Name("net/xnnpack")->Unit(benchmark::kMicrosecond);
 #endif
 
-void BM_step_posterior(benchmark::State& st, bool perspective) {
+void BM_step_posterior(benchmark::State& st, bool perspective, bool depth_residual) {
   static hbeo::Estimator est;
   hbeo::Options o;
   o.perspective = perspective;  // the frames come from a pinhole camera
+  o.depth_residual = depth_residual;
   if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk ||
       est.begin(frames().view[1], 1, 1 << 30) != hbeo::Status::kOk) {
     st.SkipWithError("setup failed");
@@ -149,9 +150,11 @@ void BM_step_posterior(benchmark::State& st, bool perspective) {
     }
   }
 }
-BENCHMARK_CAPTURE(BM_step_posterior, ortho, false)->Name("step/posterior")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_step_posterior, perspective, true)
+BENCHMARK_CAPTURE(BM_step_posterior, ortho, false, false)->Name("step/posterior")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_step_posterior, perspective, true, false)
     ->Name("step/posterior_perspective")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_step_posterior, depth_residual, false, true)
+    ->Name("step/posterior_depth_residual")->Unit(benchmark::kMicrosecond);
 
 void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps) {
   static hbeo::Estimator est;
