@@ -232,6 +232,14 @@ TEST_CASE("tiny end-to-end fit: loss falls, pose error far below chance", "[fit]
     REQUIRE(read_hbw(dir + "/model.hbw", &f, &err));
     REQUIRE(f.get("train.seed"));
     CHECK(*f.get("train.seed") == "5");
+    REQUIRE(f.get("shape_threshold"));
+    CHECK(*f.get("shape_threshold") == "0.5");
+    // The verifier's occupancy threshold is an export choice, written as given.
+    REQUIRE(export_run(dir, sub, dir + "/t.hbw", &err, 0.3f));
+    HbwFile t;
+    REQUIRE(read_hbw(dir + "/t.hbw", &t, &err));
+    REQUIRE(t.get("shape_threshold"));
+    CHECK(*t.get("shape_threshold") == "0.3");
     std::filesystem::remove_all(dir);
   }
 }

@@ -435,7 +435,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
 }
 
 bool export_run(const std::string& dir, const Subspace& sub, const std::string& out_path,
-                std::string* error) {
+                std::string* error, float shape_threshold) {
   std::map<std::string, std::string> m;
   if (!read_state(dir + "/state.txt", &m)) {
     if (error) *error = dir + "/state.txt: cannot read";
@@ -463,6 +463,7 @@ bool export_run(const std::string& dir, const Subspace& sub, const std::string& 
   info.target_std = to_vec(tstd);
   info.adapter_margin = std::stof(m["adapter_margin"]);
   info.adapter_background = std::stof(m["adapter_background"]);
+  info.shape_threshold = shape_threshold;
   info.provenance = {{"train.network", "hbeo-cnn-v1"},
                      {"train.seed", m["seed"]},
                      {"train.threads", m["threads"]},

@@ -65,7 +65,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
 
 // Writes the .hbw of the checkpoint in run_dir.
 bool export_run(const std::string& run_dir, const Subspace& sub, const std::string& out_path,
-                std::string* error);
+                std::string* error, float shape_threshold = 0.5f);
 
 // Validation of a network on a set of views (eval mode).
 EpochStats evaluate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub,

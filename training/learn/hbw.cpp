@@ -232,7 +232,12 @@ HbwFile export_hbw(HbeoNet& net, const Subspace& sub, const ExportInfo& info) {
   kv("adapter.background", fstr(info.adapter_background));
   kv("grid", std::to_string(sub.grid));
   kv("shape_dim", std::to_string(c.shape_dim));
-  kv("shape_threshold", "0.5");
+  {
+    std::ostringstream t;  // a float: 7 digits give it back exactly as written
+    t.precision(7);
+    t << info.shape_threshold;
+    kv("shape_threshold", t.str());
+  }
   if (c.head == Head::kMdn) {
     kv("mdn.components", std::to_string(c.components));
     kv("mdn.var_eps", fstr(c.var_eps));

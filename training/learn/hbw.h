@@ -41,6 +41,8 @@ struct ExportInfo {
   std::vector<std::string> classes;
   float adapter_margin = 0.1f, adapter_background = -1.0f;
   std::vector<float> target_mean, target_std;  // shape-target standardisation
+  // Occupancy threshold of the decoded shape (the verifier's voxel grid).
+  float shape_threshold = 0.5f;
   std::vector<std::pair<std::string, std::string>> provenance;  // train.* keys
 };
 

@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
   exp->add_option("--run", e_run, "run directory of hbeo-train fit")->required();
   exp->add_option("--subspace", e_sub)->required();
   exp->add_option("--out", e_out, ".hbw file")->required();
+  float e_threshold = 0.5f;
+  exp->add_option("--shape-threshold", e_threshold,
+                  "occupancy threshold of the decoded shape (the verifier's voxels)")
+      ->check(CLI::Range(0.01f, 0.99f))->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   std::string err;
@@ -159,7 +163,7 @@ int main(int argc, char** argv) {
   }
   if (*exp) {
     learn::Subspace s;
-    if (!learn::load_subspace(e_sub, &s, &err) || !learn::export_run(e_run, s, e_out, &err)) {
+    if (!learn::load_subspace(e_sub, &s, &err) || !learn::export_run(e_run, s, e_out, &err, e_threshold)) {
       std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
       return 1;
     }
