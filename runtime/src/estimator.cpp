@@ -369,12 +369,16 @@ Status Estimator::step() {
       }
       if (n > 0) {
         // The n/2-th order statistic: the same value whatever the algorithm.
+        // The sum then runs in pixel order, not in the order nth_element
+        // left behind (which is the library's own), so the bits are too.
         std::nth_element(diff, diff + n / 2, diff + n);
         const float med = diff[n / 2];
         const float clip = opt_.depth_residual_clip;
         float sum = 0.0f;
-        for (int i = 0; i < n; ++i) {
-          const float a = __builtin_fabsf(diff[i] - med);
+        for (int p = 0; p < px; ++p) {
+          if (sil_[p] == 0 || crop_mask_[p] == 0) continue;
+          const float d = in_depth_[p] - (depth[p] - zmin) / fit.side;
+          const float a = __builtin_fabsf(d - med);
           sum = sum + (a < clip ? a : clip);
         }
         c.log_post = c.log_post - opt_.depth_residual_weight * (sum / float(n));

@@ -33,6 +33,7 @@ struct Run {
   bool means_first;
   int budget;
   uint64_t seed;
+  bool depth_residual = false;
 };
 
 const Run kRuns[] = {
@@ -42,6 +43,7 @@ const Run kRuns[] = {
     {"posterior-means-first/N10/seed2", hbeo::Mode::kPosterior, true, 10, 2},
     {"uniform/N20/seed3", hbeo::Mode::kUniformSdf, false, 20, 3},
     {"point/seed1", hbeo::Mode::kPointEstimate, false, 1, 1},
+    {"posterior-depth-residual/N25/seed4", hbeo::Mode::kPosterior, false, 25, 4, true},
 };
 
 }  // namespace
@@ -56,6 +58,7 @@ TEST_CASE("golden result hash of the committed frames") {
     hbeo::Options o;
     o.mode = run.mode;
     o.means_first = run.means_first;
+    o.depth_residual = run.depth_residual;
     hbeo::Estimator est;
     REQUIRE(est.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
     for (int i = 0; i < 4; ++i) {
