@@ -128,13 +128,14 @@ bool render_object(const Mesh& in, const BuildOptions& o, uint64_t rng_seed, int
   SplitMix srng{rng_seed ^ 0x5E4502B1A5EDull};
   std::unique_ptr<PinholeRenderer> pin;
   SensorBuffers sbuf;
-  double max_extent = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    double lo = 1e300, hi = -1e300;
-    for (size_t k = size_t(a); k < m.v.size(); k += 3) lo = std::min(lo, double(m.v[k])), hi = std::max(hi, double(m.v[k]));
-    max_extent = std::max(max_extent, hi - lo);
-  }
+  double max_extent = 0.0;  // of the normalised mesh (about 1 unit)
   if (o.sensor_fraction > 0.0) {
+    for (int a = 0; a < 3; ++a) {
+      double lo = 1e300, hi = -1e300;
+      for (size_t k = size_t(a); k < m.v.size(); k += 3)
+        lo = std::min(lo, double(m.v[k])), hi = std::max(hi, double(m.v[k]));
+      max_extent = std::max(max_extent, hi - lo);
+    }
     pin = std::make_unique<PinholeRenderer>();
     if (!pin->set_mesh(m, error)) return false;
     sbuf.resize(o.sensor);
@@ -148,7 +149,7 @@ bool render_object(const Mesh& in, const BuildOptions& o, uint64_t rng_seed, int
       const ViewAngles a = sample_view(&rng);
       auto R = view_rotation(a);
       kernels::AdapterInfo info;
-      Status st;
+      bool ok;
       if (!sensor) {
         ren.render(R, res, o.window, depth.data(), mask.data());
         kernels::DepthImage img;
@@ -156,21 +157,19 @@ bool render_object(const Mesh& in, const BuildOptions& o, uint64_t rng_seed, int
         img.height = res;
         img.depth_m = depth.data();
         img.mask = mask.data();
-        st = kernels::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info);
+        ok = kernels::adapt_view(img, cam, ap, crop.data(), cmask.data(), &info) == Status::kOk;
       } else {
         // Metric size (largest extent) log-uniform in sensor_size_m: it sets
         // the distance, so the noise, relative to the object.
         const double lo = o.sensor_size_m[0], hi = o.sensor_size_m[1];
         const double scale = lo * std::pow(hi / lo, srng.uniform()) / max_extent;
         SensorView sv;
-        st = sensor_view(o.sensor, *pin, m, R.data(), scale, &srng, srng.next(), &sbuf, ap, crop.data(),
-                         cmask.data(), &info, &sv)
-                 ? Status::kOk
-                 : Status::kInvalidArgument;
+        ok = sensor_view(o.sensor, *pin, m, R.data(), scale, &srng, srng.next(), &sbuf, ap, crop.data(),
+                         cmask.data(), &info, &sv);
         // The label is the pose in the crop's virtual camera: ray_R^T R.
-        if (st == Status::kOk) R = crop_frame_rotation(info.ray_R, R);
+        if (ok) R = crop_frame_rotation(info.ray_R, R);
       }
-      if (st != Status::kOk) continue;
+      if (!ok) continue;
       View v;
       axis_angle_from_rotation(R, v.axis_angle);
       v.depth.resize(crop.size());

@@ -58,17 +58,17 @@ ViewAngles sample_view(SplitMix* rng) {
   return a;
 }
 
-OrthoRenderer::OrthoRenderer() {
-  // One builder thread: the BVH (and so every hit) is the same on every run.
-  device_ = rtcNewDevice("threads=1");
-}
+EmbreeMesh::EmbreeMesh() { device_ = rtcNewDevice("threads=1"); }
 
-OrthoRenderer::~OrthoRenderer() {
+EmbreeMesh::~EmbreeMesh() {
   if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
   if (device_) rtcReleaseDevice(static_cast<RTCDevice>(device_));
 }
 
-bool OrthoRenderer::set_mesh(const Mesh& m, std::string* error) {
+bool EmbreeMesh::set_mesh(const Mesh& m, std::string* error) {
+  // A failed call leaves no scene (the renderers then draw background only).
+  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
+  scene_ = nullptr;
   RTCDevice dev = static_cast<RTCDevice>(device_);
   if (!dev) {
     *error = "embree: cannot create a device";
@@ -78,33 +78,27 @@ bool OrthoRenderer::set_mesh(const Mesh& m, std::string* error) {
     *error = "empty mesh (no triangles)";
     return false;
   }
-  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
-  RTCScene sc = rtcNewScene(dev);
-  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          m.num_vertices() + 1));
-  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
-                                                                RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                                                m.num_triangles()));
-  if (!vb || !ib) {
-    rtcReleaseGeometry(geom);
-    rtcReleaseScene(sc);
-    scene_ = nullptr;
-    *error = "embree: cannot allocate buffers";
-    return false;
-  }
-  for (size_t i = 0; i < m.v.size(); ++i) vb[i] = m.v[i];
-  for (size_t i = 0; i < m.f.size(); ++i) {
-    if (size_t(m.f[i]) >= m.num_vertices()) {
-      rtcReleaseGeometry(geom);
-      rtcReleaseScene(sc);
-      scene_ = nullptr;
+  for (uint32_t f : m.f)
+    if (size_t(f) >= m.num_vertices()) {
       *error = "triangle index out of range";
       return false;
     }
-    ib[i] = m.f[i];
+  RTCScene sc = rtcNewScene(dev);
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  // One spare vertex: Embree reads vertex buffers 16 bytes at a time.
+  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.num_vertices() + 1));
+  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), m.num_triangles()));
+  if (!vb || !ib) {
+    rtcReleaseGeometry(geom);
+    rtcReleaseScene(sc);
+    *error = "embree: cannot allocate buffers";
+    return false;
   }
+  std::copy(m.v.begin(), m.v.end(), vb);
+  vb[m.v.size()] = vb[m.v.size() + 1] = vb[m.v.size() + 2] = 0.0f;
+  std::copy(m.f.begin(), m.f.end(), ib);
   rtcCommitGeometry(geom);
   rtcAttachGeometry(sc, geom);
   rtcReleaseGeometry(geom);
@@ -116,7 +110,7 @@ bool OrthoRenderer::set_mesh(const Mesh& m, std::string* error) {
 
 void OrthoRenderer::render(const std::array<double, 9>& R, int res, double window, float* depth,
                            uint8_t* mask) const {
-  RTCScene sc = static_cast<RTCScene>(scene_);
+  RTCScene sc = static_cast<RTCScene>(mesh_.scene());
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   // Object-frame ray direction = R^T e_z; origins = R^T (x, y, -eye).

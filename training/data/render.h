@@ -39,13 +39,26 @@ struct SplitMix {
 // uniform on the sphere (the full range of elevations); roll ~ N(0, kRollSigma).
 ViewAngles sample_view(SplitMix* rng);
 
+// One triangle mesh as an Embree scene on a one-thread device (so the BVH,
+// and every hit, is the same on every run): what the renderers trace.
+class EmbreeMesh {
+ public:
+  EmbreeMesh();
+  ~EmbreeMesh();
+  EmbreeMesh(const EmbreeMesh&) = delete;
+  EmbreeMesh& operator=(const EmbreeMesh&) = delete;
+  // Replaces the scene; errors: no device, no triangles, an index out of range.
+  bool set_mesh(const Mesh& m, std::string* error);
+  void* scene() const { return scene_; }  // RTCScene, null before set_mesh
+
+ private:
+  void* device_ = nullptr;
+  void* scene_ = nullptr;
+};
+
 class OrthoRenderer {
  public:
-  OrthoRenderer();
-  ~OrthoRenderer();
-  OrthoRenderer(const OrthoRenderer&) = delete;
-  OrthoRenderer& operator=(const OrthoRenderer&) = delete;
-  bool set_mesh(const Mesh& m, std::string* error);
+  bool set_mesh(const Mesh& m, std::string* error) { return mesh_.set_mesh(m, error); }
   // res x res pixels over a window [-window/2, window/2]^2 of camera x/y
   // (object units). depth = camera z of the first hit + kDepthOffset (> 0);
   // mask 1 on hits. Camera at z = -kEyeDistance looking along +Z.
@@ -55,8 +68,7 @@ class OrthoRenderer {
   static constexpr double kDepthOffset = 3.0;
 
  private:
-  void* device_ = nullptr;
-  void* scene_ = nullptr;
+  EmbreeMesh mesh_;
 };
 
 }  // namespace hbeo::data

@@ -53,52 +53,8 @@ void apply_sensor_noise(const SensorParams& p, const float* depth_m, const uint8
     }
 }
 
-PinholeRenderer::PinholeRenderer() { device_ = rtcNewDevice("threads=1"); }
-
-PinholeRenderer::~PinholeRenderer() {
-  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
-  if (device_) rtcReleaseDevice(static_cast<RTCDevice>(device_));
-}
-
 bool PinholeRenderer::set_mesh(const Mesh& m, std::string* error) {
-  RTCDevice dev = static_cast<RTCDevice>(device_);
-  if (!dev) {
-    *error = "embree: cannot create a device";
-    return false;
-  }
-  if (m.f.empty()) {
-    *error = "empty mesh (no triangles)";
-    return false;
-  }
-  for (uint32_t f : m.f)
-    if (size_t(f) >= m.num_vertices()) {
-      *error = "triangle index out of range";
-      return false;
-    }
-  if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
-  scene_ = nullptr;
-  RTCScene sc = rtcNewScene(dev);
-  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  // One spare vertex: Embree reads vertex buffers 16 bytes at a time.
-  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.num_vertices() + 1));
-  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), m.num_triangles()));
-  if (!vb || !ib) {
-    rtcReleaseGeometry(geom);
-    rtcReleaseScene(sc);
-    *error = "embree: cannot allocate buffers";
-    return false;
-  }
-  std::copy(m.v.begin(), m.v.end(), vb);
-  vb[m.v.size()] = vb[m.v.size() + 1] = vb[m.v.size() + 2] = 0.0f;
-  std::copy(m.f.begin(), m.f.end(), ib);
-  rtcCommitGeometry(geom);
-  rtcAttachGeometry(sc, geom);
-  rtcReleaseGeometry(geom);
-  rtcSetSceneBuildQuality(sc, RTC_BUILD_QUALITY_MEDIUM);
-  rtcCommitScene(sc);
-  scene_ = sc;
+  if (!mesh_.set_mesh(m, error)) return false;
   v_ = m.v;
   return true;
 }
@@ -108,7 +64,7 @@ void PinholeRenderer::render(const SensorParams& p, const double R[9], const dou
   const int W = p.width, H = p.height;
   std::fill(depth, depth + size_t(W) * H, 0.0f);
   std::fill(mask, mask + size_t(W) * H, uint8_t(0));
-  if (!scene_) return;
+  if (!mesh_.scene()) return;
   // Projected bounding box of the vertices (all in front of the camera).
   double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
   for (size_t i = 0; i + 2 < v_.size(); i += 3) {
@@ -127,7 +83,7 @@ void PinholeRenderer::render(const SensorParams& p, const double R[9], const dou
   }
   const int xa = std::max(0, int(std::floor(u0)) - 1), xb = std::min(W - 1, int(std::ceil(u1)) + 1);
   const int ya = std::max(0, int(std::floor(v0)) - 1), yb = std::min(H - 1, int(std::ceil(v1)) + 1);
-  RTCScene sc = static_cast<RTCScene>(scene_);
+  RTCScene sc = static_cast<RTCScene>(mesh_.scene());
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   // Object-frame origin -R^T t; direction R^T d with d_z = 1, so the hit's t is camera z.

@@ -39,17 +39,12 @@ void apply_sensor_noise(const SensorParams& p, const float* depth_m, const uint8
 // the mesh are left as background.
 class PinholeRenderer {
  public:
-  PinholeRenderer();
-  ~PinholeRenderer();
-  PinholeRenderer(const PinholeRenderer&) = delete;
-  PinholeRenderer& operator=(const PinholeRenderer&) = delete;
   bool set_mesh(const Mesh& m, std::string* error);
   void render(const SensorParams& p, const double R[9], const double t[3], float* depth_m,
               uint8_t* mask) const;
 
  private:
-  void* device_ = nullptr;
-  void* scene_ = nullptr;
+  EmbreeMesh mesh_;
   std::vector<float> v_;  // vertices, for the projected bounding box
 };
 

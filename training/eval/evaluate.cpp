@@ -345,7 +345,6 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
       ViewRecord r = base_record("sensor", i);
       data::SplitMix rng{mix(o_.seed, 0x5E25ull, uint64_t(oi), uint64_t(i))};
       bool have = false;
-      r.error = "the object does not fit the sensor's range at the lowest fill";
       for (int attempt = 0; attempt < 20 && !have; ++attempt) {
         const data::ViewAngles a = data::sample_view(&rng);
         const auto R = data::view_rotation(a);
