@@ -382,3 +382,46 @@ TEST_CASE("loss weights, voxel shape loss and lr schedule: trained, resumable, c
   std::filesystem::remove_all(b);
   std::filesystem::remove_all(tmpdir("sc"));
 }
+
+TEST_CASE("mirror augmentation: changes the fit, resumable, checked", "[fit][mirror]") {
+  const data::Dataset ds = make_dataset(4, 1, 40, 10);
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 2;
+  o.mirror = 0.5;
+  std::string err;
+  const std::string a = tmpdir("ma"), b = tmpdir("mb"), c = tmpdir("mc");
+  FitResult ra, rb, rc;
+  REQUIRE(fit(ds, sub, o, a, &ra, &err));
+  for (const auto& h : ra.history) CHECK(std::isfinite(h.loss));
+  // Same bits when resumed (the flips depend on seed, epoch and position only).
+  FitOptions o1 = o;
+  o1.minutes = 1e-6;
+  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
+  REQUIRE(rb.epochs_done == 1);
+  FitOptions o2 = o;
+  o2.resume = true;
+  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
+  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
+  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
+  // The same run without mirroring trains to other weights.
+  FitOptions o0 = o;
+  o0.mirror = 0;
+  REQUIRE(fit(ds, sub, o0, c, &rc, &err));
+  const auto tc = checkpoint_tensors(c, sub, o0, kCrop, 2);
+  bool same = true;
+  for (size_t i = 0; i < ta.size(); ++i) same = same && torch::equal(ta[i], tc[i]);
+  CHECK_FALSE(same);
+  // A resume with another mirror share, or a share outside [0, 1], is refused.
+  FitOptions o3 = o2;
+  o3.mirror = 0.25;
+  CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
+  for (double bad : {-0.1, 1.5, std::nan("")}) {
+    FitOptions o4 = o;
+    o4.mirror = bad;
+    CHECK_FALSE(fit(ds, sub, o4, tmpdir("md"), &rb, &err));
+    CHECK(err.find("mirror") != std::string::npos);
+  }
+  for (const auto& d : {a, b, c, tmpdir("md")}) std::filesystem::remove_all(d);
+}

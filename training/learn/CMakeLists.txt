@@ -17,6 +17,7 @@ add_library(hbeo_training_learn STATIC
   subspace.cpp
   net.cpp
   fit.cpp
+  mirror.cpp
   hbw.cpp)
 target_include_directories(hbeo_training_learn PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/training)

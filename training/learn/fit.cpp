@@ -11,6 +11,8 @@
 #include <random>
 #include <sstream>
 
+#include "mirror.h"
+
 namespace hbeo::learn {
 
 namespace {
@@ -86,19 +88,33 @@ std::string schedule_string(const FitOptions& o) {
                   " shape_loss=" + o.shape_loss + " lr=" + fmt(o.lr);
   if (o.lr_final >= 0) s += " lr_final=" + fmt(o.lr_final) + " epochs=" + std::to_string(o.epochs);
   if (!o.init_from.empty()) s += " init_from=" + o.init_from;
+  if (o.mirror > 0) s += " mirror=" + fmt(o.mirror);
   return s;
 }
 
-// Input batch from the dataset's stored crops (dataset.h decode_depth).
-torch::Tensor make_input(const data::Dataset& ds, const std::vector<int>& views, size_t b0, size_t b1) {
+// Input batch from the dataset's stored crops (dataset.h decode_depth);
+// samples with flip[i - b0] set are mirrored (mirror.h).
+torch::Tensor make_input(const data::Dataset& ds, const std::vector<int>& views, size_t b0, size_t b1,
+                         const std::vector<char>* flip = nullptr) {
   const int c = int(ds.crop);
   auto x = torch::empty({int64_t(b1 - b0), 1, c, c}, torch::kFloat32);
   float* p = x.data_ptr<float>();
   for (size_t i = b0; i < b1; ++i) {
     const auto& d = ds.views[views[i]].depth;
+    float* img = p;
     for (int k = 0; k < c * c; ++k) *p++ = data::decode_depth(d[k]);
+    if (flip && (*flip)[i - b0]) mirror_columns(img, c, c);
   }
   return x;
+}
+
+// Uniform [0, 1) from (seed, epoch, position): SplitMix64 finaliser.
+double sample_uniform(uint64_t seed, int epoch, size_t pos) {
+  uint64_t z = seed * 0xD1B54A32D192ED03ull + uint64_t(epoch) * 0x9E3779B97F4A7C15ull + pos;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return double(z >> 11) * 0x1.0p-53;
 }
 
 void save_checkpoint(const std::string& dir, HbeoNet& net, torch::optim::Adam& adam,
@@ -193,6 +209,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     return fail("shape loss must be standardised or voxel");
   if (!(opt.lambda_p >= 0) || !(opt.lambda_s >= 0) || !(opt.lambda_c >= 0) || !(opt.lr > 0))
     return fail("lambdas must be >= 0 and lr > 0");
+  if (!(opt.mirror >= 0 && opt.mirror <= 1)) return fail("mirror must be in [0, 1]");
   torch::set_num_threads(opt.threads);
   torch::manual_seed(opt.seed);
 
@@ -223,10 +240,16 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
 
   // Shape targets o' = W^T o (eq. 1), standardised over the training objects.
   const int d = sub.dim, nobj = int(ds.objects.size());
-  torch::Tensor targets = torch::zeros({nobj, d});
+  // Rows nobj..2 nobj-1: the objects mirrored in z (mirror.h), when used.
+  const int nrows = opt.mirror > 0 ? 2 * nobj : nobj;
+  torch::Tensor targets = torch::zeros({nrows, d});
   {
-    Eigen::MatrixXf T(d, nobj);
-    for (int i = 0; i < nobj; ++i) T.col(i) = sub.basis.transpose() * voxel_vector(ds.objects[i], sub.grid);
+    Eigen::MatrixXf T(d, nrows);
+    for (int i = 0; i < nobj; ++i) {
+      const Eigen::VectorXf o = voxel_vector(ds.objects[i], sub.grid);
+      T.col(i) = sub.basis.transpose() * o;
+      if (nrows > nobj) T.col(nobj + i) = sub.basis.transpose() * mirror_voxels_z(o, sub.grid);
+    }
     std::memcpy(targets.data_ptr<float>(), T.data(), sizeof(float) * T.size());
   }
   torch::Tensor tmean, tstd;
@@ -320,14 +343,24 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     for (size_t b0 = 0; b0 < order.size(); b0 += size_t(opt.batch)) {
       const size_t b1 = std::min(order.size(), b0 + size_t(opt.batch));
       if (b1 - b0 < 2) break;  // BatchNorm needs two samples
-      const auto x = make_input(ds, order, b0, b1);
+      std::vector<char> flip(b1 - b0, 0);
+      if (opt.mirror > 0)
+        for (size_t i = b0; i < b1; ++i) flip[i - b0] = sample_uniform(opt.seed, epoch, i) < opt.mirror;
+      const auto x = make_input(ds, order, b0, b1, &flip);
       std::vector<int64_t> obj, cls;
       auto pose_t = torch::empty({int64_t(b1 - b0), 3});
+      float* pt = pose_t.data_ptr<float>();
       for (size_t i = b0; i < b1; ++i) {
         const auto& v = ds.views[order[i]];
-        obj.push_back(v.object);
+        const bool f = flip[i - b0] != 0;
+        obj.push_back(int64_t(v.object) + (f ? nobj : 0));
         cls.push_back(ds.objects[v.object].class_id);
-        for (int k = 0; k < 3; ++k) pose_t[int64_t(i - b0)][k] = v.axis_angle[k];
+        float* r = pt + 3 * (i - b0);
+        if (f) {
+          mirror_axis_angle(v.axis_angle, r);
+        } else {
+          for (int k = 0; k < 3; ++k) r[k] = v.axis_angle[k];
+        }
       }
       const auto tgt = (targets.index_select(0, torch::tensor(obj)) - tmean) / tstd;
       const auto out = net->forward(x);

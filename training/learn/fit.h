@@ -31,6 +31,10 @@ struct FitOptions {
   //   voxel-space error of the decoded shape (orthonormal basis), so the
   //   coefficients that carry most of the shape count most.
   std::string shape_loss = "standardised";
+  // Share of training samples seen mirrored (mirror.h): columns reversed,
+  // pose F R M, shape target the object mirrored in z. Drawn per sample from
+  // (seed, epoch, position), so a resumed run sees the same ones.
+  double mirror = 0;
   std::string init_from;     // run directory whose weights start this run (fresh optimiser)
   std::vector<int> channels{16, 32, 64, 128, 64};
   int fc = 256;

@@ -1,0 +1,25 @@
+// Lateral-mirror augmentation. Reversing the columns of a view is exactly the
+// view of the object mirrored across its canonical XY plane (z -> -z, the
+// lateral axis: DESIGN.md frames) at the pose
+//     R' = F R M,   F = diag(-1, 1, 1) (camera x), M = diag(1, 1, -1) (object z),
+// a proper rotation (det F det M = 1): for p' = M p, R' p' = F R p, the
+// original camera point with its x negated, which an orthographic camera and a
+// pinhole camera with the principal point at the crop centre (the crop's
+// virtual camera) both image at the mirrored column, with the same depth.
+// Cars, planes, sofas and chairs are near-symmetric under M, so the mirrored
+// object is another plausible object of its class. Host only.
+#pragma once
+#include <Eigen/Dense>
+
+namespace hbeo::learn {
+
+// r' = log(F exp(r) M), |r'| <= pi.
+void mirror_axis_angle(const float r[3], float out[3]);
+
+// The voxel vector (index x + g(y + g z)) of the object mirrored in z.
+Eigen::VectorXf mirror_voxels_z(const Eigen::VectorXf& v, int grid);
+
+// Reverses the columns of a row-major w x h image in place.
+void mirror_columns(float* img, int w, int h);
+
+}  // namespace hbeo::learn
