@@ -79,6 +79,8 @@ Status Estimator::init(void* arena, std::size_t arena_size,
     return fail(Status::kInvalidArgument, "init: top_k out of 1..kMaxTopK");
   if (!finite(options.prior_eps) || !(options.prior_eps > 0.0f))
     return fail(Status::kInvalidArgument, "init: prior_eps must be finite and > 0");
+  if (!finite(options.sdf_weight) || options.sdf_weight < 0.0f)
+    return fail(Status::kInvalidArgument, "init: sdf_weight must be finite and >= 0");
   if (!finite(options.depth_residual_weight) || options.depth_residual_weight < 0.0f)
     return fail(Status::kInvalidArgument, "init: depth_residual_weight must be finite and >= 0");
   if (!finite(options.depth_residual_clip) || options.depth_residual_clip <= 0.0f)
@@ -349,7 +351,8 @@ Status Estimator::step() {
     c.e_r = e;
     // Paper eq. 8 in logs: ln prior = -ln(e^4 + eps).
     float e2 = e * e;
-    float log_prior = -k::log_f32(e2 * e2 + opt_.prior_eps);
+    // sdf_weight 1 (the paper) multiplies by one: the same bits as without it.
+    float log_prior = -opt_.sdf_weight * k::log_f32(e2 * e2 + opt_.prior_eps);
     float base = opt_.mode == Mode::kUniformSdf ? 0.0f : c.log_lik;
     // Paper eq. 10 in logs.
     c.log_post = base + log_prior;

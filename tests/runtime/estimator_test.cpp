@@ -230,6 +230,42 @@ TEST_CASE("modes") {
       CHECK(est.init(arena.base, model::kArenaBytes, &model::kModel, q) == Status::kInvalidArgument);
     }
   }
+  SECTION("sdf weight: w scales the silhouette term, 0 leaves the mixture alone") {
+    Rig paper;  // default weight 1: the paper's eq. 10 (golden runs hold its bits)
+    hbeo::Result p;
+    REQUIRE(paper.est.estimate(f.view(), hbeo::Budget{20}, 5, &p) == Status::kOk);
+    for (float w : {0.0f, 0.5f, 1.0f, 3.0f}) {
+      hbeo::Options o;
+      o.sdf_weight = w;
+      Rig rig(o);
+      hbeo::Result r;
+      REQUIRE(rig.est.estimate(f.view(), hbeo::Budget{20}, 5, &r) == Status::kOk);
+      for (int i = 0; i < r.n_top; ++i) {
+        const double e = r.top[i].e_r;
+        CHECK(r.top[i].e_r >= 0.0f);
+        CHECK(r.top[i].log_post ==
+              Approx(r.top[i].log_lik - w * std::log(e * e * e * e + 1.0)).margin(2e-3));
+      }
+      // Weight 0: the MAP is the most likely sample, as in likelihood mode.
+      if (w == 0.0f) {
+        hbeo::Options ol;
+        ol.mode = hbeo::Mode::kLikelihood;
+        Rig lik(ol);
+        hbeo::Result l;
+        REQUIRE(lik.est.estimate(f.view(), hbeo::Budget{20}, 5, &l) == Status::kOk);
+        CHECK(std::memcmp(r.map.r, l.map.r, sizeof r.map.r) == 0);
+      } else if (w != 1.0f) {
+        CHECK(hbeo::result_hash(r) != hbeo::result_hash(p));
+      }
+    }
+    for (float bad : {-0.5f, std::nanf(""), INFINITY}) {
+      hbeo::Options q2;
+      q2.sdf_weight = bad;
+      Arena arena(model::kArenaBytes);
+      hbeo::Estimator est;
+      CHECK(est.init(arena.base, model::kArenaBytes, &model::kModel, q2) == Status::kInvalidArgument);
+    }
+  }
 }
 
 TEST_CASE("deadline from the caller's clock") {

@@ -104,7 +104,7 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     }
     for (const char* k : {"posterior_map", "posterior_mle", "likelihood", "means_first",
                           "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle",
-                          "known_shape"}) {
+                          "known_shape", "sdf_weight"}) {
       REQUIRE(e.contains(k));
       // N = 1, 5, 10 recorded (N <= steps); oracles never get worse with N.
       CHECK(e[k].size() == 3);

@@ -24,7 +24,7 @@ const char* curve_name(int c) {
   static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
                                       "means_first",   "depth_residual",  "mdn_oracle",
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
-                                      "perspective"};
+                                      "perspective",   "sdf_weight"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -67,7 +67,7 @@ struct Evaluator::Slot {
 };
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
-              kSPersp, kNumSlots };
+              kSPersp, kSSdfWeight, kNumSlots };
 
 Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
     : mdn_(mdn), reg_(reg), o_(o) {}
@@ -109,6 +109,10 @@ bool Evaluator::init(std::string* error) {
       case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
       case kSKnown: s->opt.mode = Mode::kPosterior; break;
       case kSPersp: s->opt.mode = Mode::kPosterior; s->opt.perspective = true; break;
+      case kSSdfWeight:
+        s->opt.mode = Mode::kPosterior;
+        s->opt.sdf_weight = o_.sdf_weight;
+        break;
     }
     if (s->model == nullptr) continue;
     const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
@@ -264,6 +268,7 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   anytime(slots_[kSUniform], kUniformSdf, -1, kUniformOracle, -1, false);
   anytime(slots_[kSKnown], kKnownShapeMap, -1, -1, kPredKnownShape, false);
   anytime(slots_[kSPersp], kPerspectiveMap, -1, -1, kPredPerspective, false);
+  anytime(slots_[kSSdfWeight], kSdfWeightMap, -1, -1, -1, false);
 }
 
 bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
@@ -488,6 +493,7 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
             &ViewRecord::time_mdn_mean);
   for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
   for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
+  for (int n : ns) add_curve("Posterior + silhouette weight w (beyond the paper)", kSdfWeightMap, n);
   for (int n : ns) add_curve("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap, n);
   for (int n : ns) add_curve("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap, n);
   add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);

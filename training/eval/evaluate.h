@@ -29,6 +29,7 @@ enum Curve : int {
   kUniformOracle,      // closest uniform sample so far
   kKnownShapeMap,      // posterior with the object's own voxels as the verifier's shape
   kPerspectiveMap,     // posterior with the perspective verifier (sensor track only)
+  kSdfWeightMap,       // posterior with the silhouette term weighted (Options::sdf_weight)
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
@@ -59,6 +60,8 @@ struct EvalOptions {
   // The depth-residual ablation's parameters (hbeo::Options).
   float depth_residual_weight = Options{}.depth_residual_weight;
   float depth_residual_clip = Options{}.depth_residual_clip;
+  // The silhouette-weight ablation's weight (hbeo::Options::sdf_weight).
+  float sdf_weight = 2.0f;
 };
 
 struct ViewRecord {

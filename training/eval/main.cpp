@@ -72,6 +72,8 @@ int main(int argc, char** argv) {
                  "weight w of the depth-residual ablation row")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--depth-residual-clip", o.depth_residual_clip,
                  "clip of the depth-residual ablation row (crop widths)")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--sdf-weight", o.sdf_weight,
+                 "silhouette weight w of the sdf-weight ablation row (1: the paper)")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress bar");
   app.add_flag("--no-plots", no_plots, "skip gnuplot");
   CLI11_PARSE(app, argc, argv);

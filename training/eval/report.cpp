@@ -113,6 +113,7 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
                  {"steps", o.steps},
                  {"split", o.split == data::Split::kVal ? "val" : "test"},
                  {"depth_residual", {{"weight", o.depth_residual_weight}, {"clip", o.depth_residual_clip}}},
+                 {"sdf_weight", o.sdf_weight},
                  {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
                  {"sensor",
                   {{"width", o.sensor_params.width},
@@ -380,7 +381,9 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
      << "views of the track, in thread CPU time (begin + N steps, one thread; CPU time because "
      << "the machine is shared, so wall time would count other processes). *(paper: …)* is the "
      << "paper's ShapeNet number for the same method and N (couch = sofa; the paper has no "
-     << "chair column in tables 1–2).\n\n";
+     << "chair column in tables 1–2). Ablation parameters: depth residual w = "
+     << fmt("%g", o.depth_residual_weight) << ", clip " << fmt("%g", o.depth_residual_clip)
+     << " crop widths; silhouette weight w = " << fmt("%g", o.sdf_weight) << ".\n\n";
   if (!info.skipped.empty()) {
     md << "Objects that failed to load (left out):\n\n";
     for (const auto& s : info.skipped) md << "- " << s << "\n";

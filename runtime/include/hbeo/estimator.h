@@ -44,6 +44,9 @@ struct Options {
   float depth_residual_weight = 100.0f;
   float depth_residual_clip = 0.1f;  // crop widths
   float prior_eps = 1.0f;      // eps of the prior 1 / (e_R^4 + eps), paper eq. 8
+  // Ablation: weight w of the silhouette term, ln p(r) - w ln(e_R^4 + eps);
+  // 1 is the paper's eq. 10, 0 leaves the mixture alone (docs/runtime.md).
+  float sdf_weight = 1.0f;
   // Pinhole views only (ignored for orthographic ones): render each candidate
   // through the crop's virtual pinhole camera, at the distance the input's
   // depth gives, instead of orthographically (docs/runtime.md). Off: the paper's
