@@ -425,3 +425,50 @@ TEST_CASE("mirror augmentation: changes the fit, resumable, checked", "[fit][mir
   }
   for (const auto& d : {a, b, c, tmpdir("md")}) std::filesystem::remove_all(d);
 }
+
+TEST_CASE("real weight: real views weigh more, resumable, checked", "[fit][real_weight]") {
+  data::Dataset ds = make_dataset(4, 1, 40, 10);
+  // Half the training objects procedural; the real val views get their own figures.
+  for (size_t i = 0; i < ds.objects.size(); i += 2)
+    if (ds.objects[i].split == data::Split::kTrain) ds.objects[i].source = data::Source::kProcedural;
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 2;
+  o.real_weight = 3;
+  std::string err;
+  const std::string a = tmpdir("ra"), b = tmpdir("rb"), c = tmpdir("rc");
+  FitResult ra, rb, rc;
+  REQUIRE(fit(ds, sub, o, a, &ra, &err));
+  for (const auto& h : ra.history) {
+    CHECK(std::isfinite(h.loss));
+    CHECK(h.real_mean_deg >= 0);
+    CHECK(h.real_mean_deg <= 180);
+  }
+  FitOptions o1 = o;
+  o1.minutes = 1e-6;
+  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
+  FitOptions o2 = o;
+  o2.resume = true;
+  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
+  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
+  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
+  // Weight 1 draws other batches, so other weights.
+  FitOptions o0 = o;
+  o0.real_weight = 1;
+  REQUIRE(fit(ds, sub, o0, c, &rc, &err));
+  const auto tc = checkpoint_tensors(c, sub, o0, kCrop, 2);
+  bool same = true;
+  for (size_t i = 0; i < ta.size(); ++i) same = same && torch::equal(ta[i], tc[i]);
+  CHECK_FALSE(same);
+  FitOptions o3 = o2;
+  o3.real_weight = 2;
+  CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
+  for (int bad : {0, -1, 101}) {
+    FitOptions o4 = o;
+    o4.real_weight = bad;
+    CHECK_FALSE(fit(ds, sub, o4, tmpdir("rd"), &rb, &err));
+    CHECK(err.find("real weight") != std::string::npos);
+  }
+  for (const auto& d : {a, b, c, tmpdir("rd")}) std::filesystem::remove_all(d);
+}

@@ -89,6 +89,7 @@ std::string schedule_string(const FitOptions& o) {
   if (o.lr_final >= 0) s += " lr_final=" + fmt(o.lr_final) + " epochs=" + std::to_string(o.epochs);
   if (!o.init_from.empty()) s += " init_from=" + o.init_from;
   if (o.mirror > 0) s += " mirror=" + fmt(o.mirror);
+  if (o.real_weight != 1) s += " real_weight=" + std::to_string(o.real_weight);
   return s;
 }
 
@@ -210,6 +211,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   if (!(opt.lambda_p >= 0) || !(opt.lambda_s >= 0) || !(opt.lambda_c >= 0) || !(opt.lr > 0))
     return fail("lambdas must be >= 0 and lr > 0");
   if (!(opt.mirror >= 0 && opt.mirror <= 1)) return fail("mirror must be in [0, 1]");
+  if (opt.real_weight < 1 || opt.real_weight > 100) return fail("real weight must be in 1..100");
   torch::set_num_threads(opt.threads);
   torch::manual_seed(opt.seed);
 
@@ -232,6 +234,20 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   }
   if (val.empty()) val = test;
   if (train.empty()) return fail("no training views");
+  // The epoch's pool: every training view, real ones real_weight times.
+  std::vector<int> pool = train;
+  for (int k = 1; k < opt.real_weight; ++k)
+    for (int i : train)
+      if (ds.objects.at(ds.views[i].object).source == data::Source::kReal) pool.push_back(i);
+  // Real val views (before the cap), for the real-only validation figures.
+  std::vector<int> val_real;
+  for (int i : val)
+    if (ds.objects.at(ds.views[i].object).source == data::Source::kReal) val_real.push_back(i);
+  if (int(val_real.size()) > opt.val_views && opt.val_views > 0) {
+    std::vector<int> v;
+    for (int k = 0; k < opt.val_views; ++k) v.push_back(val_real[size_t(k) * val_real.size() / opt.val_views]);
+    val_real.swap(v);
+  }
   if (int(val.size()) > opt.val_views && opt.val_views > 0) {
     std::vector<int> v;
     for (int k = 0; k < opt.val_views; ++k) v.push_back(val[size_t(k) * val.size() / opt.val_views]);
@@ -311,8 +327,8 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
                                     ? (tstd * tstd) / (tstd * tstd).mean()
                                     : torch::ones_like(tstd);
 
-  const size_t per_epoch = opt.views_per_epoch > 0 ? std::min<size_t>(opt.views_per_epoch, train.size())
-                                                   : train.size();
+  const size_t per_epoch = opt.views_per_epoch > 0 ? std::min<size_t>(opt.views_per_epoch, pool.size())
+                                                   : pool.size();
   if (opt.verbose)
     std::fprintf(stderr,
                  "fit: head %s, %zu train views (%zu per epoch), %zu val views, %d classes, d=%d\n"
@@ -327,7 +343,7 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     const auto t0 = Clock::now();
     const std::clock_t c0 = std::clock();
     // The order depends only on (seed, epoch), so a resumed run sees the same batches.
-    std::vector<int> order = train;
+    std::vector<int> order = pool;
     std::mt19937_64 rng(opt.seed * 0x9E3779B97F4A7C15ull + uint64_t(epoch));
     std::shuffle(order.begin(), order.end(), rng);
     order.resize(per_epoch);
@@ -393,6 +409,11 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     const double train_s = seconds_since(t0);
     const double train_cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     EpochStats s = evaluate(net, ds, sub, val, vmean, vstd);
+    if (!val_real.empty()) {
+      const EpochStats sr = evaluate(net, ds, sub, val_real, vmean, vstd);
+      s.real_mean_deg = sr.val_mean_deg;
+      s.real_gross = sr.val_gross;
+    }
     s.epoch = epoch + 1;
     s.loss = sl / std::max(nb, 1L);
     s.pose = sp / std::max(nb, 1L);
@@ -408,9 +429,11 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     if (opt.verbose)
       std::fprintf(stderr,
                    "epoch %d: loss %.4f (pose %.4f shape %.4f class %.4f) | val acc %.3f IoU %.3f "
-                   "pose mean %.1f median %.1f >15 %.1f%% | %.1f img/s (%.1f per CPU-s), %.0f s\n",
+                   "pose mean %.1f median %.1f >15 %.1f%% (real views: mean %.1f >15 %.1f%%) | "
+                   "%.1f img/s (%.1f per CPU-s), %.0f s\n",
                    s.epoch, s.loss, s.pose, s.shape, s.cls, s.val_acc, s.val_iou, s.val_mean_deg,
-                   s.val_median_deg, 100 * s.val_gross, s.img_per_s, s.img_per_cpu_s, s.seconds);
+                   s.val_median_deg, 100 * s.val_gross, s.real_mean_deg, 100 * s.real_gross,
+                   s.img_per_s, s.img_per_cpu_s, s.seconds);
 
     save_checkpoint(dir, net, adam, tmean, tstd);
     const double wall = wall_before + seconds_since(t_start);

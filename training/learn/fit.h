@@ -35,6 +35,9 @@ struct FitOptions {
   // pose F R M, shape target the object mirrored in z. Drawn per sample from
   // (seed, epoch, position), so a resumed run sees the same ones.
   double mirror = 0;
+  // Each real (not procedural) training view enters the epoch's pool this
+  // many times, so the real objects weigh more than their share of views.
+  int real_weight = 1;
   std::string init_from;     // run directory whose weights start this run (fresh optimiser)
   std::vector<int> channels{16, 32, 64, 128, 64};
   int fc = 256;
@@ -49,6 +52,7 @@ struct EpochStats {
   double loss = 0, pose = 0, shape = 0, cls = 0;  // training means
   double val_acc = 0, val_iou = 0;
   double val_mean_deg = 0, val_median_deg = 0, val_gross = 0;  // > 15 deg rate
+  double real_mean_deg = -1, real_gross = -1;  // the same on the real val views only (-1: none)
   double img_per_s = 0, seconds = 0;
   double img_per_cpu_s = 0;  // per second of process CPU time: robust to a shared machine
 };

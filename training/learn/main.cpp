@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   fit->add_option("--lambda-class", fo.lambda_c, "weight of the class term");
   fit->add_option("--shape-loss", fo.shape_loss, "standardised | voxel (weights by coefficient variance)");
   fit->add_option("--mirror", fo.mirror, "share of samples seen mirrored (0..1; training/learn/mirror.h)");
+  fit->add_option("--real-weight", fo.real_weight, "each real training view counts this many times in the epoch's pool (1..100)");
   fit->add_option("--init-from", fo.init_from, "start from this run directory's weights (fresh optimiser)");
   fit->add_option("--channels", f_channels, "conv widths (default network: 16,32,64,128,64)");
   fit->add_option("--fc", fo.fc);

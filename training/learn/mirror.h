@@ -3,9 +3,11 @@
 // lateral axis: DESIGN.md frames) at the pose
 //     R' = F R M,   F = diag(-1, 1, 1) (camera x), M = diag(1, 1, -1) (object z),
 // a proper rotation (det F det M = 1): for p' = M p, R' p' = F R p, the
-// original camera point with its x negated, which an orthographic camera and a
-// pinhole camera with the principal point at the crop centre (the crop's
-// virtual camera) both image at the mirrored column, with the same depth.
+// original camera point with its x negated, which an orthographic camera, or
+// a pinhole camera whose principal point is the crop centre, images at the
+// mirrored column with the same depth. (An off-centre sensor crop lies on the
+// real image plane, tilted against the virtual camera of its label; there it
+// holds up to that tilt, which the label already neglects.)
 // Cars, planes, sofas and chairs are near-symmetric under M, so the mirrored
 // object is another plausible object of its class. Host only.
 #pragma once
