@@ -41,7 +41,7 @@ struct Options {
   // Ablation: add -w * (mean clipped absolute depth residual, median-aligned,
   // crop widths) to ln posterior (docs/runtime.md).
   bool depth_residual = false;
-  float depth_residual_weight = 100.0f;
+  float depth_residual_weight = 300.0f;
   float depth_residual_clip = 0.1f;  // crop widths
   float prior_eps = 1.0f;      // eps of the prior 1 / (e_R^4 + eps), paper eq. 8
   // Ablation: weight w of the silhouette term, ln p(r) - w ln(e_R^4 + eps);
