@@ -331,9 +331,11 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
                                                    : pool.size();
   if (opt.verbose)
     std::fprintf(stderr,
-                 "fit: head %s, %zu train views (%zu per epoch), %zu val views, %d classes, d=%d\n"
+                 "fit: head %s, %zu train views (pool %zu, %zu per epoch), %zu val views (%zu real), "
+                 "%d classes, d=%d\n"
                  "fit: network %lld MACs, %lld parameters (BatchNorm folded), %d thread(s)\n",
-                 head_name(opt.head), train.size(), per_epoch, val.size(), cfg.num_classes, d,
+                 head_name(opt.head), train.size(), pool.size(), per_epoch, val.size(), val_real.size(),
+                 cfg.num_classes, d,
                  (long long)cfg.macs(), (long long)cfg.params(), opt.threads);
   net->train();
   bool budget_stop = false;
