@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 
 #include "hbeo/kernels/decode.h"
 #include "hbeo/kernels/detmath.h"
@@ -360,28 +361,30 @@ Status Estimator::step() {
       // Depth agreement where both silhouettes cover: both depths relative
       // to their nearest point, in crop widths; the differences aligned at
       // their median (a stray nearest point only shifts them) and clipped,
-      // then their mean absolute value. cand_sdf_ is free again: e is taken.
+      // then their mean absolute value. cand_sdf_ is free again (e is
+      // taken), and so is the candidate's depth once diff holds it.
       float zmin = __builtin_inff();
       for (int p = 0; p < px; ++p)
         if (sil_[p] != 0 && depth[p] < zmin) zmin = depth[p];
-      float* diff = cand_sdf_;
+      float* diff = cand_sdf_;  // in pixel order
       int n = 0;
       for (int p = 0; p < px; ++p) {
         if (sil_[p] == 0 || crop_mask_[p] == 0) continue;
         diff[n++] = in_depth_[p] - (depth[p] - zmin) / fit.side;
       }
       if (n > 0) {
-        // The n/2-th order statistic: the same value whatever the algorithm.
-        // The sum then runs in pixel order, not in the order nth_element
-        // left behind (which is the library's own), so the bits are too.
-        std::nth_element(diff, diff + n / 2, diff + n);
-        const float med = diff[n / 2];
+        // The n/2-th order statistic, on a copy: the same value whatever the
+        // algorithm. The sum runs over diff in pixel order, not in the order
+        // nth_element left behind (which is the library's own), so the bits
+        // are the same too.
+        float* sel = depth;
+        std::memcpy(sel, diff, sizeof(float) * size_t(n));
+        std::nth_element(sel, sel + n / 2, sel + n);
+        const float med = sel[n / 2];
         const float clip = opt_.depth_residual_clip;
         float sum = 0.0f;
-        for (int p = 0; p < px; ++p) {
-          if (sil_[p] == 0 || crop_mask_[p] == 0) continue;
-          const float d = in_depth_[p] - (depth[p] - zmin) / fit.side;
-          const float a = __builtin_fabsf(d - med);
+        for (int i = 0; i < n; ++i) {
+          const float a = __builtin_fabsf(diff[i] - med);
           sum = sum + (a < clip ? a : clip);
         }
         c.log_post = c.log_post - opt_.depth_residual_weight * (sum / float(n));
