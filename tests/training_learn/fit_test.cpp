@@ -199,6 +199,32 @@ std::vector<torch::Tensor> checkpoint_tensors(const std::string& dir, const Subs
   return out;
 }
 
+// Whether two run directories hold the same weights and buffers, bit for bit.
+bool same_weights(const std::string& a, const std::string& b, const Subspace& sub, const FitOptions& o) {
+  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
+  if (ta.size() != tb.size()) return false;
+  for (size_t i = 0; i < ta.size(); ++i)
+    if (!torch::equal(ta[i], tb[i])) return false;
+  return true;
+}
+
+// Trains o into `split`, stopped by the budget after its first epoch, then
+// resumed to the end: the bits must be those of the uninterrupted run in `full`.
+void require_resume_matches(const data::Dataset& ds, const Subspace& sub, const FitOptions& o,
+                            const std::string& full, const std::string& split) {
+  std::string err;
+  FitResult r;
+  FitOptions o1 = o;
+  o1.minutes = 1e-6;
+  REQUIRE(fit(ds, sub, o1, split, &r, &err));
+  REQUIRE(r.epochs_done == 1);
+  FitOptions o2 = o;
+  o2.resume = true;
+  REQUIRE(fit(ds, sub, o2, split, &r, &err));
+  REQUIRE(r.epochs_done == o.epochs);
+  REQUIRE(same_weights(full, split, sub, o));
+}
+
 }  // namespace
 
 TEST_CASE("tiny end-to-end fit: loss falls, pose error far below chance", "[fit]") {
@@ -355,16 +381,10 @@ TEST_CASE("loss weights, voxel shape loss and lr schedule: trained, resumable, c
     CHECK(h.shape >= 0);
   }
   // Same bits when resumed half way (the schedule depends on the epoch only).
-  FitOptions o1 = o;
-  o1.minutes = 1e-6;  // stop after the first epoch
-  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
-  REQUIRE(rb.epochs_done == 1);
+  require_resume_matches(ds, sub, o, a, b);
+  // A resume with another loss or schedule is refused.
   FitOptions o2 = o;
   o2.resume = true;
-  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
-  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
-  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
-  // A resume with another loss or schedule is refused.
   FitOptions o3 = o2;
   o3.lambda_s = 1;
   CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
@@ -396,25 +416,15 @@ TEST_CASE("mirror augmentation: changes the fit, resumable, checked", "[fit][mir
   REQUIRE(fit(ds, sub, o, a, &ra, &err));
   for (const auto& h : ra.history) CHECK(std::isfinite(h.loss));
   // Same bits when resumed (the flips depend on seed, epoch and position only).
-  FitOptions o1 = o;
-  o1.minutes = 1e-6;
-  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
-  REQUIRE(rb.epochs_done == 1);
-  FitOptions o2 = o;
-  o2.resume = true;
-  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
-  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
-  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
+  require_resume_matches(ds, sub, o, a, b);
   // The same run without mirroring trains to other weights.
   FitOptions o0 = o;
   o0.mirror = 0;
   REQUIRE(fit(ds, sub, o0, c, &rc, &err));
-  const auto tc = checkpoint_tensors(c, sub, o0, kCrop, 2);
-  bool same = true;
-  for (size_t i = 0; i < ta.size(); ++i) same = same && torch::equal(ta[i], tc[i]);
-  CHECK_FALSE(same);
+  CHECK_FALSE(same_weights(a, c, sub, o));
   // A resume with another mirror share, or a share outside [0, 1], is refused.
-  FitOptions o3 = o2;
+  FitOptions o3 = o;
+  o3.resume = true;
   o3.mirror = 0.25;
   CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
   for (double bad : {-0.1, 1.5, std::nan("")}) {
@@ -445,23 +455,15 @@ TEST_CASE("real weight: real views weigh more, resumable, checked", "[fit][real_
     CHECK(h.real_mean_deg >= 0);
     CHECK(h.real_mean_deg <= 180);
   }
-  FitOptions o1 = o;
-  o1.minutes = 1e-6;
-  REQUIRE(fit(ds, sub, o1, b, &rb, &err));
-  FitOptions o2 = o;
-  o2.resume = true;
-  REQUIRE(fit(ds, sub, o2, b, &rb, &err));
-  const auto ta = checkpoint_tensors(a, sub, o, kCrop, 2), tb = checkpoint_tensors(b, sub, o, kCrop, 2);
-  for (size_t i = 0; i < ta.size(); ++i) REQUIRE(torch::equal(ta[i], tb[i]));
+  require_resume_matches(ds, sub, o, a, b);
   // Weight 1 draws other batches, so other weights.
   FitOptions o0 = o;
   o0.real_weight = 1;
   REQUIRE(fit(ds, sub, o0, c, &rc, &err));
-  const auto tc = checkpoint_tensors(c, sub, o0, kCrop, 2);
-  bool same = true;
-  for (size_t i = 0; i < ta.size(); ++i) same = same && torch::equal(ta[i], tc[i]);
-  CHECK_FALSE(same);
-  FitOptions o3 = o2;
+  CHECK_FALSE(same_weights(a, c, sub, o));
+  // A resume with another weight is refused.
+  FitOptions o3 = o;
+  o3.resume = true;
   o3.real_weight = 2;
   CHECK_FALSE(fit(ds, sub, o3, b, &rb, &err));
   for (int bad : {0, -1, 101}) {

@@ -243,16 +243,15 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   std::vector<int> val_real;
   for (int i : val)
     if (ds.objects.at(ds.views[i].object).source == data::Source::kReal) val_real.push_back(i);
-  if (int(val_real.size()) > opt.val_views && opt.val_views > 0) {
+  // At most val_views of each, evenly strided.
+  auto cap = [&](std::vector<int>* views) {
+    if (int(views->size()) <= opt.val_views || opt.val_views <= 0) return;
     std::vector<int> v;
-    for (int k = 0; k < opt.val_views; ++k) v.push_back(val_real[size_t(k) * val_real.size() / opt.val_views]);
-    val_real.swap(v);
-  }
-  if (int(val.size()) > opt.val_views && opt.val_views > 0) {
-    std::vector<int> v;
-    for (int k = 0; k < opt.val_views; ++k) v.push_back(val[size_t(k) * val.size() / opt.val_views]);
-    val.swap(v);
-  }
+    for (int k = 0; k < opt.val_views; ++k) v.push_back((*views)[size_t(k) * views->size() / opt.val_views]);
+    views->swap(v);
+  };
+  cap(&val_real);
+  cap(&val);
 
   // Shape targets o' = W^T o (eq. 1), standardised over the training objects.
   const int d = sub.dim, nobj = int(ds.objects.size());
