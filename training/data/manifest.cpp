@@ -6,6 +6,8 @@
 #include <sstream>
 #include <sys/stat.h>
 
+#include "torcs.h"
+
 namespace hbeo::data {
 namespace {
 
@@ -236,6 +238,17 @@ bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std
     if (!load_mesh_file(p, &m, &err)) {
       *error = e.name + ": " + err;
       return false;
+    }
+    // A TORCS car (an .acc with its XML beside it): the body comes without
+    // wheels; put them back where the XML says (torcs.h).
+    if (p.size() > 4 && p.compare(p.size() - 4, 4, ".acc") == 0) {
+      std::vector<TorcsWheel> wheels;
+      if (load_torcs_wheels(p, &wheels, &err)) {
+        add_torcs_wheels(&m, wheels);
+      } else if (!err.empty()) {
+        *error = e.name + ": " + err;
+        return false;
+      }
     }
   }
   if (e.has_rotation) apply_linear(&m, e.rotation);
