@@ -122,6 +122,9 @@ TEST_CASE("mesh loading: an .acc with its XML beside it gets its wheels; without
   CHECK(b.hi[2] == Approx(0.9).margin(1e-5));      // the wheels (0.8 + 0.1) end at the body's side
   CHECK(b.lo[0] == Approx(-2.0).margin(1e-5));
   CHECK(size[1] == Approx(1.3).margin(1e-5));      // metric size includes the wheels
+  Mesh off;
+  REQUIRE(load_entry_mesh(e, "", d.path, &off, size, &err, /*torcs_wheels=*/false));
+  CHECK(off.num_triangles() == bare.num_triangles());
   // A broken XML is an error naming the object and the file, not a wheel-less car.
   d.file("car.xml", "<params></params>");
   CHECK_FALSE(load_entry_mesh(e, "", d.path, &car, size, &err));

@@ -29,7 +29,7 @@ int usage() {
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
                "      [--sensor-fraction 0]\n"
-               "      [--threads 2] [--skip-bad] [--quiet]\n"
+               "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8]\n");
   return 2;
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> pos;
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--skip-bad" || a == "--quiet") {
+    if (a == "--skip-bad" || a == "--quiet" || a == "--no-torcs-wheels") {
       kv[a] = "1";
     } else if (a.rfind("--", 0) == 0) {
       if (i + 1 >= argc) {
@@ -152,6 +152,7 @@ int main(int argc, char** argv) {
   o.out = kv["--out"];
   o.skip_bad = kv.count("--skip-bad") > 0;
   o.quiet = kv.count("--quiet") > 0;
+  o.torcs_wheels = kv.count("--no-torcs-wheels") == 0;
   struct IntOpt { const char* name; int* dst; long lo, hi; };
   const IntOpt ints[] = {{"--grid", &o.grid, 4, 64},
                          {"--crop", &o.crop, 8, 128},
@@ -215,7 +216,7 @@ int main(int argc, char** argv) {
                                   "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
                                   "--views-per-object", "--test-views", "--procedural",
                                   "--views-per-procedural", "--threads", "--procedural-counts",
-                                  "--sensor-fraction"};
+                                  "--sensor-fraction", "--no-torcs-wheels"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;
     if (!ok) {

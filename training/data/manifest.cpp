@@ -200,7 +200,7 @@ bool read_manifest(const std::string& path, std::vector<ManifestEntry>* out, std
 }
 
 bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std::string& base_dir,
-                     Mesh* out, float metric_size[3], std::string* error) {
+                     Mesh* out, float metric_size[3], std::string* error, bool torcs_wheels) {
   std::string root;
   if (e.source.rfind("pkg:", 0) == 0) {
     if (cache.empty()) {
@@ -241,7 +241,7 @@ bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std
     }
     // A TORCS car (an .acc with its XML beside it): the body comes without
     // wheels; put them back where the XML says (torcs.h).
-    if (p.size() > 4 && p.compare(p.size() - 4, 4, ".acc") == 0) {
+    if (torcs_wheels && p.size() > 4 && p.compare(p.size() - 4, 4, ".acc") == 0) {
       std::vector<TorcsWheel> wheels;
       if (load_torcs_wheels(p, &wheels, &err)) {
         add_torcs_wheels(&m, wheels);

@@ -304,7 +304,7 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
       std::string err;
       bool ok;
       if (j.entry) {
-        ok = load_entry_mesh(*j.entry, o.cache, base_dir, &m, metric, &err);
+        ok = load_entry_mesh(*j.entry, o.cache, base_dir, &m, metric, &err, o.torcs_wheels);
       } else {
         SplitMix g{j.gen_seed};
         ok = generate_shape(j.cls, &g, &m, &err);

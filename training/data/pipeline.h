@@ -44,6 +44,9 @@ struct BuildOptions {
   SensorParams sensor;
   int threads = 2;
   bool skip_bad = false;         // skip real meshes that fail to load instead of failing
+  // TORCS cars get their wheels from the car XML (torcs.h); false builds the
+  // wheel-less bodies, as hbeo-v1 and hbeo-v1s were built.
+  bool torcs_wheels = true;
   bool quiet = false;
 };
 
