@@ -135,6 +135,19 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
       CHECK(row["classes"]["car"]["n"] == 3);
     }
     CHECK(t["curves"]["car"]["posterior_map"]["mean"].size() == 12);
+    // One object: its per-object figures are the class's Posterior row at N = steps.
+    REQUIRE(t["objects"].size() == 1);
+    const auto& o = t["objects"][0];
+    CHECK(o["object"] == "procedural-car");
+    CHECK(o["views"] == 3);
+    for (const auto& row : t["rows"])
+      if (row["key"] == "posterior_map" && row["n"] == 12) {
+        CHECK(o["posterior_mean_deg"].get<double>() == Approx(row["classes"]["car"]["mean_deg"].get<double>()));
+        CHECK(o["posterior_gross_rate"].get<double>() == Approx(row["classes"]["car"]["gross_rate"].get<double>()));
+      }
+    CHECK(o["posterior_over_90_rate"].get<double>() <= o["posterior_gross_rate"].get<double>());
+    CHECK(o["mdn_oracle_mean_deg"].get<double>() <= o["posterior_mean_deg"].get<double>() + 1e-3);
+    CHECK(o["known_shape_mean_deg"].get<double>() >= 0.0);
   }
 
   // The RESULTS.md section replaced, the rest kept.
@@ -143,6 +156,8 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
   CHECK(text.find("after: benchmarks\n") != std::string::npos);
   CHECK(text.find("old section") == std::string::npos);
   CHECK(text.find("Mean angular error") != std::string::npos);
+  CHECK(text.find("**Hardest objects**") != std::string::npos);
+  CHECK(text.find("| car | procedural-car | 3 |") != std::string::npos);
   CHECK(text.find("<!-- eval:begin -->") < text.find("<!-- eval:end -->"));
 
   // Same seed, same records (times aside).

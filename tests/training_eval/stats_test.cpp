@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "evaluate.h"
 #include "stats.h"
 
 using namespace hbeo::eval;
@@ -90,4 +91,44 @@ TEST_CASE("clustered interval uses per-object means", "[stats]") {
   CHECK(std::isnan(ci95_clustered({1, 2, 3}, {5, 5, 5})));
   CHECK(std::isnan(ci95_clustered({1, 2}, {5})));
   CHECK(std::isnan(Summary{}.ci95_objects));
+}
+
+TEST_CASE("per-object figures: means, gross and > 90 degree shares, ordered by class then mean", "[stats]") {
+  using namespace hbeo::eval;
+  // Three objects over two classes; posterior error per view at N = 2 (index 1).
+  struct V { const char* obj; const char* cls; float e; };
+  const V vs[] = {{"a", "car", 10}, {"a", "car", 100}, {"b", "car", 20}, {"b", "car", 30},
+                  {"c", "sofa", 170}, {"c", "sofa", 5}};
+  std::vector<ViewRecord> recs;
+  int idx = 0;
+  for (const V& v : vs) {
+    ViewRecord r;
+    r.object = v.obj;
+    r.cls = v.cls;
+    r.track = "ortho";
+    r.object_index = idx++ / 2;
+    r.ok = true;
+    r.curve[kPosteriorMap] = {180.0f, v.e};
+    r.curve[kMdnOracle] = {50.0f, v.e / 2};
+    recs.push_back(r);
+  }
+  ViewRecord other = recs[0];
+  other.track = "sensor";  // another track: not counted
+  recs.push_back(other);
+  const TrackAggregate a = aggregate(recs, "ortho", 2, {});
+  REQUIRE(a.objects.size() == 3);
+  CHECK(a.objects[0].object == "a");  // car first (first-seen class), mean 55 before b's 25
+  CHECK(a.objects[0].views == 2);
+  CHECK(a.objects[0].posterior_mean == Approx(55.0));
+  CHECK(a.objects[0].posterior_gross == Approx(0.5));
+  CHECK(a.objects[0].posterior_flip == Approx(0.5));
+  CHECK(a.objects[0].mdn_oracle_mean == Approx(27.5));
+  CHECK(a.objects[0].known_shape_mean == -1.0);  // that row did not run
+  CHECK(a.objects[1].object == "b");
+  CHECK(a.objects[1].posterior_mean == Approx(25.0));
+  CHECK(a.objects[1].posterior_gross == Approx(1.0));
+  CHECK(a.objects[1].posterior_flip == Approx(0.0));
+  CHECK(a.objects[2].object == "c");
+  CHECK(a.objects[2].cls == "sofa");
+  CHECK(a.objects[2].posterior_flip == Approx(0.5));
 }

@@ -537,6 +537,48 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
       a.bins[c].push_back(b);
     }
   }
+  {
+    std::map<std::string, std::vector<const ViewRecord*>> by_object;
+    for (auto* r : rs)
+      if (int(r->curve[kPosteriorMap].size()) >= steps) by_object[r->object].push_back(r);
+    auto mean_at = [&](const std::vector<const ViewRecord*>& v, int curve) {
+      double s = 0;
+      int n = 0;
+      for (auto* r : v)
+        if (int(r->curve[curve].size()) >= steps) {
+          s += r->curve[curve][size_t(steps - 1)];
+          ++n;
+        }
+      return n ? s / n : -1.0;
+    };
+    for (const auto& kv : by_object) {
+      ObjectStats o;
+      o.object = kv.first;
+      o.cls = kv.second.front()->cls;
+      o.views = int(kv.second.size());
+      int gross = 0, flip = 0;
+      for (auto* r : kv.second) {
+        const double e = r->curve[kPosteriorMap][size_t(steps - 1)];
+        o.posterior_mean += e;
+        gross += e > 15.0;  // the gross threshold of summarize()
+        flip += e > 90.0;
+      }
+      o.posterior_mean /= o.views;
+      o.posterior_gross = double(gross) / o.views;
+      o.posterior_flip = double(flip) / o.views;
+      o.known_shape_mean = mean_at(kv.second, kKnownShapeMap);
+      o.mdn_oracle_mean = mean_at(kv.second, kMdnOracle);
+      a.objects.push_back(o);
+    }
+    auto rank = [&](const std::string& c) {
+      return size_t(std::find(a.classes.begin(), a.classes.end(), c) - a.classes.begin());
+    };
+    std::sort(a.objects.begin(), a.objects.end(), [&](const ObjectStats& x, const ObjectStats& y) {
+      if (x.cls != y.cls) return rank(x.cls) < rank(y.cls);
+      if (x.posterior_mean != y.posterior_mean) return x.posterior_mean > y.posterior_mean;
+      return x.object < y.object;
+    });
+  }
   long mism = 0, tot = 0;
   for (auto* r : rs) {
     mism += r->mle_mismatch;

@@ -147,6 +147,16 @@ struct CurveStats {  // figure 3
   std::vector<double> mean, lo, hi;  // index N - 1
 };
 
+// One object's evaluated views at N = steps: where a class's error comes
+// from (a few objects flipped end for end, or every object a little off).
+struct ObjectStats {
+  std::string object, cls;
+  int views = 0;
+  double posterior_mean = 0, posterior_gross = 0;  // eq. 10: mean error, share > 15°
+  double posterior_flip = 0;                       // share > 90°
+  double known_shape_mean = -1, mdn_oracle_mean = -1;  // -1: the row was not run
+};
+
 struct TrackAggregate {
   std::string track;
   std::vector<std::string> classes;  // in first-seen order, then "all"
@@ -155,6 +165,9 @@ struct TrackAggregate {
   std::map<std::string, std::vector<ChairBins>> bins;  // class -> rows (chair only by default)
   std::map<std::string, std::map<int, CurveStats>> curves;  // class -> curve id -> stats
   double mle_mismatch_rate = 0;
+  // Per object, grouped by class in `classes` order, highest posterior mean
+  // first within a class (ties: object name).
+  std::vector<ObjectStats> objects;
 };
 
 constexpr int kBinsAz[4] = {4, 8, 12, 24};

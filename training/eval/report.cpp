@@ -156,6 +156,16 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
              {"n", b.n},
              {"azimuth", {{"4", b.az[0]}, {"8", b.az[1]}, {"12", b.az[2]}, {"24", b.az[3]}}},
              {"elevation", {{"4", b.el[0]}, {"6", b.el[1]}, {"12", b.el[2]}}}});
+    t["objects"] = json::array();
+    for (const auto& o : a.objects)
+      t["objects"].push_back({{"object", o.object},
+                              {"class", o.cls},
+                              {"views", o.views},
+                              {"posterior_mean_deg", o.posterior_mean},
+                              {"posterior_gross_rate", o.posterior_gross},
+                              {"posterior_over_90_rate", o.posterior_flip},
+                              {"known_shape_mean_deg", o.known_shape_mean},
+                              {"mdn_oracle_mean_deg", o.mdn_oracle_mean}});
     for (const auto& kv : a.curves)
       for (const auto& cv : kv.second)
         t["curves"][kv.first][curve_name(cv.first)] = {
@@ -467,6 +477,25 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
             "comparison: 355° and 3° share the front bin); elevation bins split [−90°, 90°] into n. "
             "The paper's rows are Pix3D chairs (real photographs; HBEO rows from rendered depth of the "
             "same views), ours are rendered held-out chairs.\n\n";
+    }
+    if (!a.objects.empty()) {
+      constexpr int kShow = 3;
+      md << "**Hardest objects** (HBEO-MDN Posterior, N = " << o.steps << "; per class the " << kShow
+         << " objects with the highest mean error; every object is in `eval.json`, `objects`)\n\n"
+         << "| class | object | views | mean | > 15° | > 90° | known shape | MDN samples + Oracle |\n"
+         << "|---|---|---|---|---|---|---|---|\n";
+      std::map<std::string, int> shown;
+      for (const auto& s : a.objects) {
+        if (shown[s.cls]++ >= kShow) continue;
+        md << "| " << s.cls << " | " << s.object << " | " << s.views << " | " << fmt("%.1f", s.posterior_mean)
+           << " | " << fmt("%.0f %%", 100.0 * s.posterior_gross) << " | " << fmt("%.0f %%", 100.0 * s.posterior_flip)
+           << " | " << (s.known_shape_mean < 0 ? std::string("—") : fmt("%.1f", s.known_shape_mean)) << " | "
+           << (s.mdn_oracle_mean < 0 ? std::string("—") : fmt("%.1f", s.mdn_oracle_mean)) << " |\n";
+      }
+      md << "\nMean and the known-shape and oracle columns in degrees. An object with a high "
+            "> 90° share is mostly seen end for end (its silhouette matches the flipped pose); "
+            "a low oracle with a high mean is a verifier failure, a high oracle a mixture that "
+            "missed the pose.\n\n";
     }
     if (ti < figs.size() && !figs[ti].empty())
       md << "![mean error against N, " << a.track << "](" << figs[ti] << ")\n\n"
