@@ -492,10 +492,10 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
            << " | " << (s.known_shape_mean < 0 ? std::string("—") : fmt("%.1f", s.known_shape_mean)) << " | "
            << (s.mdn_oracle_mean < 0 ? std::string("—") : fmt("%.1f", s.mdn_oracle_mean)) << " |\n";
       }
-      md << "\nMean and the known-shape and oracle columns in degrees. An object with a high "
-            "> 90° share is mostly seen end for end (its silhouette matches the flipped pose); "
-            "a low oracle with a high mean is a verifier failure, a high oracle a mixture that "
-            "missed the pose.\n\n";
+      md << "\nMean and the known-shape and oracle columns in degrees. A high > 90° share means "
+            "the estimate often takes a flipped pose (end for end, or upside down) whose "
+            "silhouette matches the input's; a low oracle with a high mean is a verifier failure, "
+            "a high oracle a mixture that missed the pose.\n\n";
     }
     if (ti < figs.size() && !figs[ti].empty())
       md << "![mean error against N, " << a.track << "](" << figs[ti] << ")\n\n"
