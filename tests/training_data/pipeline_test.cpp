@@ -14,26 +14,15 @@
 #include "hbeo/kernels/so3.h"
 
 #include "manifest.h"
+#include "temp_dir.h"
 #include "pipeline.h"
 #include "procedural.h"
 
 using namespace hbeo::data;
+using hbeo::data::testing::TempDir;
 
 namespace {
 
-struct TempDir {
-  std::string path;
-  TempDir() {
-    char t[] = "/tmp/hbeo_pipeline_test_XXXXXX";
-    path = ::mkdtemp(t);
-  }
-  ~TempDir() { std::system(("rm -rf '" + path + "'").c_str()); }
-  std::string file(const std::string& name, const std::string& text) const {
-    const std::string p = path + "/" + name;
-    std::ofstream(p) << text;
-    return p;
-  }
-};
 
 // A closed box as OBJ text (1-based indices), in the given units.
 std::string box_obj(double sx, double sy, double sz) {
@@ -92,7 +81,7 @@ TEST_CASE("manifest: malformed lines give errors with the line number", "[manife
     CHECK_FALSE(parse_manifest_line(l, 17, &e, &err));
     CHECK(err.find("line 17") != std::string::npos);
   }
-  TempDir d;
+  TempDir d("hbeo_pipeline_test");
   std::vector<ManifestEntry> es;
   std::string err;
   CHECK_FALSE(read_manifest(d.path + "/missing.tsv", &es, &err));
@@ -114,7 +103,7 @@ TEST_CASE("manifest: malformed lines give errors with the line number", "[manife
 }
 
 TEST_CASE("mesh loading: units, axis map, rotation and catalog fit", "[manifest]") {
-  TempDir d;
+  TempDir d("hbeo_pipeline_test");
   d.file("box.obj", box_obj(4.0, 1.0, 2.0));
   ManifestEntry e;
   std::string err;
@@ -139,7 +128,7 @@ TEST_CASE("mesh loading: units, axis map, rotation and catalog fit", "[manifest]
 }
 
 TEST_CASE("mesh loading: missing cache, missing, unreadable and empty meshes are errors", "[manifest]") {
-  TempDir d;
+  TempDir d("hbeo_pipeline_test");
   d.file("garbage.obj", "this is not\x01\x02 a mesh \xff\n");
   d.file("empty.obj", "# nothing\nv 0 0 0\nv 1 0 0\n");
   d.file("lines.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2\nl 2 3\n");
@@ -163,7 +152,7 @@ TEST_CASE("mesh loading: missing cache, missing, unreadable and empty meshes are
 }
 
 TEST_CASE("build: a user manifest plus procedural shapes, deterministic over threads", "[build]") {
-  TempDir d;
+  TempDir d("hbeo_pipeline_test");
   d.file("box.obj", box_obj(4.0, 1.5, 2.0));
   d.file("bad.obj", "garbage\n");
   const std::string man = d.file("m.tsv", std::string("# user objects\n") + kHeader +
@@ -251,7 +240,7 @@ TEST_CASE("procedural: every generator gives valid, non-degenerate meshes", "[pr
 }
 
 TEST_CASE("fetch: an unknown package gives a clear error, not a crash", "[fetch]") {
-  TempDir d;
+  TempDir d("hbeo_pipeline_test");
   FetchOptions o;
   o.cache = d.path;
   o.packages = {"hbeo-no-such-package-xyz"};

@@ -3,14 +3,14 @@
 // cache needed).
 #include <catch2/catch.hpp>
 
-#include <cstdlib>
 #include <fstream>
-#include <unistd.h>
 
 #include "manifest.h"
+#include "temp_dir.h"
 #include "torcs.h"
 
 using namespace hbeo::data;
+using hbeo::data::testing::TempDir;
 
 namespace {
 
@@ -49,15 +49,6 @@ std::string box_ac() {
   return s + "kids 0\n";
 }
 
-struct TempDir {
-  std::string path;
-  TempDir() {
-    char t[] = "/tmp/hbeo_torcs_test_XXXXXX";
-    path = ::mkdtemp(t);
-  }
-  ~TempDir() { std::system(("rm -rf '" + path + "'").c_str()); }
-  void file(const std::string& name, const std::string& text) const { std::ofstream(path + "/" + name) << text; }
-};
 
 }  // namespace
 
@@ -102,7 +93,7 @@ TEST_CASE("torcs wheels: missing sections, attributes and bad values are errors 
 }
 
 TEST_CASE("mesh loading: an .acc with its XML beside it gets its wheels; without one it does not", "[torcs][manifest]") {
-  TempDir d;
+  TempDir d("hbeo_torcs_test");
   d.file("car.acc", box_ac());
   d.file("bare.acc", box_ac());
   d.file("car.xml", car_xml());

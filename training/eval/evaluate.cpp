@@ -541,33 +541,26 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
     std::map<std::string, std::vector<const ViewRecord*>> by_object;
     for (auto* r : rs)
       if (int(r->curve[kPosteriorMap].size()) >= steps) by_object[r->object].push_back(r);
-    auto mean_at = [&](const std::vector<const ViewRecord*>& v, int curve) {
-      double s = 0;
-      int n = 0;
+    // Errors of one curve at N = steps over the views that ran it.
+    auto errors_at = [&](const std::vector<const ViewRecord*>& v, int curve) {
+      std::vector<double> e;
       for (auto* r : v)
-        if (int(r->curve[curve].size()) >= steps) {
-          s += r->curve[curve][size_t(steps - 1)];
-          ++n;
-        }
-      return n ? s / n : -1.0;
+        if (int(r->curve[curve].size()) >= steps) e.push_back(r->curve[curve][size_t(steps - 1)]);
+      return e;
     };
+    auto mean_or_unset = [&](const std::vector<double>& e) { return e.empty() ? -1.0 : summarize(e).mean; };
     for (const auto& kv : by_object) {
       ObjectStats o;
       o.object = kv.first;
       o.cls = kv.second.front()->cls;
       o.views = int(kv.second.size());
-      int gross = 0, flip = 0;
-      for (auto* r : kv.second) {
-        const double e = r->curve[kPosteriorMap][size_t(steps - 1)];
-        o.posterior_mean += e;
-        gross += e > 15.0;  // the gross threshold of summarize()
-        flip += e > 90.0;
-      }
-      o.posterior_mean /= o.views;
-      o.posterior_gross = double(gross) / o.views;
-      o.posterior_flip = double(flip) / o.views;
-      o.known_shape_mean = mean_at(kv.second, kKnownShapeMap);
-      o.mdn_oracle_mean = mean_at(kv.second, kMdnOracle);
+      const std::vector<double> post = errors_at(kv.second, kPosteriorMap);
+      const Summary s = summarize(post);
+      o.posterior_mean = s.mean;
+      o.posterior_gross = s.gross_rate;
+      o.posterior_flip = summarize(post, 90.0).gross_rate;
+      o.known_shape_mean = mean_or_unset(errors_at(kv.second, kKnownShapeMap));
+      o.mdn_oracle_mean = mean_or_unset(errors_at(kv.second, kMdnOracle));
       a.objects.push_back(o);
     }
     auto rank = [&](const std::string& c) {
