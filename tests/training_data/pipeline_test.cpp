@@ -3,6 +3,7 @@
 // clear errors for malformed inputs.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -333,4 +334,94 @@ TEST_CASE("build: a sensor fraction outside [0, 1] is refused", "[build][sensor]
   CHECK(err.find("sensor-fraction") != std::string::npos);
   o.sensor_fraction = -0.1;
   CHECK_FALSE(build_dataset(o, &rep, &err));
+}
+
+TEST_CASE("build: stretched copies of the real training meshes are appended, the rest unchanged",
+          "[build]") {
+  TempDir d("hbeo_pipeline_stretch");
+  d.file("box.obj", box_obj(4.0, 1.5, 2.0));
+  const std::string man =
+      d.file("m.tsv", std::string(kHeader) + "trainbox\tcar\ttrain\tb1\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n" +
+                          "valbox\tcar\tval\tb2\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n" +
+                          "chairbox\tchair\ttrain\tb3\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n");
+  BuildOptions o;
+  o.manifest = man;
+  o.out = d.path + "/plain.hbds";
+  o.views_per_object = 4;
+  o.procedural_per_class = 2;
+  o.views_per_procedural = 3;
+  o.classes = {"car", "chair"};
+  o.threads = 2;
+  o.quiet = true;
+  BuildReport rep;
+  std::string err;
+  REQUIRE(build_dataset(o, &rep, &err));
+  Dataset plain;
+  REQUIRE(read_dataset(o.out, &plain, &err));
+
+  o.stretch_variants = 3;
+  o.stretch_views = 5;
+  o.stretch_max = 1.3;
+  o.stretch_classes = {"car"};
+  o.out = d.path + "/stretched.hbds";
+  REQUIRE(build_dataset(o, &rep, &err));
+  Dataset st;
+  REQUIRE(read_dataset(o.out, &st, &err));
+  // Only the car's train object is copied: not the val box, not the chair.
+  REQUIRE(st.objects.size() == plain.objects.size() + 3);
+  REQUIRE(st.views.size() == plain.views.size() + 3 * 5);
+  for (size_t i = 0; i < plain.objects.size(); ++i) {
+    CHECK(st.objects[i].name == plain.objects[i].name);
+    CHECK(st.objects[i].voxels == plain.objects[i].voxels);
+  }
+  for (size_t i = 0; i < plain.views.size(); ++i) {
+    CHECK(st.views[i].object == plain.views[i].object);
+    CHECK(st.views[i].depth == plain.views[i].depth);
+  }
+  // The occupied voxels' extent per axis, in voxels.
+  auto extent = [&](const Object& ob, int a) {
+    const int g = int(st.grid);
+    int lo = g, hi = -1;
+    for (int z = 0; z < g; ++z)
+      for (int y = 0; y < g; ++y)
+        for (int x = 0; x < g; ++x)
+          if (ob.voxel(g, x, y, z)) {
+            const int c = a == 0 ? x : a == 1 ? y : z;
+            lo = std::min(lo, c), hi = std::max(hi, c);
+          }
+    return double(hi - lo + 1);
+  };
+  const Object& base = st.objects[0];
+  REQUIRE(base.name == "trainbox");
+  std::vector<std::vector<uint8_t>> seen = {base.voxels};
+  for (int k = 1; k <= 3; ++k) {
+    const Object& v = st.objects[plain.objects.size() + size_t(k - 1)];
+    CHECK(v.name == "trainbox~s" + std::to_string(k));
+    CHECK(v.split == Split::kTrain);
+    CHECK(v.source == Source::kReal);
+    CHECK(v.class_id == base.class_id);
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+      f[a] = double(v.metric_size[a]) / double(base.metric_size[a]);
+      CHECK(f[a] >= 1 / 1.3 - 1e-6);
+      CHECK(f[a] <= 1.3 + 1e-6);
+    }
+    // The voxels follow the stretch: the ratio of two axes' extents changes
+    // by the ratio of their factors (to within the voxel rounding).
+    const double want = (4.0 * f[0]) / (1.5 * f[1]);
+    CHECK(extent(v, 0) / extent(v, 1) == Approx(want).epsilon(0.15));
+    for (const auto& s : seen) CHECK(v.voxels != s);
+    seen.push_back(v.voxels);
+  }
+  for (size_t i = plain.views.size(); i < st.views.size(); ++i) CHECK(st.views[i].object >= plain.objects.size());
+  // Deterministic over threads.
+  o.threads = 1;
+  o.out = d.path + "/stretched1.hbds";
+  REQUIRE(build_dataset(o, &rep, &err));
+  std::ifstream fa(d.path + "/stretched.hbds", std::ios::binary), fb(o.out, std::ios::binary);
+  const std::string sa((std::istreambuf_iterator<char>(fa)), {}), sb((std::istreambuf_iterator<char>(fb)), {});
+  CHECK(sa == sb);
+  o.stretch_max = 0.5;
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("stretch-max") != std::string::npos);
 }

@@ -29,6 +29,8 @@ int usage() {
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
                "      [--sensor-fraction 0]\n"
+               "      [--stretch-variants 0] [--stretch-max 1.25] [--stretch-views 100]\n"
+               "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8]\n");
@@ -161,6 +163,8 @@ int main(int argc, char** argv) {
                          {"--test-views", &o.test_views, 0, 100000},
                          {"--procedural", &o.procedural_per_class, 0, 100000},
                          {"--views-per-procedural", &o.views_per_procedural, 0, 100000},
+                         {"--stretch-variants", &o.stretch_variants, 0, 64},
+                         {"--stretch-views", &o.stretch_views, 1, 100000},
                          {"--threads", &o.threads, 1, 64}};
   for (const auto& io : ints) {
     if (!kv.count(io.name)) continue;
@@ -199,24 +203,36 @@ int main(int argc, char** argv) {
       cur.clear();
     }
   }
-  if (kv.count("--classes")) {
-    o.classes.clear();
-    std::string s = kv["--classes"], cur;
+  if (kv.count("--stretch-max")) {
+    char* end = nullptr;
+    const std::string& t = kv["--stretch-max"];
+    o.stretch_max = std::strtod(t.c_str(), &end);
+    if (t.empty() || *end != 0 || !(o.stretch_max >= 1.0 && o.stretch_max <= 4.0)) {
+      std::fprintf(stderr, "hbeo-data: --stretch-max must be a number in [1, 4]\n");
+      return 2;
+    }
+  }
+  auto split_list = [](const std::string& s, std::vector<std::string>* out) {
+    out->clear();
+    std::string cur;
     for (char ch : s + ",") {
       if (ch == ',') {
-        if (!cur.empty()) o.classes.push_back(cur);
+        if (!cur.empty()) out->push_back(cur);
         cur.clear();
       } else {
         cur += ch;
       }
     }
-  }
+  };
+  if (kv.count("--classes")) split_list(kv["--classes"], &o.classes);
+  if (kv.count("--stretch-classes")) split_list(kv["--stretch-classes"], &o.stretch_classes);
   for (const auto& k : kv) {
     static const char* known[] = {"--manifest", "--cache", "--out", "--seed", "--margin", "--classes",
                                   "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
                                   "--views-per-object", "--test-views", "--procedural",
                                   "--views-per-procedural", "--threads", "--procedural-counts",
-                                  "--sensor-fraction", "--no-torcs-wheels"};
+                                  "--sensor-fraction", "--no-torcs-wheels", "--stretch-variants",
+                                  "--stretch-max", "--stretch-views", "--stretch-classes"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;
     if (!ok) {

@@ -195,6 +195,7 @@ struct Job {
   const ManifestEntry* entry = nullptr;  // real meshes
   uint64_t gen_seed = 0;                 // procedural shapes
   int views = 0;
+  double stretch[3] = {1.0, 1.0, 1.0};   // stretched copies of real meshes
 };
 
 struct Slot {
@@ -275,6 +276,29 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
                          mix_seed(o.seed, 0xABCDull + cid[c], uint64_t(i)), o.views_per_procedural});
     }
   }
+  if (o.stretch_variants > 0) {
+    if (!(o.stretch_max >= 1.0 && o.stretch_max <= 4.0)) {
+      *error = "build: --stretch-max must be in [1, 4]";
+      return false;
+    }
+    const size_t nreal = jobs.size();
+    for (size_t i = 0; i < nreal; ++i) {
+      const Job base = jobs[i];  // a copy: push_back below may move jobs
+      if (base.source != Source::kReal || base.split != Split::kTrain) continue;
+      if (!o.stretch_classes.empty() &&
+          std::find(o.stretch_classes.begin(), o.stretch_classes.end(), base.cls) == o.stretch_classes.end())
+        continue;
+      for (int k = 1; k <= o.stretch_variants; ++k) {
+        Job j = base;
+        j.name = base.name + "~s" + std::to_string(k);
+        j.views = o.stretch_views;
+        SplitMix g{mix_seed(o.seed, 0x57E7C4ull + uint64_t(i), uint64_t(k))};
+        const double l = std::log(o.stretch_max);
+        for (double& f : j.stretch) f = std::exp(l * (2.0 * g.uniform() - 1.0));
+        jobs.push_back(std::move(j));
+      }
+    }
+  }
   if (jobs.empty()) {
     *error = "build: nothing to build (empty manifest and no procedural shapes)";
     return false;
@@ -305,6 +329,10 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
       bool ok;
       if (j.entry) {
         ok = load_entry_mesh(*j.entry, o.cache, base_dir, &m, metric, &err, o.torcs_wheels);
+        if (ok && (j.stretch[0] != 1.0 || j.stretch[1] != 1.0 || j.stretch[2] != 1.0)) {
+          for (size_t k = 0; k < m.v.size(); ++k) m.v[k] = float(m.v[k] * j.stretch[k % 3]);
+          for (int a = 0; a < 3; ++a) metric[a] = float(metric[a] * j.stretch[a]);
+        }
       } else {
         SplitMix g{j.gen_seed};
         ok = generate_shape(j.cls, &g, &m, &err);

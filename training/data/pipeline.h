@@ -47,6 +47,16 @@ struct BuildOptions {
   // TORCS cars get their wheels from the car XML (torcs.h); false builds the
   // wheel-less bodies, as hbeo-v1 and hbeo-v1s were built.
   bool torcs_wheels = true;
+  // Stretched copies of the real training meshes (never val or test): each
+  // real train object of stretch_classes (empty: every class) gets
+  // stretch_variants more objects, the mesh scaled per canonical axis by a
+  // factor drawn log-uniform in [1/stretch_max, stretch_max] before it is
+  // normalised, each with stretch_views views. They are appended after all
+  // other objects, so the rest of the file is the same bytes as without them.
+  int stretch_variants = 0;
+  double stretch_max = 1.25;
+  int stretch_views = 100;
+  std::vector<std::string> stretch_classes;
   bool quiet = false;
 };
 
