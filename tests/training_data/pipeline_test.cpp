@@ -424,4 +424,8 @@ TEST_CASE("build: stretched copies of the real training meshes are appended, the
   o.stretch_max = 0.5;
   CHECK_FALSE(build_dataset(o, &rep, &err));
   CHECK(err.find("stretch-max") != std::string::npos);
+  o.stretch_max = 1.3;
+  o.stretch_classes = {"car", "sofa"};  // sofa is not among o.classes
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("'sofa'") != std::string::npos);
 }

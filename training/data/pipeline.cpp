@@ -281,6 +281,11 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
       *error = "build: --stretch-max must be in [1, 4]";
       return false;
     }
+    for (const auto& c : o.stretch_classes)
+      if (!cid.count(c)) {
+        *error = "build: --stretch-classes names '" + c + "', which is not one of --classes";
+        return false;
+      }
     const size_t nreal = jobs.size();
     for (size_t i = 0; i < nreal; ++i) {
       const Job base = jobs[i];  // a copy: push_back below may move jobs
