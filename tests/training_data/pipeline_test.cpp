@@ -24,7 +24,6 @@ using hbeo::data::testing::TempDir;
 
 namespace {
 
-
 // A closed box as OBJ text (1-based indices), in the given units.
 std::string box_obj(double sx, double sy, double sz) {
   Mesh m;
@@ -40,6 +39,23 @@ std::string box_obj(double sx, double sy, double sz) {
 }
 
 const char* kHeader = "name\tclass\tsplit\tfamily\tsource\tmesh\taxis\trotation\tsize\n";
+
+// The options of the small builds below: a manifest, cars and chairs, two
+// threads, no progress lines.
+BuildOptions small_build(const std::string& manifest, const std::string& out) {
+  BuildOptions o;
+  o.manifest = manifest;
+  o.out = out;
+  o.classes = {"car", "chair"};
+  o.threads = 2;
+  o.quiet = true;
+  return o;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
 
 }  // namespace
 
@@ -158,16 +174,11 @@ TEST_CASE("build: a user manifest plus procedural shapes, deterministic over thr
   d.file("bad.obj", "garbage\n");
   const std::string man = d.file("m.tsv", std::string("# user objects\n") + kHeader +
                                               "mybox\tcar\ttest\tbox\tdir:.\tbox.obj\tx,y,z\t-\t4.5,1.5,2\n");
-  BuildOptions o;
-  o.manifest = man;
-  o.out = d.path + "/a.hbds";
+  BuildOptions o = small_build(man, d.path + "/a.hbds");
   o.views_per_object = 5;
   o.test_views = 7;
   o.procedural_per_class = 3;
   o.views_per_procedural = 4;
-  o.classes = {"car", "chair"};
-  o.threads = 2;
-  o.quiet = true;
   BuildReport rep;
   std::string err;
   REQUIRE(build_dataset(o, &rep, &err));
@@ -190,9 +201,7 @@ TEST_CASE("build: a user manifest plus procedural shapes, deterministic over thr
   o.threads = 1;
   o.out = d.path + "/b.hbds";
   REQUIRE(build_dataset(o, &rep, &err));
-  std::ifstream fa(d.path + "/a.hbds", std::ios::binary), fb(o.out, std::ios::binary);
-  const std::string sa((std::istreambuf_iterator<char>(fa)), {}), sb((std::istreambuf_iterator<char>(fb)), {});
-  CHECK(sa == sb);
+  CHECK(file_bytes(d.path + "/a.hbds") == file_bytes(o.out));
   // A bad mesh stops the build with its name, or is skipped on request.
   const std::string man2 = d.file("m2.tsv", std::string(kHeader) + "mybox\tcar\ttrain\tbox\tdir:.\tbox.obj\tx,y,z\t-\tauto\n" +
                                                 "broken\tcar\ttrain\tb\tdir:.\tbad.obj\tx,y,z\t-\tauto\n");
@@ -344,15 +353,10 @@ TEST_CASE("build: stretched copies of the real training meshes are appended, the
       d.file("m.tsv", std::string(kHeader) + "trainbox\tcar\ttrain\tb1\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n" +
                           "valbox\tcar\tval\tb2\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n" +
                           "chairbox\tchair\ttrain\tb3\tdir:.\tbox.obj\tx,y,z\t-\t4,1.5,2\n");
-  BuildOptions o;
-  o.manifest = man;
-  o.out = d.path + "/plain.hbds";
+  BuildOptions o = small_build(man, d.path + "/plain.hbds");
   o.views_per_object = 4;
   o.procedural_per_class = 2;
   o.views_per_procedural = 3;
-  o.classes = {"car", "chair"};
-  o.threads = 2;
-  o.quiet = true;
   BuildReport rep;
   std::string err;
   REQUIRE(build_dataset(o, &rep, &err));
@@ -418,9 +422,7 @@ TEST_CASE("build: stretched copies of the real training meshes are appended, the
   o.threads = 1;
   o.out = d.path + "/stretched1.hbds";
   REQUIRE(build_dataset(o, &rep, &err));
-  std::ifstream fa(d.path + "/stretched.hbds", std::ios::binary), fb(o.out, std::ios::binary);
-  const std::string sa((std::istreambuf_iterator<char>(fa)), {}), sb((std::istreambuf_iterator<char>(fb)), {});
-  CHECK(sa == sb);
+  CHECK(file_bytes(d.path + "/stretched.hbds") == file_bytes(o.out));
   o.stretch_max = 0.5;
   CHECK_FALSE(build_dataset(o, &rep, &err));
   CHECK(err.find("stretch-max") != std::string::npos);

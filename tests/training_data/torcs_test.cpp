@@ -49,7 +49,6 @@ std::string box_ac() {
   return s + "kids 0\n";
 }
 
-
 }  // namespace
 
 TEST_CASE("torcs wheels: positions and sizes from the car XML, in metres", "[torcs]") {

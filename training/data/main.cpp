@@ -45,6 +45,14 @@ bool to_int(const std::string& s, long lo, long hi, long* v) {
   return true;
 }
 
+bool to_double(const std::string& s, double lo, double hi, double* v) {
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end || !(x >= lo && x <= hi)) return false;
+  *v = x;
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -177,12 +185,13 @@ int main(int argc, char** argv) {
   }
   if (kv.count("--seed")) o.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
   if (kv.count("--margin")) o.margin = std::strtof(kv["--margin"].c_str(), nullptr);
-  if (kv.count("--sensor-fraction")) {
-    char* end = nullptr;
-    const std::string& t = kv["--sensor-fraction"];
-    o.sensor_fraction = std::strtod(t.c_str(), &end);
-    if (t.empty() || *end != 0 || !(o.sensor_fraction >= 0.0 && o.sensor_fraction <= 1.0)) {
-      std::fprintf(stderr, "hbeo-data: --sensor-fraction must be a number in [0, 1]\n");
+  struct DoubleOpt { const char* name; double* dst; double lo, hi; };
+  const DoubleOpt doubles[] = {{"--sensor-fraction", &o.sensor_fraction, 0.0, 1.0},
+                               {"--stretch-max", &o.stretch_max, 1.0, 4.0}};
+  for (const auto& d : doubles) {
+    if (!kv.count(d.name)) continue;
+    if (!to_double(kv[d.name], d.lo, d.hi, d.dst)) {
+      std::fprintf(stderr, "hbeo-data: %s must be a number in [%g, %g]\n", d.name, d.lo, d.hi);
       return 2;
     }
   }
@@ -201,15 +210,6 @@ int main(int argc, char** argv) {
       }
       o.procedural_counts.emplace_back(cur.substr(0, eq), int(n));
       cur.clear();
-    }
-  }
-  if (kv.count("--stretch-max")) {
-    char* end = nullptr;
-    const std::string& t = kv["--stretch-max"];
-    o.stretch_max = std::strtod(t.c_str(), &end);
-    if (t.empty() || *end != 0 || !(o.stretch_max >= 1.0 && o.stretch_max <= 4.0)) {
-      std::fprintf(stderr, "hbeo-data: --stretch-max must be a number in [1, 4]\n");
-      return 2;
     }
   }
   auto split_list = [](const std::string& s, std::vector<std::string>* out) {

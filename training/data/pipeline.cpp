@@ -286,6 +286,7 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
         *error = "build: --stretch-classes names '" + c + "', which is not one of --classes";
         return false;
       }
+    const double log_max = std::log(o.stretch_max);
     const size_t nreal = jobs.size();
     for (size_t i = 0; i < nreal; ++i) {
       const Job base = jobs[i];  // a copy: push_back below may move jobs
@@ -298,8 +299,7 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
         j.name = base.name + "~s" + std::to_string(k);
         j.views = o.stretch_views;
         SplitMix g{mix_seed(o.seed, 0x57E7C4ull + uint64_t(i), uint64_t(k))};
-        const double l = std::log(o.stretch_max);
-        for (double& f : j.stretch) f = std::exp(l * (2.0 * g.uniform() - 1.0));
+        for (double& f : j.stretch) f = std::exp(log_max * (2.0 * g.uniform() - 1.0));
         jobs.push_back(std::move(j));
       }
     }
