@@ -156,10 +156,11 @@ BENCHMARK_CAPTURE(BM_step_posterior, perspective, true, false)
 BENCHMARK_CAPTURE(BM_step_posterior, depth_residual, false, true)
     ->Name("step/posterior_depth_residual")->Unit(benchmark::kMicrosecond);
 
-void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps) {
+void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps, bool mirror_tta = false) {
   static hbeo::Estimator est;
   hbeo::Options o;
   o.mode = mode;
+  o.mirror_tta = mirror_tta;
   if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk) {
     st.SkipWithError("setup failed");
     return;
@@ -184,6 +185,8 @@ BENCHMARK_CAPTURE(BM_estimate, posterior_N100, hbeo::Mode::kPosterior, 100)
     ->Name("estimate/posterior/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
     ->Name("estimate/likelihood/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
+    ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

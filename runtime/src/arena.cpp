@@ -28,6 +28,8 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   }
   const std::size_t px = std::size_t(m.input) * m.input;
   const std::size_t vox = std::size_t(m.grid) * m.grid * m.grid;
+  // Options::mirror_tta decodes its second shape into act[0].
+  if (act < vox) act = vox;
 
   std::size_t at = 0;
   auto take = [&](std::size_t bytes) {

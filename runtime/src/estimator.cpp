@@ -35,6 +35,21 @@ void pose_from_crop(const float ray_R[9], const float r_crop[3], Pose* out) {
   k::so3_log(out->R, out->r);
 }
 
+// The lateral mirror of a crop-frame pose: log(F exp(r) M), F = diag(-1, 1, 1)
+// (camera x), M = diag(1, 1, -1) (object z). An involution; Options::mirror_tta.
+void mirror_pose(const float r[3], float out[3]) {
+  float R[9];
+  k::so3_exp(r, R);
+  for (int c = 0; c < 3; ++c) R[c] = -R[c];
+  for (int row = 0; row < 3; ++row) R[3 * row + 2] = -R[3 * row + 2];
+  k::so3_log(R, out);
+}
+
+// Reverses the columns of a row-major w x h image in place.
+void mirror_columns(float* img, int w, int h) {
+  for (int y = 0; y < h; ++y) std::reverse(img + y * w, img + y * w + w);
+}
+
 }  // namespace
 
 #if !defined(HBEO_RUNTIME_XNNPACK)
@@ -98,6 +113,15 @@ Status Estimator::init(void* arena, std::size_t arena_size,
       break;
     default:
       return fail(Status::kInvalidArgument, "init: unknown mode");
+  }
+  if (options.mirror_tta) {
+    if (options.mode != Mode::kPosterior && options.mode != Mode::kLikelihood)
+      return fail(Status::kInvalidArgument,
+                  "init: mirror_tta needs the posterior or likelihood mode");
+    // begin() parks the mirrored pass's head outputs in the candidate-depth
+    // buffer (one crop of floats) while the unmirrored pass runs.
+    if (model_head_outputs(m) > m.input * m.input)
+      return fail(Status::kInvalidArgument, "init: mirror_tta needs head outputs <= input^2");
   }
   if (options.backend != Backend::kReference && options.backend != Backend::kXnnpack)
     return fail(Status::kInvalidArgument, "init: unknown backend");
@@ -199,18 +223,42 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
     }
   }
 
+  const int hn = model_head_outputs(m);
+  // Options::mirror_tta: the mirrored pass first; its head outputs wait in
+  // cand_depth_ (free until the first step) while the unmirrored pass runs.
+  const float* head_m = opt_.mirror_tta ? cand_depth_ : nullptr;
+  gmm_mirror_ = k::Gmm3{};
+  if (opt_.mirror_tta) {
+    mirror_columns(in_depth_, crop, crop);
+    s = run_network();
+    mirror_columns(in_depth_, crop, crop);
+    if (!ok(s)) return fail(s, "begin: network backend failed");
+    std::memcpy(cand_depth_, head_, sizeof(float) * size_t(hn));
+  }
   s = run_network();
   if (!ok(s)) return fail(s, "begin: network backend failed");
-  const int hn = model_head_outputs(m);
   for (int i = 0; i < hn; ++i)
-    if (!finite(head_[i])) return fail(Status::kBadModel, "begin: the network produced NaN or Inf");
+    if (!finite(head_[i]) || (head_m != nullptr && !finite(head_m[i])))
+      return fail(Status::kBadModel, "begin: the network produced NaN or Inf");
   const float* coeff = head_;
   const float* logits = head_ + m.shape_dim;
   const float* pose = logits + m.n_classes;
 
   // Shape: paper eq. 2, then the occupancy grid the raycaster walks.
-  const int nvox = m.grid * m.grid * m.grid;
+  const int g = m.grid;
+  const int nvox = g * g * g;
   k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, coeff, shape_);
+  if (head_m != nullptr) {
+    // The mirrored pass's occupancy (act_[0] holds >= a grid: plan_arena),
+    // mirrored back in z (index x + g (y + g z)), averaged in.
+    float* occ_m = act_[0];
+    k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, head_m, occ_m);
+    for (int z = 0; z < g; ++z)
+      for (int i = 0; i < g * g; ++i) {
+        float& o = shape_[i + g * g * z];
+        o = 0.5f * (o + occ_m[i + g * g * (g - 1 - z)]);
+      }
+  }
   s = k::voxel_grid_build_f32(shape_, m.grid, m.shape_threshold, grid_);
   if (!ok(s)) return fail(s, "begin: voxel grid build failed");
   if (known_shape != nullptr) *grid_ = *known_shape;
@@ -221,6 +269,10 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   if (m.head == HeadType::kMdn) {
     const int K = m.mdn_k;
     k::gmm3_from_logits(K, pose, pose + K, pose + 4 * K, m.mdn_var_eps, &gmm_);
+    if (head_m != nullptr) {
+      const float* pm = head_m + m.shape_dim + m.n_classes;
+      k::gmm3_from_logits(K, pm, pm + K, pm + 4 * K, m.mdn_var_eps, &gmm_mirror_);
+    }
     // Stable insertion sort: highest weight first, lower index on ties.
     for (int i = 0; i < K; ++i) order_[i] = i;
     for (int i = 1; i < K; ++i) {
@@ -261,6 +313,12 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   result_.budget = budget_;
   result_.n_classes = m.n_classes;
   k::softmax_f32(m.n_classes, logits, result_.class_prob);
+  if (head_m != nullptr) {
+    float pm[kMaxClasses];
+    k::softmax_f32(m.n_classes, head_m + m.shape_dim, pm);
+    for (int i = 0; i < m.n_classes; ++i)
+      result_.class_prob[i] = 0.5f * (result_.class_prob[i] + pm[i]);
+  }
   int best = 0;
   for (int i = 1; i < m.n_classes; ++i)
     if (result_.class_prob[i] > result_.class_prob[best]) best = i;
@@ -286,12 +344,28 @@ void Estimator::candidate_pose(int i, float r[3], float* log_lik) {
     k::so3_log(R, r);
   } else if (opt_.means_first && i < m.mdn_k) {
     for (int a = 0; a < 3; ++a) r[a] = gmm_.mean[order_[i]][a];
+  } else if (opt_.mirror_tta && (i & 1) != 0) {
+    float rm[3];
+    k::gmm3_sample(gmm_mirror_, seed_, kStreamMixture, static_cast<uint64_t>(i), rm);
+    mirror_pose(rm, r);
   } else {
     k::gmm3_sample(gmm_, seed_, kStreamMixture, static_cast<uint64_t>(i), r);
   }
   // Paper eq. 3; a regression head has no density (constant 0).
-  *log_lik = mdn ? k::gmm3_log_density(gmm_, r) : 0.0f;
+  *log_lik = mdn ? log_density(r) : 0.0f;
   if (!(*log_lik == *log_lik)) *log_lik = kNegInf;
+}
+
+float Estimator::log_density(const float r[3]) const {
+  const float a = k::gmm3_log_density(gmm_, r);
+  if (!opt_.mirror_tta) return a;
+  float rm[3];
+  mirror_pose(r, rm);
+  const float b = k::gmm3_log_density(gmm_mirror_, rm);
+  // ln(exp(a) / 2 + exp(b) / 2), largest term first.
+  const float hi = a > b ? a : b, lo = a > b ? b : a;
+  if (hi == kNegInf) return kNegInf;
+  return hi + k::log1p_f32(k::exp_f32(lo - hi)) - 0.693147182f;
 }
 
 void Estimator::insert_top(const Candidate& c) {

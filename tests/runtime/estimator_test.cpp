@@ -620,3 +620,149 @@ TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
   REQUIRE(without.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
   CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
 }
+
+namespace {
+
+// log(F exp(r) M), F = diag(-1, 1, 1), M = diag(1, 1, -1): the pose of the
+// column-mirrored view, built from the public kernels as documented.
+void mirrored(const float r[3], float out[3]) {
+  float R[9];
+  k::so3_exp(r, R);
+  for (int c = 0; c < 3; ++c)
+    R[c] = -R[c];
+  for (int row = 0; row < 3; ++row)
+    R[3 * row + 2] = -R[3 * row + 2];
+  k::so3_log(R, out);
+}
+
+} // namespace
+
+TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
+  hbeo::Options o;
+  o.mirror_tta = true;
+  o.top_k = hbeo::kMaxTopK;
+  SECTION("posterior and likelihood modes only") {
+    for (hbeo::Mode m : {hbeo::Mode::kPointEstimate, hbeo::Mode::kUniformSdf}) {
+      hbeo::Options bad = o;
+      bad.mode = m;
+      Arena a(model::kArenaBytes);
+      hbeo::Estimator est;
+      CHECK(est.init(a.base, a.size, &model::kModel, bad) ==
+            Status::kInvalidArgument);
+      CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
+    }
+  }
+  SECTION("a view and its column mirror swap the two passes") {
+    // Orthographic views and their exact column mirrors: random blobs with a
+    // slanted surface and a notch, anywhere in the image.
+    std::mt19937 rng(20261213);
+    const int W = 96, H = 80;
+    for (int trial = 0; trial < 12; ++trial) {
+      INFO("trial " << trial);
+      std::vector<float> depth[2];
+      std::vector<uint8_t> mask[2];
+      for (int m = 0; m < 2; ++m) {
+        depth[m].assign(std::size_t(W) * H, 0.0f);
+        mask[m].assign(depth[m].size(), 0);
+      }
+      std::uniform_int_distribution<int> ux(2, W - 3), uy(2, H - 3);
+      std::uniform_real_distribution<float> ud(0.0f, 0.3f);
+      int x0 = ux(rng), x1 = ux(rng), y0 = uy(rng), y1 = uy(rng);
+      if (x0 > x1)
+        std::swap(x0, x1);
+      if (y0 > y1)
+        std::swap(y0, y1);
+      x1 = std::max(x1, x0 + 6);
+      y1 = std::max(y1, y0 + 6);
+      // A blob with a slanted surface and a notch, so nothing is symmetric.
+      for (int y = y0; y <= y1 && y < H; ++y)
+        for (int x = x0; x <= x1 && x < W; ++x) {
+          if ((x - x0) * 3 < (y - y0) && y > (y0 + y1) / 2)
+            continue;
+          const std::size_t p = std::size_t(y) * W + x,
+                            q = std::size_t(y) * W + (W - 1 - x);
+          const float d = 2.0f + 0.004f * float(x - x0) + 0.002f * float(y) +
+                          ud(rng) * 0.01f;
+          depth[0][p] = d;
+          mask[0][p] = 1;
+          depth[1][q] = d;
+          mask[1][q] = 1;
+        }
+      hbeo::View v[2];
+      for (int m = 0; m < 2; ++m) {
+        v[m].image.width = W;
+        v[m].image.height = H;
+        v[m].image.depth_m = depth[m].data();
+        v[m].image.mask = mask[m].data();
+        v[m].camera = k::Camera{float(W), float(W), 0.0f, 0.0f, 1};
+      }
+      Rig a(o), b(o);
+      const uint64_t seed = 3 + trial;
+      REQUIRE(a.est.begin(v[0], seed, 6) == Status::kOk);
+      REQUIRE(b.est.begin(v[1], seed, 6) == Status::kOk);
+      // The crop of the mirrored image is the mirrored crop.
+      const int C = model::kModel.input;
+      bool crop_mirrored = true;
+      for (int y = 0; y < C; ++y)
+        for (int x = 0; x < C; ++x)
+          crop_mirrored =
+              crop_mirrored && a.est.input_crop()[y * C + x] ==
+                                   b.est.input_crop()[y * C + (C - 1 - x)];
+      REQUIRE(crop_mirrored);
+      // So each view's mirrored pass is the other's plain pass, bit for bit,
+      // and the averaged class probabilities agree.
+      CHECK(std::memcmp(&a.est.mirror_mixture(), &b.est.mixture(),
+                        sizeof(k::Gmm3)) == 0);
+      CHECK(std::memcmp(&b.est.mirror_mixture(), &a.est.mixture(),
+                        sizeof(k::Gmm3)) == 0);
+      CHECK(std::memcmp(a.est.result().class_prob, b.est.result().class_prob,
+                        sizeof(float) * hbeo::kMaxClasses) == 0);
+      // Even steps draw from the plain mixture, odd steps from the mirrored
+      // one, mapped back; ln p(r) is the equal mix of the two densities.
+      const k::Gmm3 &g = a.est.mixture();
+      const k::Gmm3 &gm = a.est.mirror_mixture();
+      REQUIRE(g.k == model::kModel.mdn_k);
+      REQUIRE(gm.k == g.k);
+      for (int i = 0; i < 6; ++i) {
+        REQUIRE(a.est.step() == Status::kOk);
+        const hbeo::Candidate &c = a.est.last_candidate();
+        float want[3];
+        if (i % 2 == 0) {
+          k::gmm3_sample(g, seed, 0, uint64_t(i), want);
+        } else {
+          float rm[3];
+          k::gmm3_sample(gm, seed, 0, uint64_t(i), rm);
+          mirrored(rm, want);
+        }
+        CHECK(std::memcmp(c.r_crop, want, sizeof want) == 0);
+        float rm[3];
+        mirrored(c.r_crop, rm);
+        const double pa = std::exp(double(k::gmm3_log_density(g, c.r_crop)));
+        const double pb = std::exp(double(k::gmm3_log_density(gm, rm)));
+        CHECK(c.log_lik == Approx(std::log(0.5 * pa + 0.5 * pb)).margin(1e-4));
+        CHECK(std::isfinite(c.e_r));
+      }
+    }
+  }
+  SECTION("deterministic on every kernel variant; off by default") {
+    Rig rig(o), plain;
+    CHECK(plain.est.options().mirror_tta == false);
+    const k::Isa original = k::isa_active();
+    for (const char *name : kFrameNames) {
+      Frame f;
+      REQUIRE(load_frame(name, &f));
+      REQUIRE(k::isa_force(k::Isa::kScalar));
+      const uint64_t ref = run_hash(rig.est, f.view(), 20, 7);
+      CHECK(run_hash(plain.est, f.view(), 20, 7) != ref);
+      CHECK(plain.est.mirror_mixture().k == 0);
+      for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon}) {
+        if (!k::isa_available(isa))
+          continue;
+        REQUIRE(k::isa_force(isa));
+        INFO("frame " << name << ", variant " << k::isa_name(isa));
+        CHECK(run_hash(rig.est, f.view(), 20, 7) == ref);
+      }
+    }
+    k::isa_force(original);
+  }
+}

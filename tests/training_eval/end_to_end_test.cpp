@@ -104,7 +104,7 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     }
     for (const char* k : {"posterior_map", "posterior_mle", "likelihood", "means_first",
                           "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle",
-                          "known_shape", "sdf_weight"}) {
+                          "known_shape", "sdf_weight", "mirror_tta", "mirror_depth"}) {
       REQUIRE(e.contains(k));
       // N = 1, 5, 10 recorded (N <= steps); oracles never get worse with N.
       CHECK(e[k].size() == 3);
@@ -120,6 +120,7 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     CHECK(r["time_s"]["posterior_map"]["10"].get<double>() > 0.0);
     CHECK(r["pred"].contains("posterior"));
     CHECK(r["pred"].contains("known_shape"));
+    CHECK(r["pred"].contains("mirror_tta"));
     // The perspective verifier runs on the pinhole (sensor) track only.
     CHECK(e.contains("perspective") == (r["track"] == "sensor"));
   }

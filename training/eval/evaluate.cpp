@@ -24,13 +24,14 @@ const char* curve_name(int c) {
   static const char* n[kNumCurves] = {"posterior_map", "posterior_mle",   "likelihood",
                                       "means_first",   "depth_residual",  "mdn_oracle",
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
-                                      "perspective",   "sdf_weight"};
+                                      "perspective",   "sdf_weight",      "mirror_tta",
+                                      "mirror_depth"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
 const char* pred_name(int p) {
   static const char* n[kNumPred] = {"hbeo_regression", "likelihood", "posterior", "means_first",
-                                    "depth_residual", "known_shape", "perspective"};
+                                    "depth_residual", "known_shape", "perspective", "mirror_tta"};
   return p >= 0 && p < kNumPred ? n[p] : "?";
 }
 
@@ -67,7 +68,8 @@ struct Evaluator::Slot {
 };
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
-              kSPersp, kSSdfWeight, kNumSlots };
+              kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth,
+              kNumSlots };
 
 Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
     : mdn_(mdn), reg_(reg), o_(o) {}
@@ -99,7 +101,9 @@ bool Evaluator::init(std::string* error) {
       case kSLik: s->opt.mode = Mode::kLikelihood; break;
       case kSMeansFirst: s->opt.mode = Mode::kPosterior; s->opt.means_first = true; break;
       case kSDepth:
+      case kSMirrorDepth:
         s->opt.mode = Mode::kPosterior;
+        s->opt.mirror_tta = i == kSMirrorDepth;
         s->opt.depth_residual = true;
         s->opt.depth_residual_weight = o_.depth_residual_weight;
         s->opt.depth_residual_clip = o_.depth_residual_clip;
@@ -113,6 +117,7 @@ bool Evaluator::init(std::string* error) {
         s->opt.mode = Mode::kPosterior;
         s->opt.sdf_weight = o_.sdf_weight;
         break;
+      case kSMirror: s->opt.mode = Mode::kPosterior; s->opt.mirror_tta = true; break;
     }
     if (s->model == nullptr) continue;
     const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
@@ -269,6 +274,8 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   anytime(slots_[kSKnown], kKnownShapeMap, -1, -1, kPredKnownShape, false);
   anytime(slots_[kSPersp], kPerspectiveMap, -1, -1, kPredPerspective, false);
   anytime(slots_[kSSdfWeight], kSdfWeightMap, -1, -1, -1, false);
+  anytime(slots_[kSMirror], kMirrorTtaMap, -1, -1, kPredMirrorTta, false);
+  anytime(slots_[kSMirrorDepth], kMirrorDepthMap, -1, -1, -1, false);
 }
 
 bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
@@ -494,6 +501,9 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
   for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
   for (int n : ns) add_curve("Posterior + silhouette weight w (beyond the paper)", kSdfWeightMap, n);
+  for (int n : ns) add_curve("Posterior + test-time mirror (beyond the paper)", kMirrorTtaMap, n);
+  for (int n : ns)
+    add_curve("Posterior + test-time mirror + depth residual (beyond the paper)", kMirrorDepthMap, n);
   for (int n : ns) add_curve("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap, n);
   for (int n : ns) add_curve("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap, n);
   add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);

@@ -30,13 +30,16 @@ enum Curve : int {
   kKnownShapeMap,      // posterior with the object's own voxels as the verifier's shape
   kPerspectiveMap,     // posterior with the perspective verifier (sensor track only)
   kSdfWeightMap,       // posterior with the silhouette term weighted (Options::sdf_weight)
+  kMirrorTtaMap,       // posterior with test-time mirroring (Options::mirror_tta)
+  kMirrorDepthMap,     // posterior with test-time mirroring and the depth-residual term
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
 
 // Predictions whose azimuth / elevation enter table 3 (at N = steps).
 enum Pred : int { kPredRegression = 0, kPredLikelihood, kPredPosterior, kPredMeansFirst,
-                  kPredDepthResidual, kPredKnownShape, kPredPerspective, kNumPred };
+                  kPredDepthResidual, kPredKnownShape, kPredPerspective, kPredMirrorTta,
+                  kNumPred };
 const char* pred_name(int p);
 
 struct EvalObject {

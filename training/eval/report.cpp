@@ -91,6 +91,7 @@ const char* bin_label(const std::string& key) {
   if (key == "depth_residual") return "Posterior + depth residual, N = 100";
   if (key == "known_shape") return "Posterior + known shape, N = 100";
   if (key == "perspective") return "Posterior + perspective verifier, N = 100";
+  if (key == "mirror_tta") return "Posterior + test-time mirror, N = 100";
   return "?";
 }
 
@@ -226,13 +227,13 @@ bool plot_error_vs_n(const TrackAggregate& a, int steps, const std::string& data
                      const std::string& fig_dir, std::string* png, std::string* error) {
   static const int kPlot[] = {kPosteriorMap, kLikelihood, kMeansFirstMap, kDepthResidualMap,
                               kUniformSdf, kUniformOracle, kMdnOracle, kKnownShapeMap,
-                              kPerspectiveMap};
+                              kPerspectiveMap, kMirrorTtaMap};
   static const char* kTitle[] = {"HBEO-MDN Posterior", "HBEO-MDN Likelihood", "Posterior, means first",
                                  "Posterior + depth residual", "Random + SDF error",
                                  "Random + oracle", "MDN samples + oracle", "Posterior, known shape",
-                                 "Posterior, perspective"};
+                                 "Posterior, perspective", "Posterior, test-time mirror"};
   static const char* kColor[] = {"#d62728", "#1f77b4", "#ff7f0e", "#9467bd", "#7f7f7f", "#bcbd22",
-                                 "#17becf", "#2ca02c", "#8c564b"};
+                                 "#17becf", "#2ca02c", "#8c564b", "#e377c2"};
   std::vector<std::string> classes;
   for (const auto& c : a.classes)
     if (c != "all" && a.curves.count(c)) classes.push_back(c);

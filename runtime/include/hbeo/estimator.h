@@ -52,6 +52,15 @@ struct Options {
   // depth gives, instead of orthographically (docs/runtime.md). Off: the paper's
   // orthographic silhouette.
   bool perspective = false;
+  // Ablation (posterior and likelihood modes, mdn head): test-time mirroring.
+  // The network also runs on the column-mirrored crop, which is the view of
+  // the object mirrored across its lateral plane at pose F R M (docs/runtime.md).
+  // The pose density becomes the equal mix of the two passes' mixtures, the
+  // mirrored one read through r -> log(F exp(r) M); even steps sample the
+  // first, odd steps the second. The decoded occupancy and the class
+  // probabilities are the mean of the two passes (the mirrored occupancy
+  // mirrored back); Result::shape stays the unmirrored pass's coefficients.
+  bool mirror_tta = false;
 };
 
 // Deadline clock: nanoseconds from any fixed origin, supplied by the caller.
@@ -173,6 +182,9 @@ class Estimator {
   // Network input of the last begin(): the adapter's input x input crop.
   const float* input_crop() const { return in_depth_; }
   const kernels::Gmm3& mixture() const { return gmm_; }
+  // Options::mirror_tta: the mirrored pass's mixture, in the mirrored crop's
+  // frame (k = 0 without the option).
+  const kernels::Gmm3& mirror_mixture() const { return gmm_mirror_; }
   const kernels::AdapterInfo& adapter_info() const { return info_; }
   // The candidate the last step() drew (step = -1 before the first); the
   // evaluation's oracle baselines need every candidate, not only the top k.
@@ -182,6 +194,7 @@ class Estimator {
   Status fail(Status s, const char* why);
   Status run_network();
   void candidate_pose(int step, float r[3], float* log_lik);
+  float log_density(const float r[3]) const;
   void insert_top(const Candidate& c);
   void publish();
 
@@ -211,6 +224,7 @@ class Estimator {
 
   kernels::AdapterInfo info_{};
   kernels::Gmm3 gmm_{};
+  kernels::Gmm3 gmm_mirror_{};  // Options::mirror_tta: the mirrored pass's mixture
   int order_[kernels::kGmmMaxComponents] = {};  // components by weight, descending
   uint64_t seed_ = 0;
   int budget_ = 0;
