@@ -3,6 +3,7 @@
 // fixed step budget. Everything after init runs without the heap.
 //   hbeo-firmware-demo [--frames DIR] [--budget N] [--seed S] [--json]
 //                      [--mode posterior|likelihood|point|uniform] [--means-first]
+//                      [--mirror-tta]
 #include <dirent.h>
 #include <time.h>
 
@@ -41,7 +42,8 @@ int usage(const char* why) {
   std::fprintf(stderr,
                "hbeo-firmware-demo: %s\n"
                "usage: hbeo-firmware-demo [--frames DIR] [--budget N] [--seed S] [--json]\n"
-               "                          [--mode posterior|likelihood|point|uniform] [--means-first]\n",
+               "                          [--mode posterior|likelihood|point|uniform] [--means-first]\n"
+               "                          [--mirror-tta]\n",
                why);
   return 2;
 }
@@ -71,6 +73,8 @@ int main(int argc, char** argv) {
       json = true;
     } else if (std::strcmp(a, "--means-first") == 0) {
       opt.means_first = true;
+    } else if (std::strcmp(a, "--mirror-tta") == 0) {
+      opt.mirror_tta = true;
     } else if (std::strcmp(a, "--mode") == 0 && has_value) {
       const char* m = argv[++i];
       if (std::strcmp(m, "posterior") == 0) opt.mode = hbeo::Mode::kPosterior;

@@ -34,6 +34,7 @@ struct Run {
   int budget;
   uint64_t seed;
   bool depth_residual = false;
+  bool mirror_tta = false;
 };
 
 const Run kRuns[] = {
@@ -44,6 +45,7 @@ const Run kRuns[] = {
     {"uniform/N20/seed3", hbeo::Mode::kUniformSdf, false, 20, 3},
     {"point/seed1", hbeo::Mode::kPointEstimate, false, 1, 1},
     {"posterior-depth-residual/N25/seed4", hbeo::Mode::kPosterior, false, 25, 4, true},
+    {"posterior-mirror-tta/N25/seed5", hbeo::Mode::kPosterior, false, 25, 5, false, true},
 };
 
 }  // namespace
@@ -59,6 +61,7 @@ TEST_CASE("golden result hash of the committed frames") {
     o.mode = run.mode;
     o.means_first = run.means_first;
     o.depth_residual = run.depth_residual;
+    o.mirror_tta = run.mirror_tta;
     hbeo::Estimator est;
     REQUIRE(est.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
     for (int i = 0; i < 4; ++i) {
