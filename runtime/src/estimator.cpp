@@ -45,6 +45,14 @@ void mirror_pose(const float r[3], float out[3]) {
   k::so3_log(R, out);
 }
 
+// ln h(|r|), h(t) = (1 - cos t) / t^2: the Haar measure of SO(3) in axis-angle
+// coordinates, up to a constant; h -> 1/2 - t^2/24 as t -> 0.
+float log_haar(const float r[3]) {
+  const float t2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  if (t2 < 1e-6f) return k::log_f32(0.5f - t2 / 24.0f);
+  return k::log_f32((1.0f - k::cos_f32(k::sqrt_f32(t2))) / t2);
+}
+
 // Reverses the columns of a row-major w x h image in place.
 void mirror_columns(float* img, int w, int h) {
   for (int y = 0; y < h; ++y) std::reverse(img + y * w, img + y * w + w);
@@ -361,7 +369,9 @@ float Estimator::log_density(const float r[3]) const {
   if (!opt_.mirror_tta) return a;
   float rm[3];
   mirror_pose(r, rm);
-  const float b = k::gmm3_log_density(gmm_mirror_, rm);
+  // The mirrored pass's density, moved to r's coordinates: r -> rm keeps the
+  // Haar measure, so its Jacobian is h(|r|) / h(|rm|).
+  const float b = k::gmm3_log_density(gmm_mirror_, rm) + (log_haar(r) - log_haar(rm));
   // ln(exp(a) / 2 + exp(b) / 2), largest term first.
   const float hi = a > b ? a : b, lo = a > b ? b : a;
   if (hi == kNegInf) return kNegInf;

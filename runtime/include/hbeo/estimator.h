@@ -56,7 +56,8 @@ struct Options {
   // The network also runs on the column-mirrored crop, which is the view of
   // the object mirrored across its lateral plane at pose F R M (docs/runtime.md).
   // The pose density becomes the equal mix of the two passes' mixtures, the
-  // mirrored one read through r -> log(F exp(r) M); even steps sample the
+  // mirrored one read through r -> log(F exp(r) M) (with that map's Jacobian,
+  // a ratio of Haar densities: docs/runtime.md); even steps sample the
   // first, odd steps the second. The decoded occupancy and the class
   // probabilities are the mean of the two passes (the mirrored occupancy
   // mirrored back); Result::shape stays the unmirrored pass's coefficients.
