@@ -58,7 +58,8 @@ struct Options {
   // The pose density becomes the equal mix of the two passes' mixtures, the
   // mirrored one read through r -> log(F exp(r) M) (with that map's Jacobian,
   // a ratio of Haar densities: docs/runtime.md); even steps sample the
-  // first, odd steps the second. The decoded occupancy and the class
+  // first, odd steps the second (after the plain pass's means, with
+  // means_first). The decoded occupancy and the class
   // probabilities are the mean of the two passes (the mirrored occupancy
   // mirrored back); Result::shape stays the unmirrored pass's coefficients.
   bool mirror_tta = false;
