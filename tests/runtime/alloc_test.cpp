@@ -93,12 +93,14 @@ const hbeo::ModelDesc& tiny_model() {
   return lm.desc;
 }
 
-long count_calls(const hbeo::ModelDesc& m, hbeo::Backend backend, int estimates, int budget) {
+long count_calls(const hbeo::ModelDesc& m, hbeo::Backend backend, int estimates, int budget,
+                 bool mirror_tta = false) {
   std::size_t bytes = hbeo::arena_bytes(m, backend);
   REQUIRE(bytes > 0);
   Arena a(bytes);
   hbeo::Options o;
   o.backend = backend;
+  o.mirror_tta = mirror_tta;
   hbeo::Estimator est;  // after the arena: destroyed first, while its arena lives
   REQUIRE(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
   Frame frames[4];
@@ -139,6 +141,9 @@ TEST_CASE("the interposer sees allocations") {
 TEST_CASE("zero heap calls over 1000 estimates, reference backend") {
   CHECK(count_calls(tiny_model(), hbeo::Backend::kReference, 1000, 3) == 0);
   CHECK(count_calls(model::kModel, hbeo::Backend::kReference, 40, 3) == 0);
+  // The test-time mirror's second pass reuses the same arena.
+  CHECK(count_calls(tiny_model(), hbeo::Backend::kReference, 200, 3, true) == 0);
+  CHECK(count_calls(model::kModel, hbeo::Backend::kReference, 20, 3, true) == 0);
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
@@ -148,4 +153,5 @@ TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
   }
   CHECK(count_calls(tiny_model(), hbeo::Backend::kXnnpack, 1000, 3) == 0);
   CHECK(count_calls(model::kModel, hbeo::Backend::kXnnpack, 40, 3) == 0);
+  CHECK(count_calls(model::kModel, hbeo::Backend::kXnnpack, 20, 3, true) == 0);
 }

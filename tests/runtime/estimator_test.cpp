@@ -520,6 +520,33 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
     REQUIRE(x.run() == Status::kOk);
     CHECK(x.result().steps_done == 5);
   }
+  // The test-time mirror mirrors the network input in place and back: both
+  // passes stay within tolerance of the reference's, and the input crop is
+  // restored.
+  hbeo::Options om = o;
+  om.mirror_tta = true;
+  hbeo::Options rm;
+  rm.mirror_tta = true;
+  Arena a2(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) + 64);
+  hbeo::Estimator xm;
+  REQUIRE(xm.init(a2.base, a2.size, &model::kModel, om) == Status::kOk);
+  Rig refm(rm);
+  for (const char* name : kFrameNames) {
+    Frame f;
+    REQUIRE(load_frame(name, &f));
+    REQUIRE(xm.begin(f.view(), 1, 5) == Status::kOk);
+    REQUIRE(refm.est.begin(f.view(), 1, 5) == Status::kOk);
+    REQUIRE(ref.est.begin(f.view(), 1, 5) == Status::kOk);
+    const int C = model::kModel.input;
+    CHECK(std::memcmp(xm.input_crop(), ref.est.input_crop(), sizeof(float) * std::size_t(C) * C) == 0);
+    const k::Gmm3 &gx = xm.mirror_mixture(), &gr = refm.est.mirror_mixture();
+    REQUIRE(gx.k == gr.k);
+    for (int c = 0; c < gx.k; ++c) {
+      CHECK(gx.weight[c] == Approx(gr.weight[c]).margin(1e-3));
+      for (int d = 0; d < 3; ++d) CHECK(gx.mean[c][d] == Approx(gr.mean[c][d]).margin(1e-3));
+    }
+    REQUIRE(xm.run() == Status::kOk);
+  }
 }
 
 TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begin") {
