@@ -35,27 +35,12 @@ void pose_from_crop(const float ray_R[9], const float r_crop[3], Pose* out) {
   k::so3_log(out->R, out->r);
 }
 
-// The lateral mirror of a crop-frame pose: log(F exp(r) M), F = diag(-1, 1, 1)
-// (camera x), M = diag(1, 1, -1) (object z). An involution; Options::mirror_tta.
-void mirror_pose(const float r[3], float out[3]) {
-  float R[9];
-  k::so3_exp(r, R);
-  for (int c = 0; c < 3; ++c) R[c] = -R[c];
-  for (int row = 0; row < 3; ++row) R[3 * row + 2] = -R[3 * row + 2];
-  k::so3_log(R, out);
-}
-
 // ln h(|r|), h(t) = (1 - cos t) / t^2: the Haar measure of SO(3) in axis-angle
 // coordinates, up to a constant; h -> 1/2 - t^2/24 as t -> 0.
 float log_haar(const float r[3]) {
   const float t2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
   if (t2 < 1e-6f) return k::log_f32(0.5f - t2 / 24.0f);
   return k::log_f32((1.0f - k::cos_f32(k::sqrt_f32(t2))) / t2);
-}
-
-// Reverses the columns of a row-major w x h image in place.
-void mirror_columns(float* img, int w, int h) {
-  for (int y = 0; y < h; ++y) std::reverse(img + y * w, img + y * w + w);
 }
 
 }  // namespace
@@ -237,9 +222,9 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   const float* head_m = opt_.mirror_tta ? cand_depth_ : nullptr;
   gmm_mirror_ = k::Gmm3{};
   if (opt_.mirror_tta) {
-    mirror_columns(in_depth_, crop, crop);
+    k::mirror_columns_f32(in_depth_, crop, crop);
     s = run_network();
-    mirror_columns(in_depth_, crop, crop);
+    k::mirror_columns_f32(in_depth_, crop, crop);
     if (!ok(s)) return fail(s, "begin: network backend failed");
     std::memcpy(cand_depth_, head_, sizeof(float) * size_t(hn));
   }
@@ -355,7 +340,7 @@ void Estimator::candidate_pose(int i, float r[3], float* log_lik) {
   } else if (opt_.mirror_tta && (i & 1) != 0) {
     float rm[3];
     k::gmm3_sample(gmm_mirror_, seed_, kStreamMixture, static_cast<uint64_t>(i), rm);
-    mirror_pose(rm, r);
+    k::so3_mirror_lateral(rm, r);
   } else {
     k::gmm3_sample(gmm_, seed_, kStreamMixture, static_cast<uint64_t>(i), r);
   }
@@ -368,7 +353,7 @@ float Estimator::log_density(const float r[3]) const {
   const float a = k::gmm3_log_density(gmm_, r);
   if (!opt_.mirror_tta) return a;
   float rm[3];
-  mirror_pose(r, rm);
+  k::so3_mirror_lateral(r, rm);
   // The mirrored pass's density, moved to r's coordinates: r -> rm keeps the
   // Haar measure, so its Jacobian is h(|r|) / h(|rm|).
   const float b = k::gmm3_log_density(gmm_mirror_, rm) + (log_haar(r) - log_haar(rm));

@@ -456,3 +456,21 @@ TEST_CASE("adapt_view: golden bits", "[adapter]") {
   WARN("adapter golden hash " << h);
   REQUIRE(h == 15484834202430758252ull);
 }
+
+TEST_CASE("mirror_columns_f32 reverses every row, twice is the identity", "[adapter]") {
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+  for (int w : {1, 2, 7, 64}) {
+    for (int h : {1, 3, 64}) {
+      std::vector<float> img(std::size_t(w) * h), orig;
+      for (float& v : img) v = u(gen);
+      orig = img;
+      mirror_columns_f32(img.data(), w, h);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          REQUIRE(img[std::size_t(y) * w + x] == orig[std::size_t(y) * w + (w - 1 - x)]);
+      mirror_columns_f32(img.data(), w, h);
+      REQUIRE(std::memcmp(img.data(), orig.data(), sizeof(float) * img.size()) == 0);
+    }
+  }
+}

@@ -326,6 +326,32 @@ TEST_CASE("so3_wrap returns the same rotation with |r| <= pi", "[so3]") {
   CHECK(std::isnan(w[0]));
 }
 
+TEST_CASE("so3_mirror_lateral is F exp(r) M, an involution, with |out| <= pi", "[so3]") {
+  std::mt19937 gen(9);
+  std::uniform_real_distribution<float> angle(0.0f, 3.14f);
+  for (int n = 0; n < kCases; ++n) {
+    float r[3], m[3], back[3];
+    random_r(gen, angle(gen), r);
+    hk::so3_mirror_lateral(r, m);
+    // exp(m) equals F exp(r) M, judged in double: row 0 and column 2 negated.
+    double R[9], Rm[9];
+    const double rd[3] = {r[0], r[1], r[2]}, md[3] = {m[0], m[1], m[2]};
+    exp_ref(rd, R);
+    exp_ref(md, Rm);
+    for (int row = 0; row < 3; ++row)
+      for (int c = 0; c < 3; ++c) {
+        const double want = R[3 * row + c] * (row == 0 ? -1.0 : 1.0) * (c == 2 ? -1.0 : 1.0);
+        REQUIRE(std::fabs(Rm[3 * row + c] - want) < 2e-5);
+      }
+    REQUIRE(std::sqrt(md[0] * md[0] + md[1] * md[1] + md[2] * md[2]) <= 3.1415927);
+    hk::so3_mirror_lateral(m, back);
+    double Rb[9];
+    const double bd[3] = {back[0], back[1], back[2]};
+    exp_ref(bd, Rb);
+    for (int k = 0; k < 9; ++k) REQUIRE(std::fabs(Rb[k] - R[k]) < 4e-5);
+  }
+}
+
 TEST_CASE("so3 outputs are the same bits on every build", "[so3][golden]") {
   uint64_t h = 0xcbf29ce484222325ull;
   for (uint64_t i = 0; i < 5000; ++i) {

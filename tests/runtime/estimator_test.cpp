@@ -650,28 +650,18 @@ TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
 
 namespace {
 
-// log(F exp(r) M), F = diag(-1, 1, 1), M = diag(1, 1, -1): the pose of the
-// column-mirrored view, built from the public kernels as documented.
-void mirrored(const float r[3], float out[3]) {
-  float R[9];
-  k::so3_exp(r, R);
-  for (int c = 0; c < 3; ++c)
-    R[c] = -R[c];
-  for (int row = 0; row < 3; ++row)
-    R[3 * row + 2] = -R[3 * row + 2];
-  k::so3_log(R, out);
+// h(|v|), h(t) = (1 - cos t) / t^2: the Haar density of SO(3) in axis-angle
+// coordinates, in double.
+double haar_h(const float* v) {
+  const double t = std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2]);
+  return t < 1e-4 ? 0.5 : (1.0 - std::cos(t)) / (t * t);
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("test-time mirror: the pose map is an involution whose Jacobian is h(|r|) / h(|r'|)") {
-  // h(t) = (1 - cos t) / t^2, the Haar density of SO(3) in axis-angle
-  // coordinates: the map keeps the Haar measure, so its Jacobian determinant
-  // is the ratio the estimator applies to the mirrored pass's density.
-  auto h = [](const float* v) {
-    const double t = std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2]);
-    return (1.0 - std::cos(t)) / (t * t);
-  };
+  // The map keeps the Haar measure, so its Jacobian determinant is the ratio
+  // the estimator applies to the mirrored pass's density.
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   int checked = 0;
@@ -679,12 +669,12 @@ TEST_CASE("test-time mirror: the pose map is an involution whose Jacobian is h(|
     float r[3] = {2.6f * u(rng), 2.6f * u(rng), 2.6f * u(rng)};
     const float t = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
     float m[3], back[3];
-    mirrored(r, m);
+    k::so3_mirror_lateral(r, m);
     const float tm = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
     // Keep away from 0 and pi, where axis-angle coordinates fold.
     if (t < 0.2f || t > 2.6f || tm < 0.2f || tm > 2.6f) continue;
     ++checked;
-    mirrored(m, back);
+    k::so3_mirror_lateral(m, back);
     for (int a = 0; a < 3; ++a) CHECK(back[a] == Approx(r[a]).margin(2e-5));
     double J[3][3];
     const float d = 1e-2f;
@@ -692,15 +682,15 @@ TEST_CASE("test-time mirror: the pose map is an involution whose Jacobian is h(|
       float rp[3] = {r[0], r[1], r[2]}, rn[3] = {r[0], r[1], r[2]}, mp[3], mn[3];
       rp[a] += d;
       rn[a] -= d;
-      mirrored(rp, mp);
-      mirrored(rn, mn);
+      k::so3_mirror_lateral(rp, mp);
+      k::so3_mirror_lateral(rn, mn);
       for (int b = 0; b < 3; ++b) J[b][a] = (double(mp[b]) - double(mn[b])) / (2.0 * d);
     }
     const double det = J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1]) -
                        J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0]) +
                        J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]);
     INFO("r = (" << r[0] << ", " << r[1] << ", " << r[2] << ")");
-    CHECK(std::fabs(det) == Approx(h(r) / h(m)).epsilon(0.02));
+    CHECK(std::fabs(det) == Approx(haar_h(r) / haar_h(m)).epsilon(0.02));
   }
 }
 
@@ -799,19 +789,15 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
         } else {
           float rm[3];
           k::gmm3_sample(gm, seed, 0, uint64_t(i), rm);
-          mirrored(rm, want);
+          k::so3_mirror_lateral(rm, want);
         }
         CHECK(std::memcmp(c.r_crop, want, sizeof want) == 0);
         float rm[3];
-        mirrored(c.r_crop, rm);
+        k::so3_mirror_lateral(c.r_crop, rm);
         const double pa = std::exp(double(k::gmm3_log_density(g, c.r_crop)));
         // The mirrored density in r's coordinates: times the Jacobian of
-      // r -> rm, h(|r|) / h(|rm|), h(t) = (1 - cos t) / t^2 (Haar measure).
-      auto h = [](const float* v) {
-        const double t = std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2]);
-        return t < 1e-4 ? 0.5 : (1.0 - std::cos(t)) / (t * t);
-      };
-      const double pb = std::exp(double(k::gmm3_log_density(gm, rm))) * h(c.r_crop) / h(rm);
+      // r -> rm, h(|r|) / h(|rm|).
+      const double pb = std::exp(double(k::gmm3_log_density(gm, rm))) * haar_h(c.r_crop) / haar_h(rm);
         CHECK(c.log_lik == Approx(std::log(0.5 * pa + 0.5 * pb)).margin(1e-4));
         CHECK(std::isfinite(c.e_r));
       }

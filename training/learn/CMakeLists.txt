@@ -21,7 +21,7 @@ add_library(hbeo_training_learn STATIC
   hbw.cpp)
 target_include_directories(hbeo_training_learn PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/training)
-target_link_libraries(hbeo_training_learn PUBLIC Eigen3::Eigen ${TORCH_LIBRARIES})
+target_link_libraries(hbeo_training_learn PUBLIC hbeo::kernels Eigen3::Eigen ${TORCH_LIBRARIES})
 # The dataset reader lives in training/data; link it when that library exists.
 if(TARGET hbeo_training_data)
   target_link_libraries(hbeo_training_learn PUBLIC hbeo_training_data)

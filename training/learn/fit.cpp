@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "hbeo/kernels/adapter.h"
 #include "mirror.h"
 
 namespace hbeo::learn {
@@ -104,7 +105,7 @@ torch::Tensor make_input(const data::Dataset& ds, const std::vector<int>& views,
     const auto& d = ds.views[views[i]].depth;
     float* img = p;
     for (int k = 0; k < c * c; ++k) *p++ = data::decode_depth(d[k]);
-    if (flip && (*flip)[i - b0]) mirror_columns(img, c, c);
+    if (flip && (*flip)[i - b0]) kernels::mirror_columns_f32(img, c, c);
   }
   return x;
 }

@@ -1,6 +1,5 @@
 #include "mirror.h"
 
-#include <algorithm>
 #include <cmath>
 
 namespace hbeo::learn {
@@ -24,10 +23,6 @@ Eigen::VectorXf mirror_voxels_z(const Eigen::VectorXf& v, int g) {
     for (int y = 0; y < g; ++y)
       for (int x = 0; x < g; ++x) m[x + g * (y + g * (g - 1 - z))] = v[x + g * (y + g * z)];
   return m;
-}
-
-void mirror_columns(float* img, int w, int h) {
-  for (int y = 0; y < h; ++y) std::reverse(img + size_t(y) * w, img + size_t(y) * w + w);
 }
 
 }  // namespace hbeo::learn

@@ -21,7 +21,7 @@ void mirror_axis_angle(const float r[3], float out[3]);
 // The voxel vector (index x + g(y + g z)) of the object mirrored in z.
 Eigen::VectorXf mirror_voxels_z(const Eigen::VectorXf& v, int grid);
 
-// Reverses the columns of a row-major w x h image in place.
-void mirror_columns(float* img, int w, int h);
+// The image side is hbeo::kernels::mirror_columns_f32 (kernels/adapter.h),
+// shared with the runtime's test-time mirror.
 
 }  // namespace hbeo::learn

@@ -3,6 +3,7 @@
 // the mask, one pass over the crop; no allocation.
 #include "hbeo/kernels/adapter.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace hbeo::kernels {
@@ -138,6 +139,10 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
     rotation_z_to(nrm, info->ray_R);
   }
   return Status::kOk;
+}
+
+void mirror_columns_f32(float* img, int w, int h) {
+  for (int y = 0; y < h; ++y) std::reverse(img + y * w, img + y * w + w);
 }
 
 }  // namespace hbeo::kernels

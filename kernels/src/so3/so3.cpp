@@ -202,4 +202,12 @@ void so3_wrap(const float r[3], float out[3]) {
   out[2] = r[2] * f;
 }
 
+void so3_mirror_lateral(const float r[3], float out[3]) {
+  float R[9];
+  so3_exp(r, R);
+  for (int c = 0; c < 3; ++c) R[c] = -R[c];                          // F: row 0
+  for (int row = 0; row < 3; ++row) R[3 * row + 2] = -R[3 * row + 2];  // M: column 2
+  so3_log(R, out);
+}
+
 }  // namespace hbeo::kernels

@@ -71,4 +71,9 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
                   const AdapterParams& params, float* crop_depth,
                   uint8_t* crop_mask, AdapterInfo* info);
 
+// Reverses the columns of a row-major w x h image in place: the crop of the
+// view mirrored about the crop's centre column (so3_mirror_lateral gives the
+// pose it shows).
+void mirror_columns_f32(float* img, int w, int h);
+
 }  // namespace hbeo::kernels

@@ -19,5 +19,10 @@ void quat_to_matrix(const float q[4], float R[9]);  // q = (w, x, y, z), unit
 void matrix_to_quat(const float R[9], float q[4]);  // w >= 0
 // Wraps any axis-angle vector to the equivalent one with |r| <= pi.
 void so3_wrap(const float r[3], float out[3]);
+// The lateral mirror of a pose: log(F exp(r) M), F = diag(-1, 1, 1) (camera x),
+// M = diag(1, 1, -1) (object z). The pose at which a view with its columns
+// reversed (mirror_columns_f32) shows the object mirrored in z. An
+// involution up to rounding; keeps the Haar measure.
+void so3_mirror_lateral(const float r[3], float out[3]);
 
 }  // namespace hbeo::kernels
