@@ -108,9 +108,11 @@ Status Estimator::init(void* arena, std::size_t arena_size,
       return fail(Status::kInvalidArgument, "init: unknown mode");
   }
   if (options.mirror_tta) {
-    if (options.mode != Mode::kPosterior && options.mode != Mode::kLikelihood)
+    if (options.mode == Mode::kUniformSdf)
       return fail(Status::kInvalidArgument,
-                  "init: mirror_tta needs the posterior or likelihood mode");
+                  "init: mirror_tta needs the posterior, likelihood or point-estimate mode");
+    if (m.head != HeadType::kMdn)
+      return fail(Status::kInvalidArgument, "init: mirror_tta needs an mdn-head model");
     // begin() parks the mirrored pass's head outputs in the candidate-depth
     // buffer (one crop of floats) while the unmirrored pass runs.
     if (model_head_outputs(m) > m.input * m.input)
@@ -327,7 +329,24 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
 void Estimator::candidate_pose(int i, float r[3], float* log_lik) {
   const ModelDesc& m = *model_;
   const bool mdn = m.head == HeadType::kMdn;
-  if (opt_.mode == Mode::kPointEstimate) {
+  if (opt_.mode == Mode::kPointEstimate && mdn && opt_.mirror_tta) {
+    // The 2K component means (the plain pass's by weight, then the mirrored
+    // pass's mapped back, by index): the one where the mixed density is
+    // highest; the earlier one on ties.
+    float best = kNegInf;
+    for (int j = 0; j < 2 * m.mdn_k; ++j) {
+      float rj[3];
+      if (j < m.mdn_k)
+        for (int a = 0; a < 3; ++a) rj[a] = gmm_.mean[order_[j]][a];
+      else
+        k::so3_mirror_lateral(gmm_mirror_.mean[j - m.mdn_k], rj);
+      const float d = log_density(rj);
+      if (j == 0 || better(d, best)) {
+        best = d;
+        for (int a = 0; a < 3; ++a) r[a] = rj[a];
+      }
+    }
+  } else if (opt_.mode == Mode::kPointEstimate) {
     const float* src = mdn ? gmm_.mean[order_[0]] : point_r_;
     for (int a = 0; a < 3; ++a) r[a] = src[a];
   } else if (opt_.mode == Mode::kUniformSdf) {

@@ -462,6 +462,10 @@ TEST_CASE("regression-head model: point estimate only") {
   CHECK(r.steps_done == 1);
   const float* pose = est.head_outputs() + lm.desc.shape_dim + lm.desc.n_classes;
   CHECK(std::memcmp(r.top[0].r_crop, pose, 12) == 0);
+  hbeo::Options om = o;
+  om.mirror_tta = true;  // the mirror needs a mixture
+  CHECK(est.init(a.base, a.size, &lm.desc, om) == Status::kInvalidArgument);
+  CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
   o.mode = hbeo::Mode::kUniformSdf;
   REQUIRE(est.init(a.base, a.size, &lm.desc, o) == Status::kOk);
   REQUIRE(est.estimate(f.view(), hbeo::Budget{10}, 1, &r) == Status::kOk);
@@ -698,16 +702,13 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
   hbeo::Options o;
   o.mirror_tta = true;
   o.top_k = hbeo::kMaxTopK;
-  SECTION("posterior and likelihood modes only") {
-    for (hbeo::Mode m : {hbeo::Mode::kPointEstimate, hbeo::Mode::kUniformSdf}) {
-      hbeo::Options bad = o;
-      bad.mode = m;
-      Arena a(model::kArenaBytes);
-      hbeo::Estimator est;
-      CHECK(est.init(a.base, a.size, &model::kModel, bad) ==
-            Status::kInvalidArgument);
-      CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
-    }
+  SECTION("not with uniform samples") {
+    hbeo::Options bad = o;
+    bad.mode = hbeo::Mode::kUniformSdf;
+    Arena a(model::kArenaBytes);
+    hbeo::Estimator est;
+    CHECK(est.init(a.base, a.size, &model::kModel, bad) == Status::kInvalidArgument);
+    CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
   }
   SECTION("a view and its column mirror swap the two passes") {
     // Orthographic views and their exact column mirrors: random blobs with a
@@ -800,6 +801,46 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
       const double pb = std::exp(double(k::gmm3_log_density(gm, rm))) * haar_h(c.r_crop) / haar_h(rm);
         CHECK(c.log_lik == Approx(std::log(0.5 * pa + 0.5 * pb)).margin(1e-4));
         CHECK(std::isfinite(c.e_r));
+      }
+      // Point estimate: of the 2K component means (the mirrored pass's mapped
+      // back), the one where the mixed density is highest.
+      hbeo::Options po = o;
+      po.mode = hbeo::Mode::kPointEstimate;
+      Rig pa(po), pb(po);
+      hbeo::Result ra, rb;
+      REQUIRE(pa.est.estimate(v[0], hbeo::Budget{5}, seed, &ra) == Status::kOk);
+      REQUIRE(pb.est.estimate(v[1], hbeo::Budget{5}, seed, &rb) == Status::kOk);
+      CHECK(ra.steps_done == 1);
+      auto mixed = [&](const float r[3]) {
+        float rm[3];
+        k::so3_mirror_lateral(r, rm);
+        return std::log(0.5 * std::exp(double(k::gmm3_log_density(g, r))) +
+                        0.5 * std::exp(double(k::gmm3_log_density(gm, rm))) * haar_h(r) / haar_h(rm));
+      };
+      double best = -1e300, second = -1e300;
+      float want[3] = {0, 0, 0};
+      for (int j = 0; j < 2 * g.k; ++j) {
+        float rj[3];
+        if (j < g.k)
+          std::memcpy(rj, g.mean[j], sizeof rj);
+        else
+          k::so3_mirror_lateral(gm.mean[j - g.k], rj);
+        const double d = mixed(rj);
+        if (d > best) {
+          second = best;
+          best = d;
+          std::memcpy(want, rj, sizeof want);
+        } else if (d > second) {
+          second = d;
+        }
+      }
+      CHECK(ra.top[0].log_lik == Approx(best).margin(1e-4));
+      if (best - second > 1e-3) {
+        for (int a3 = 0; a3 < 3; ++a3) CHECK(ra.top[0].r_crop[a3] == Approx(want[a3]).margin(1e-5));
+        // The mirrored view's answer is this answer mirrored.
+        float back[3];
+        k::so3_mirror_lateral(rb.top[0].r_crop, back);
+        for (int a3 = 0; a3 < 3; ++a3) CHECK(back[a3] == Approx(want[a3]).margin(1e-4));
       }
     }
   }

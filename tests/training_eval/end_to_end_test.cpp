@@ -97,14 +97,15 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     if (!r["ok"].get<bool>()) continue;
     ++ok;
     const auto& e = r["error_deg"];
-    for (const char* k : {"hbeo_regression", "mdn_top_mean"}) {
+    for (const char* k : {"hbeo_regression", "mdn_top_mean", "mdn_mirror_point"}) {
       REQUIRE(e.contains(k));
       CHECK(e[k].get<double>() >= 0.0);
       CHECK(e[k].get<double>() <= 180.0);
     }
     for (const char* k : {"posterior_map", "posterior_mle", "likelihood", "means_first",
                           "depth_residual", "mdn_oracle", "uniform_sdf", "uniform_oracle",
-                          "known_shape", "sdf_weight", "mirror_tta", "mirror_depth"}) {
+                          "known_shape", "sdf_weight", "mirror_tta", "mirror_depth",
+                          "known_mirror_depth"}) {
       REQUIRE(e.contains(k));
       // N = 1, 5, 10 recorded (N <= steps); oracles never get worse with N.
       CHECK(e[k].size() == 3);

@@ -25,7 +25,7 @@ const char* curve_name(int c) {
                                       "means_first",   "depth_residual",  "mdn_oracle",
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
                                       "perspective",   "sdf_weight",      "mirror_tta",
-                                      "mirror_depth"};
+                                      "mirror_depth",  "known_mirror_depth"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -68,7 +68,7 @@ struct Evaluator::Slot {
 };
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
-              kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth,
+              kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth, kSKnownFull, kSMdnPointMirror,
               kNumSlots };
 
 Evaluator::Evaluator(const ModelDesc* mdn, const ModelDesc* reg, const EvalOptions& o)
@@ -102,14 +102,16 @@ bool Evaluator::init(std::string* error) {
       case kSMeansFirst: s->opt.mode = Mode::kPosterior; s->opt.means_first = true; break;
       case kSDepth:
       case kSMirrorDepth:
+      case kSKnownFull:
         s->opt.mode = Mode::kPosterior;
-        s->opt.mirror_tta = i == kSMirrorDepth;
+        s->opt.mirror_tta = i == kSMirrorDepth || i == kSKnownFull;
         s->opt.depth_residual = true;
         s->opt.depth_residual_weight = o_.depth_residual_weight;
         s->opt.depth_residual_clip = o_.depth_residual_clip;
         break;
       case kSUniform: s->opt.mode = Mode::kUniformSdf; break;
       case kSMdnPoint: s->opt.mode = Mode::kPointEstimate; break;
+      case kSMdnPointMirror: s->opt.mode = Mode::kPointEstimate; s->opt.mirror_tta = true; break;
       case kSRegPoint: s->opt.mode = Mode::kPointEstimate; s->model = reg_; break;
       case kSKnown: s->opt.mode = Mode::kPosterior; break;
       case kSPersp: s->opt.mode = Mode::kPosterior; s->opt.perspective = true; break;
@@ -156,13 +158,15 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   point(slots_[kSRegPoint], &r->err_regression, &r->time_regression, &r->pred[kPredRegression],
         &r->has_pred[kPredRegression]);
   point(slots_[kSMdnPoint], &r->err_mdn_mean, &r->time_mdn_mean, nullptr, nullptr);
+  point(slots_[kSMdnPointMirror], &r->err_mdn_mean_mirror, &r->time_mdn_mean_mirror, nullptr, nullptr);
 
   std::vector<int> post_mle_step(size_t(N), -1);
   // One anytime run: the best-so-far after every step is the N-sample answer.
   auto anytime = [&](Slot* s, int map_curve, int mle_curve, int oracle_curve, int pred,
                      bool figure) {
-    const k::VoxelGrid* known = s == slots_[kSKnown] ? known_ : nullptr;
-    if (s == slots_[kSKnown] && known == nullptr) return;  // no voxels for this object
+    const bool wants_known = s == slots_[kSKnown] || s == slots_[kSKnownFull];
+    const k::VoxelGrid* known = wants_known ? known_ : nullptr;
+    if (wants_known && known == nullptr) return;  // no voxels for this object
     if (s == slots_[kSPersp] && r->track != "sensor") return;  // same as the posterior there
     for (int c : {map_curve, mle_curve, oracle_curve})
       if (c >= 0) {
@@ -276,6 +280,7 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
   anytime(slots_[kSSdfWeight], kSdfWeightMap, -1, -1, -1, false);
   anytime(slots_[kSMirror], kMirrorTtaMap, -1, -1, kPredMirrorTta, false);
   anytime(slots_[kSMirrorDepth], kMirrorDepthMap, -1, -1, -1, false);
+  anytime(slots_[kSKnownFull], kKnownFullMap, -1, -1, -1, false);
 }
 
 bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewRecord>* out,
@@ -498,6 +503,8 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   add_curve("Random Sample + SDF Error", kUniformSdf, steps);
   add_point("HBEO-MDN top mean (beyond the paper)", "mdn_top_mean", &ViewRecord::err_mdn_mean,
             &ViewRecord::time_mdn_mean);
+  add_point("HBEO-MDN point estimate + test-time mirror (beyond the paper)", "mdn_mirror_point",
+            &ViewRecord::err_mdn_mean_mirror, &ViewRecord::time_mdn_mean_mirror);
   for (int n : ns) add_curve("Posterior + means first (beyond the paper)", kMeansFirstMap, n);
   for (int n : ns) add_curve("Posterior + depth residual (beyond the paper)", kDepthResidualMap, n);
   for (int n : ns) add_curve("Posterior + silhouette weight w (beyond the paper)", kSdfWeightMap, n);
@@ -505,6 +512,9 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   for (int n : ns)
     add_curve("Posterior + test-time mirror + depth residual (beyond the paper)", kMirrorDepthMap, n);
   for (int n : ns) add_curve("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap, n);
+  for (int n : ns)
+    add_curve("Posterior + known shape + test-time mirror + depth residual (beyond the paper)",
+              kKnownFullMap, n);
   for (int n : ns) add_curve("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap, n);
   add_curve("MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 

@@ -32,6 +32,7 @@ enum Curve : int {
   kSdfWeightMap,       // posterior with the silhouette term weighted (Options::sdf_weight)
   kMirrorTtaMap,       // posterior with test-time mirroring (Options::mirror_tta)
   kMirrorDepthMap,     // posterior with test-time mirroring and the depth-residual term
+  kKnownFullMap,       // kMirrorDepthMap with the object's own voxels as the verifier's shape
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
@@ -77,11 +78,11 @@ struct ViewRecord {
   bool off_centre = false;
   bool ok = false;
   std::string error;  // status message of the first failing method
-  double err_regression = -1, err_mdn_mean = -1;
+  double err_regression = -1, err_mdn_mean = -1, err_mdn_mean_mirror = -1;
   std::vector<float> curve[kNumCurves];  // degrees, index N - 1
   // Thread CPU seconds: begin() + N steps, index N - 1; point estimates one value.
   std::vector<float> time[kNumCurves];
-  double time_regression = -1, time_mdn_mean = -1;
+  double time_regression = -1, time_mdn_mean = -1, time_mdn_mean_mirror = -1;
   Angles pred[kNumPred]{};
   bool has_pred[kNumPred] = {};
   int mle_mismatch = 0;  // steps where the likelihood run's MLE differs from the posterior run's

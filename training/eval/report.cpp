@@ -189,6 +189,10 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
         e["hbeo_regression"] = r.err_regression;
         t["hbeo_regression"] = r.time_regression;
       }
+      if (r.err_mdn_mean_mirror >= 0) {
+        e["mdn_mirror_point"] = r.err_mdn_mean_mirror;
+        t["mdn_mirror_point"] = r.time_mdn_mean_mirror;
+      }
       if (r.err_mdn_mean >= 0) {
         e["mdn_top_mean"] = r.err_mdn_mean;
         t["mdn_top_mean"] = r.time_mdn_mean;

@@ -52,7 +52,8 @@ struct Options {
   // depth gives, instead of orthographically (docs/runtime.md). Off: the paper's
   // orthographic silhouette.
   bool perspective = false;
-  // Ablation (posterior and likelihood modes, mdn head): test-time mirroring.
+  // Ablation (posterior, likelihood and point-estimate modes, mdn head):
+  // test-time mirroring.
   // The network also runs on the column-mirrored crop, which is the view of
   // the object mirrored across its lateral plane at pose F R M (docs/runtime.md).
   // The pose density becomes the equal mix of the two passes' mixtures, the
@@ -62,6 +63,8 @@ struct Options {
   // means_first). The decoded occupancy and the class
   // probabilities are the mean of the two passes (the mirrored occupancy
   // mirrored back); Result::shape stays the unmirrored pass's coefficients.
+  // The point estimate is the component mean, of both passes' 2K, where the
+  // mixed density is highest.
   bool mirror_tta = false;
 };
 
