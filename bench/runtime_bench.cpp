@@ -187,6 +187,10 @@ BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
     ->Name("estimate/likelihood/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
     ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate, point, hbeo::Mode::kPointEstimate, 1)
+    ->Name("estimate/point")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_estimate, point_mirror, hbeo::Mode::kPointEstimate, 1, true)
+    ->Name("estimate/point_mirror_tta")->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
