@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "codegen.h"
 #include "procedural.h"
@@ -38,11 +39,11 @@ struct Models {
   }
 };
 
-eval::EvalObject procedural_car() {
+eval::EvalObject procedural_car(uint64_t seed = 11, const char* name = "procedural-car") {
   eval::EvalObject obj;
-  obj.name = "procedural-car";
+  obj.name = name;
   obj.cls = "car";
-  data::SplitMix rng{11};
+  data::SplitMix rng{seed};
   std::string err;
   REQUIRE(data::generate_shape("car", &rng, &obj.mesh, &err));
   double ext[3];
@@ -51,8 +52,8 @@ eval::EvalObject procedural_car() {
   return obj;
 }
 
-json run_once(const Models& m, const eval::EvalObject& obj, const std::string& dir,
-              const std::string& md) {
+json run_once(const Models& m, const std::vector<eval::EvalObject>& objs, const std::string& dir,
+              const std::string& md, int threads = 1) {
   eval::RunConfig cfg;
   cfg.options.views_per_object = 3;
   cfg.options.steps = 12;
@@ -64,9 +65,10 @@ json run_once(const Models& m, const eval::EvalObject& obj, const std::string& d
   cfg.results_md = md;
   cfg.plots = false;
   cfg.info.command = "test";
+  cfg.threads = threads;
   std::string err;
   INFO(err);
-  REQUIRE(eval::run_evaluation(cfg, {obj}, &err));
+  REQUIRE(eval::run_evaluation(cfg, objs, &err));
   std::ifstream f(dir + "/eval.json");
   REQUIRE(f);
   return json::parse(f);  // throws (fails the test) on malformed JSON
@@ -85,7 +87,7 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     std::ofstream f(md);
     f << "# Results\n\nbefore\n\n<!-- eval:begin -->\nold section\n<!-- eval:end -->\n\nafter: benchmarks\n";
   }
-  const json a = run_once(m, obj, root + "/a", md);
+  const json a = run_once(m, {obj}, root + "/a", md);
 
   REQUIRE(a["format"] == "hbeo-eval-v1");
   const auto& recs = a["records"];
@@ -163,11 +165,42 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
   CHECK(text.find("<!-- eval:begin -->") < text.find("<!-- eval:end -->"));
 
   // Same seed, same records (times aside).
-  json b = run_once(m, obj, root + "/b", "");
+  json b = run_once(m, {obj}, root + "/b", "");
   json ra = a["records"], rb = b["records"];
   for (auto* r : {&ra, &rb})
     for (auto& x : *r) x.erase("time_s");
   CHECK(ra == rb);
+  fs::remove_all(root);
+}
+
+TEST_CASE("end to end: the records do not depend on the number of threads", "[e2e]") {
+  const Models m;
+  const std::vector<eval::EvalObject> objs = {procedural_car(11, "car-a"), procedural_car(12, "car-b"),
+                                              procedural_car(13, "car-c")};
+  const std::string root = (fs::temp_directory_path() / "hbeo_eval_threads_test").string();
+  fs::remove_all(root);
+  fs::create_directories(root);
+  json a = run_once(m, objs, root + "/a", root + "/a.md", 1);
+  json b = run_once(m, objs, root + "/b", root + "/b.md", 3);
+  REQUIRE(a["records"].size() == 18);  // 3 objects x 3 views x 2 tracks, in object order
+  CHECK(a["records"][0]["object"] == "car-a");
+  CHECK(a["records"][17]["object"] == "car-c");
+  for (auto* j : {&a, &b})
+    for (auto& x : (*j)["records"]) x.erase("time_s");
+  CHECK(a["records"] == b["records"]);
+  // Per-class rows and per-object tables, runtimes aside.
+  for (auto* j : {&a, &b})
+    for (auto& t : (*j)["aggregates"])
+      for (auto& row : t["rows"]) row.erase("runtime_median_s");
+  CHECK(a["aggregates"] == b["aggregates"]);
+  // Figure 2 shows the same view.
+  auto caption = [&](const std::string& p) {
+    const std::string t = read_text(p);
+    const size_t i = t.find("Like the paper's figure 2");
+    return i == std::string::npos ? std::string() : t.substr(i, t.find('\n', i) - i);
+  };
+  CHECK_FALSE(caption(root + "/a.md").empty());
+  CHECK(caption(root + "/a.md") == caption(root + "/b.md"));
   fs::remove_all(root);
 }
 

@@ -223,12 +223,14 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
         (!fig_.valid || good < fig_.good_err)) {
       const ModelDesc& m = *s->model;
       const int c = m.input, px = c * c;
-      FigureExample& f = fig_;
+      // Built aside and kept only when complete, so a failed build leaves
+      // the previous example in place.
+      FigureExample f;
       f.object = r->object;
       f.cls = r->cls;
+      f.object_index = r->object_index;
       f.view = r->view;
       f.crop = c;
-      f.valid = false;
       f.good_err = good;
       f.poor_err = worst;
       for (int j = 0; j < 3; ++j) {
@@ -268,6 +270,7 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
         k::sdf_f32_u8(f.mask[j].data(), c, c, f.sdf[j].data(), scratch.data(), scratch.size());
       }
       f.valid = true;
+      fig_ = std::move(f);
     }
   };
   anytime(slots_[kSPost], kPosteriorMap, kPosteriorMle, kMdnOracle, kPredPosterior, true);

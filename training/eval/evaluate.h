@@ -93,7 +93,7 @@ struct ViewRecord {
 struct FigureExample {
   bool valid = false;
   std::string object, cls;
-  int view = 0, crop = 0;
+  int object_index = 0, view = 0, crop = 0;
   double good_err = 0, poor_err = 0;
   std::vector<float> depth[3], sdf[3];  // input, good, poor
   std::vector<uint8_t> mask[3];

@@ -74,6 +74,10 @@ int main(int argc, char** argv) {
                  "clip of the depth-residual ablation row (crop widths)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--sdf-weight", o.sdf_weight,
                  "silhouette weight w of the sdf-weight ablation row (1: the paper)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  int threads = 1;
+  app.add_option("--threads", threads, "worker threads, one object each at a time; the results do not depend on it")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress bar");
   app.add_flag("--no-plots", no_plots, "skip gnuplot");
   CLI11_PARSE(app, argc, argv);
@@ -120,6 +124,7 @@ int main(int argc, char** argv) {
   cfg.out_dir = out;
   cfg.results_md = results;
   cfg.plots = !no_plots;
+  cfg.threads = threads;
   if (!figures.empty()) {
     cfg.fig_dir = figures;
   } else if (!results.empty()) {

@@ -131,6 +131,7 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
                  {"tracks", json::array()},
                  {"objects", info.objects},
                  {"skipped_objects", info.skipped},
+                 {"threads", info.threads},
                  {"wall_s", info.wall_s}};
   if (o.ortho) j["config"]["tracks"].push_back("ortho");
   if (o.sensor) j["config"]["tracks"].push_back("sensor");
@@ -387,8 +388,9 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
      << (o.split == data::Split::kVal ? " validation objects (the manifest's val split), "
                                       : " held-out objects (the manifest's test split), ")
      << o.views_per_object << " views per object and track, seed " << o.seed
-     << ", anytime budget " << o.steps << " steps; one thread; " << fmt("%.0f", info.wall_s)
-     << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "
+     << ", anytime budget " << o.steps << " steps; "
+     << (info.threads == 1 ? std::string("one worker thread") : fmt("%.0f", double(info.threads)) + " worker threads")
+     << ", " << fmt("%.0f", info.wall_s) << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "
      << "Errors are geodesic angles in degrees: mean ± half-width of its 95 % confidence "
      << "interval (Student t over views; views of one object are not independent, so the "
      << "interval is optimistic; `eval.json` also holds `ci95_objects_deg`, the interval over "

@@ -18,6 +18,7 @@ struct RunInfo {
   EvalOptions options;
   std::vector<std::string> skipped;  // objects that failed to load
   int objects = 0;
+  int threads = 1;  // worker threads of the run (one estimate runs on one thread)
   double wall_s = 0;
 };
 

@@ -1,8 +1,13 @@
 #include "run.h"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 namespace hbeo::eval {
 
@@ -11,9 +16,15 @@ namespace {
 struct Progress {
   int total = 0, done = 0;
   bool enabled = true;
+  std::mutex mu;  // the workers tick from their threads
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), last{};
+  void add(int n) {
+    std::lock_guard<std::mutex> lock(mu);
+    done += n;
+  }
   static void tick(void* ctx) {
     auto* p = static_cast<Progress*>(ctx);
+    std::lock_guard<std::mutex> lock(p->mu);
     ++p->done;
     if (!p->enabled) return;
     const auto now = std::chrono::steady_clock::now();
@@ -44,27 +55,60 @@ bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::
     *error = "cannot create " + cfg.fig_dir + ": " + ec.message();
     return false;
   }
-  Evaluator ev(cfg.mdn, cfg.regression, cfg.options);
-  if (!ev.init(error)) return false;
   Progress prog;
   prog.enabled = cfg.options.progress;
-  prog.total = int(objects.size()) * cfg.options.views_per_object *
-               (int(cfg.options.ortho) + int(cfg.options.sensor));
-  ev.on_view = &Progress::tick;
-  ev.on_view_ctx = &prog;
+  const int views_per_obj = cfg.options.views_per_object * (int(cfg.options.ortho) + int(cfg.options.sensor));
+  prog.total = int(objects.size()) * views_per_obj;
+  // One evaluator (estimators, arenas) per worker; the workers take objects
+  // in index order, and the records are put back in that order, so the
+  // output does not depend on the number of threads (times aside).
+  const int nthreads = std::max(1, std::min(cfg.threads, int(objects.size())));
+  std::vector<std::unique_ptr<Evaluator>> evs;
+  for (int t = 0; t < nthreads; ++t) {
+    evs.push_back(std::make_unique<Evaluator>(cfg.mdn, cfg.regression, cfg.options));
+    if (!evs.back()->init(error)) return false;
+    evs.back()->on_view = &Progress::tick;
+    evs.back()->on_view_ctx = &prog;
+  }
+  std::vector<std::vector<ViewRecord>> per_object(objects.size());
+  std::vector<std::string> object_error(objects.size());
+  std::vector<char> object_ok(objects.size(), 1);
+  std::atomic<size_t> next{0};
+  auto work = [&](Evaluator* ev) {
+    for (size_t i = next++; i < objects.size(); i = next++) {
+      if (!ev->evaluate_object(objects[i], int(i), &per_object[i], &object_error[i])) {
+        object_ok[i] = 0;
+        prog.add(views_per_obj);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < nthreads; ++t) pool.emplace_back(work, evs[size_t(t)].get());
+  work(evs[0].get());
+  for (auto& th : pool) th.join();
   std::vector<ViewRecord> recs;
   for (size_t i = 0; i < objects.size(); ++i) {
-    std::string err;
-    if (!ev.evaluate_object(objects[i], int(i), &recs, &err)) {
-      cfg.info.skipped.push_back(objects[i].name + ": " + err);
-      prog.done += cfg.options.views_per_object * (int(cfg.options.ortho) + int(cfg.options.sensor));
-    }
+    if (!object_ok[i]) cfg.info.skipped.push_back(objects[i].name + ": " + object_error[i]);
+    recs.insert(recs.end(), std::make_move_iterator(per_object[i].begin()),
+                std::make_move_iterator(per_object[i].end()));
+  }
+  // Figure 2: the lowest MAP error over all workers, the earliest view on ties
+  // (what one worker going through the objects in order would keep).
+  const FigureExample* fig = &evs[0]->figure();
+  for (const auto& ev : evs) {
+    const FigureExample& f = ev->figure();
+    if (!f.valid) continue;
+    if (!fig->valid || f.good_err < fig->good_err ||
+        (f.good_err == fig->good_err &&
+         std::make_pair(f.object_index, f.view) < std::make_pair(fig->object_index, fig->view)))
+      fig = &f;
   }
   std::vector<TrackAggregate> aggs;
   if (cfg.options.ortho) aggs.push_back(aggregate(recs, "ortho", cfg.options.steps));
   if (cfg.options.sensor) aggs.push_back(aggregate(recs, "sensor", cfg.options.steps));
   cfg.info.options = cfg.options;
   cfg.info.objects = int(objects.size());
+  cfg.info.threads = nthreads;
 
   std::vector<std::string> figs_rel;
   for (const auto& a : aggs) {
@@ -81,7 +125,7 @@ bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::
   {
     std::string err;
     const std::string p = cfg.fig_dir + "/sdf_example.png";
-    if (write_sdf_figure(ev.figure(), p, &err))
+    if (write_sdf_figure(*fig, p, &err))
       fig2 = (cfg.fig_rel.empty() ? cfg.fig_dir : cfg.fig_rel) + "/sdf_example.png";
     else
       std::fprintf(stderr, "hbeo-eval: figure 2: %s\n", err.c_str());
@@ -89,7 +133,7 @@ bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::
   cfg.info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!write_json(cfg.out_dir + "/eval.json", cfg.info, recs, aggs, error)) return false;
   if (!cfg.results_md.empty()) {
-    const std::string md = results_markdown(cfg.info, aggs, figs_rel, ev.figure(), fig2);
+    const std::string md = results_markdown(cfg.info, aggs, figs_rel, *fig, fig2);
     if (!merge_results(cfg.results_md, md, error)) return false;
   }
   return true;

@@ -19,6 +19,7 @@ struct RunConfig {
   std::string fig_dir;                    // PNGs; empty: out_dir/figures
   std::string fig_rel;                    // how the markdown links to fig_dir (relative to results_md)
   bool plots = true;                      // run gnuplot
+  int threads = 1;                        // workers, one object each at a time (results do not depend on it)
   RunInfo info;
 };
 
