@@ -715,6 +715,7 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
     // slanted surface and a notch, anywhere in the image.
     std::mt19937 rng(20261213);
     const int W = 96, H = 80;
+    int point_decided = 0;  // trials whose best mean is clear of the second
     for (int trial = 0; trial < 12; ++trial) {
       INFO("trial " << trial);
       std::vector<float> depth[2];
@@ -836,6 +837,7 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
       }
       CHECK(ra.top[0].log_lik == Approx(best).margin(1e-4));
       if (best - second > 1e-3) {
+        ++point_decided;
         for (int a3 = 0; a3 < 3; ++a3) CHECK(ra.top[0].r_crop[a3] == Approx(want[a3]).margin(1e-5));
         // The mirrored view's answer is this answer mirrored.
         float back[3];
@@ -843,6 +845,7 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
         for (int a3 = 0; a3 < 3; ++a3) CHECK(back[a3] == Approx(want[a3]).margin(1e-4));
       }
     }
+    CHECK(point_decided >= 6);
   }
   SECTION("deterministic on every kernel variant; off by default") {
     Rig rig(o), plain;
