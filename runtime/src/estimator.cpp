@@ -239,24 +239,28 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   const float* logits = head_ + m.shape_dim;
   const float* pose = logits + m.n_classes;
 
-  // Shape: paper eq. 2, then the occupancy grid the raycaster walks.
+  // Shape: paper eq. 2, then the occupancy grid the raycaster walks. The
+  // likelihood mode never raycasts, so it decodes no shape.
   const int g = m.grid;
   const int nvox = g * g * g;
-  k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, coeff, shape_);
-  if (head_m != nullptr) {
-    // The mirrored pass's occupancy (act_[0] holds >= a grid: plan_arena),
-    // mirrored back in z (index x + g (y + g z)), averaged in.
-    float* occ_m = act_[0];
-    k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, head_m, occ_m);
-    for (int z = 0; z < g; ++z)
-      for (int i = 0; i < g * g; ++i) {
-        float& o = shape_[i + g * g * z];
-        o = 0.5f * (o + occ_m[i + g * g * (g - 1 - z)]);
-      }
+  grid_->occupied = 0;
+  if (opt_.mode != Mode::kLikelihood) {
+    k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, coeff, shape_);
+    if (head_m != nullptr) {
+      // The mirrored pass's occupancy (act_[0] holds >= a grid: plan_arena),
+      // mirrored back in z (index x + g (y + g z)), averaged in.
+      float* occ_m = act_[0];
+      k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean, head_m, occ_m);
+      for (int z = 0; z < g; ++z)
+        for (int i = 0; i < g * g; ++i) {
+          float& o = shape_[i + g * g * z];
+          o = 0.5f * (o + occ_m[i + g * g * (g - 1 - z)]);
+        }
+    }
+    s = k::voxel_grid_build_f32(shape_, m.grid, m.shape_threshold, grid_);
+    if (!ok(s)) return fail(s, "begin: voxel grid build failed");
+    if (known_shape != nullptr) *grid_ = *known_shape;
   }
-  s = k::voxel_grid_build_f32(shape_, m.grid, m.shape_threshold, grid_);
-  if (!ok(s)) return fail(s, "begin: voxel grid build failed");
-  if (known_shape != nullptr) *grid_ = *known_shape;
   const bool needs_shape = opt_.mode == Mode::kPosterior || opt_.mode == Mode::kUniformSdf;
   if (needs_shape && grid_->occupied == 0)
     return fail(Status::kEmptyMask, "begin: the decoded shape is empty (no voxel above shape_threshold)");
