@@ -58,24 +58,36 @@ TEST_CASE("codegen's arena size is exact") {
   CHECK(est.init(a.base + 8, model::kArenaBytes, &model::kModel) == Status::kInvalidArgument);
 }
 
-TEST_CASE("same inputs, seed and budget give the same bits, on every kernel variant") {
-  Rig rig;
+// The result hash of each committed frame with the scalar kernels, checked
+// equal on every other kernel variant this machine has.
+static std::vector<uint64_t> hashes_on_every_variant(hbeo::Estimator& est, int steps, uint64_t seed) {
   const k::Isa original = k::isa_active();
+  std::vector<uint64_t> ref;
   for (const char* name : kFrameNames) {
     Frame f;
     REQUIRE(load_frame(name, &f));
     REQUIRE(k::isa_force(k::Isa::kScalar));
-    const uint64_t ref = run_hash(rig.est, f.view(), 30, 7);
-    CHECK(run_hash(rig.est, f.view(), 30, 7) == ref);
-    CHECK(run_hash(rig.est, f.view(), 30, 8) != ref);
+    ref.push_back(run_hash(est, f.view(), steps, seed));
     for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon}) {
       if (!k::isa_available(isa)) continue;
       REQUIRE(k::isa_force(isa));
       INFO("frame " << name << ", variant " << k::isa_name(isa));
-      CHECK(run_hash(rig.est, f.view(), 30, 7) == ref);
+      CHECK(run_hash(est, f.view(), steps, seed) == ref.back());
     }
   }
   k::isa_force(original);
+  return ref;
+}
+
+TEST_CASE("same inputs, seed and budget give the same bits, on every kernel variant") {
+  Rig rig;
+  const std::vector<uint64_t> ref = hashes_on_every_variant(rig.est, 30, 7);
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    Frame f;
+    REQUIRE(load_frame(kFrameNames[i], &f));
+    CHECK(run_hash(rig.est, f.view(), 30, 7) == ref[i]);
+    CHECK(run_hash(rig.est, f.view(), 30, 8) != ref[i]);
+  }
 }
 
 TEST_CASE("anytime: the best so far never gets worse and is a prefix of a longer run") {
@@ -850,22 +862,12 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
   SECTION("deterministic on every kernel variant; off by default") {
     Rig rig(o), plain;
     CHECK(plain.est.options().mirror_tta == false);
-    const k::Isa original = k::isa_active();
-    for (const char *name : kFrameNames) {
+    const std::vector<uint64_t> ref = hashes_on_every_variant(rig.est, 20, 7);
+    for (std::size_t i = 0; i < ref.size(); ++i) {
       Frame f;
-      REQUIRE(load_frame(name, &f));
-      REQUIRE(k::isa_force(k::Isa::kScalar));
-      const uint64_t ref = run_hash(rig.est, f.view(), 20, 7);
-      CHECK(run_hash(plain.est, f.view(), 20, 7) != ref);
+      REQUIRE(load_frame(kFrameNames[i], &f));
+      CHECK(run_hash(plain.est, f.view(), 20, 7) != ref[i]);
       CHECK(plain.est.mirror_mixture().k == 0);
-      for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon}) {
-        if (!k::isa_available(isa))
-          continue;
-        REQUIRE(k::isa_force(isa));
-        INFO("frame " << name << ", variant " << k::isa_name(isa));
-        CHECK(run_hash(rig.est, f.view(), 20, 7) == ref);
-      }
     }
-    k::isa_force(original);
   }
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/so3.h"
 #include "mirror.h"
 #include "net.h"
 
@@ -74,6 +75,20 @@ TEST_CASE("mirror_axis_angle: an involution and an isometry of SO(3)", "[mirror]
   CHECK(std::abs(m[0]) < 1e-6f);
   CHECK(m[1] == Approx(float(M_PI) - 0.7f).margin(1e-5));
   CHECK(std::abs(m[2]) < 1e-6f);
+}
+
+TEST_CASE("mirror_axis_angle agrees with the runtime's kernels::so3_mirror_lateral", "[mirror]") {
+  // The training labels (double precision, Eigen) and the runtime's test-time
+  // mirror (float kernels) must map a pose to the same mirrored pose.
+  std::mt19937_64 rng(19);
+  for (int i = 0; i < 2000; ++i) {
+    float r[3], a[3], b[3];
+    random_axis_angle(&rng, r);
+    mirror_axis_angle(r, a);
+    kernels::so3_mirror_lateral(r, b);
+    INFO("trial " << i);
+    CHECK(geodesic_deg(a, b) < 1e-3);
+  }
 }
 
 TEST_CASE("mirror_voxels_z twice is the identity", "[mirror]") {

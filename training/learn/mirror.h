@@ -15,7 +15,10 @@
 
 namespace hbeo::learn {
 
-// r' = log(F exp(r) M), |r'| <= pi.
+// r' = log(F exp(r) M), |r'| <= pi, in double precision: the labels the
+// committed models were trained with (scripts/train-default replays them), so
+// it stays beside the runtime's float kernels::so3_mirror_lateral; a test
+// checks the two agree.
 void mirror_axis_angle(const float r[3], float out[3]);
 
 // The voxel vector (index x + g(y + g z)) of the object mirrored in z.
