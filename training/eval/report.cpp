@@ -389,7 +389,7 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
                                       : " held-out objects (the manifest's test split), ")
      << o.views_per_object << " views per object and track, seed " << o.seed
      << ", anytime budget " << o.steps << " steps; "
-     << (info.threads == 1 ? std::string("one worker thread") : fmt("%.0f", double(info.threads)) + " worker threads")
+     << (info.threads == 1 ? std::string("one worker thread") : std::to_string(info.threads) + " worker threads")
      << ", " << fmt("%.0f", info.wall_s) << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "
      << "Errors are geodesic angles in degrees: mean ± half-width of its 95 % confidence "
      << "interval (Student t over views; views of one object are not independent, so the "
