@@ -33,6 +33,30 @@ set(HBEO_TARGET_FLAGS -ffp-contract=off -fno-math-errno
     -Wall -Wextra)
 set(HBEO_TARGET_CXX_FLAGS -fno-exceptions -fno-rtti)
 
+# Checking builds (scripts/test --sanitize, scripts/fuzz), each in its own
+# build folder. HBEO_SANITIZE: sanitizers for every target of the build, e.g.
+# "address,undefined" (GCC or clang); UBSan reports abort. HBEO_BUILD_FUZZ:
+# libFuzzer targets (tests/fuzz, clang only); every library is instrumented
+# for coverage, ASan and UBSan. HBEO_WERROR: -Werror for the target-path
+# libraries (kernels, runtime, XNNPACK backend).
+set(HBEO_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. address,undefined")
+option(HBEO_BUILD_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+option(HBEO_WERROR "Warnings are errors in kernels/ and runtime/" OFF)
+if(HBEO_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HBEO_BUILD_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  if(NOT HBEO_SANITIZE)
+    set(HBEO_SANITIZE "address,undefined")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(HBEO_SANITIZE)
+  add_compile_options(-fsanitize=${HBEO_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${HBEO_SANITIZE} -fno-sanitize-recover=all)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(HbeoDeps)
 
@@ -45,6 +69,13 @@ endif()
 add_subdirectory(firmware_demo)
 if(HBEO_BUILD_TRAINING)
   add_subdirectory(training)
+endif()
+if(HBEO_WERROR)
+  foreach(_t hbeo_kernels hbeo_runtime hbeo_kernels_xnnpack)
+    if(TARGET ${_t})
+      target_compile_options(${_t} PRIVATE -Werror)
+    endif()
+  endforeach()
 endif()
 if(HBEO_BUILD_BENCH)
   add_subdirectory(bench)

@@ -28,8 +28,20 @@ endfunction()
 
 hbeo_test_suite(kernels hbeo::kernels)
 
-if(TARGET hbeo_runtime)
-  hbeo_test_suite(runtime hbeo::runtime)
+# Where the committed default model's inputs live, for the suites that link
+# the generated model (hbeo::model_default, models/CMakeLists.txt) and
+# codegen's library themselves: runtime and codegen.
+add_library(hbeo_test_model_paths INTERFACE)
+target_compile_definitions(hbeo_test_model_paths INTERFACE
+  HBEO_DEFAULT_MODEL_HBW="${PROJECT_SOURCE_DIR}/models/default.hbw"
+  HBEO_FRAMES_DIR="${PROJECT_SOURCE_DIR}/firmware_demo/frames")
+if(NOT CMAKE_CROSSCOMPILING AND TARGET hbeo-codegen)
+  target_compile_definitions(hbeo_test_model_paths INTERFACE
+    HBEO_CODEGEN_EXE="$<TARGET_FILE:hbeo-codegen>")
+endif()
+
+if(TARGET hbeo_runtime AND TARGET hbeo_model_default)
+  hbeo_test_suite(runtime hbeo::runtime hbeo::model_default hbeo_codegen_lib hbeo_test_model_paths)
 endif()
 
 if(TARGET hbeo_kernels_xnnpack)
@@ -52,8 +64,8 @@ endif()
 if(TARGET hbeo_training_learn)
   hbeo_test_suite(training_learn hbeo_training_learn)
 endif()
-if(TARGET hbeo_codegen_lib)
-  hbeo_test_suite(codegen hbeo_codegen_lib)
+if(TARGET hbeo_codegen_lib AND TARGET hbeo_model_default)
+  hbeo_test_suite(codegen hbeo_codegen_lib hbeo::model_default hbeo_test_model_paths)
 endif()
 if(TARGET hbeo_training_eval_lib)
   hbeo_test_suite(training_eval hbeo_training_eval_lib)
@@ -67,3 +79,8 @@ foreach(extra install symbols)  # installed-package consumer; symbol checks
     add_subdirectory(${extra})
   endif()
 endforeach()
+
+# libFuzzer targets (clang): scripts/fuzz.
+if(HBEO_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,145 @@
+// libFuzzer target: hbeo::Estimator on the committed default model. Every
+// mode and option combination (means_first, depth_residual, perspective,
+// mirror_tta, top_k, raw option floats), both backends (XNNPACK where built),
+// an optional known shape (valid or malformed), then begin() and a few
+// step()/run() calls on an arbitrary view. The arena is allocated at exactly
+// arena_bytes(model, backend), so ASan reports any access past it. Every
+// result with status kOk or kDeadline passes the pose check
+// (tests/common/pose_check.h); call order is checked too (step before begin,
+// after a failed begin and after the budget).
+//
+// Input layout (little-endian; bytes past the end read as 0):
+//   u8  mode      bits0-1 Mode (0 posterior, 1 likelihood, 2 point, 3 uniform)
+//                 bit2 Backend::kXnnpack, bit3 means_first, bit4 depth_residual,
+//                 bit5 perspective, bit6 mirror_tta, bit7 raw option floats follow
+//   u8  top_k     top_k = v % 18          (0 and 17 are invalid)
+//   u8  steps     budget = 1 + (v & 7); bit3: run() with a fake clock that
+//                 counts its calls, deadline = v >> 4; else step() by step()
+//   u32 seed
+//   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
+//                 bit1 a bit beyond the grid in it; bit2 grid size + 1
+//   [4 x f32]     prior_eps, sdf_weight, depth_residual_weight,
+//                 depth_residual_clip (raw bits; mode bit7 only)
+//   [6 x u8]      x0 y0 z0 x1 y1 z1 of the box (kflags bit0 only)
+//   image         tests/fuzz/fuzz_view.h
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include "common/pose_check.h"
+#include "default_model.h"
+#include "fuzz_view.h"
+#include "hbeo/estimator.h"
+#include "hbeo/kernels/raycast.h"
+
+namespace k = hbeo::kernels;
+namespace model = hbeo::models::default_model;
+using hbeo::Status;
+
+namespace {
+
+[[noreturn]] void fail(const char* what, const char* why) {
+  std::fprintf(stderr, "estimator_fuzz: %s: %s\n", what, why);
+  std::abort();
+}
+
+void check(const hbeo::Result& r, const char* when) {
+  if (const char* why = hbeo_test::check_result(r)) fail(when, why);
+}
+
+struct FreeDeleter {
+  void operator()(void* p) const { std::free(p); }
+};
+
+uint64_t count_clock(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
+
+k::VoxelGrid g_shape;  // 34 KiB: static, not on the fuzzer's stack
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+  hbeo_fuzz::Reader rd{data, size};
+  const uint8_t mflags = rd.u8();
+  hbeo::Options opt;
+  opt.mode = static_cast<hbeo::Mode>(mflags & 3);
+  opt.backend = (mflags & 4) ? hbeo::Backend::kXnnpack : hbeo::Backend::kReference;
+  opt.means_first = mflags & 8;
+  opt.depth_residual = mflags & 16;
+  opt.perspective = mflags & 32;
+  opt.mirror_tta = mflags & 64;
+  opt.top_k = rd.u8() % 18;
+  const uint8_t sflags = rd.u8();
+  const int budget = 1 + (sflags & 7);
+  const bool use_clock = sflags & 8;
+  const uint64_t deadline = sflags >> 4;
+  const uint64_t seed = rd.u32();
+  const uint8_t kflags = rd.u8();
+  if (mflags & 128) {
+    opt.prior_eps = rd.f32();
+    opt.sdf_weight = rd.f32();
+    opt.depth_residual_weight = rd.f32();
+    opt.depth_residual_clip = rd.f32();
+  }
+  const k::VoxelGrid* known = nullptr;
+  if (kflags & 1) {
+    const int g = model::kModel.grid;
+    int b[6];
+    for (int& v : b) v = rd.u8() % g;
+    std::memset(&g_shape, 0, sizeof g_shape);
+    g_shape.g = g;
+    for (int z = 0; z < g; ++z)
+      for (int y = 0; y < g; ++y)
+        for (int x = 0; x < g; ++x)
+          if (x >= b[0] && x <= b[3] && y >= b[1] && y <= b[4] && z >= b[2] && z <= b[5]) {
+            g_shape.rows[z * g + y] |= uint64_t(1) << x;
+            ++g_shape.occupied;
+          }
+    if (kflags & 2) g_shape.rows[0] |= uint64_t(1) << g;
+    if (kflags & 4) g_shape.g = g + 1;
+    known = &g_shape;
+  }
+  hbeo_fuzz::FuzzImage fi;
+  hbeo_fuzz::decode_image(rd, &fi);
+  hbeo::View view;
+  view.image = fi.img;
+  view.camera = fi.cam;
+
+  std::size_t bytes = hbeo::arena_bytes(model::kModel, opt.backend);
+  const bool no_backend = bytes == 0;  // XNNPACK not built
+  if (no_backend) bytes = model::kArenaBytes;
+  void* raw = nullptr;
+  if (posix_memalign(&raw, 64, bytes) != 0) return 0;
+  std::unique_ptr<void, FreeDeleter> arena(raw);
+
+  hbeo::Estimator est;
+  Status s = est.init(arena.get(), bytes, &model::kModel, opt);
+  if (no_backend && s == Status::kOk) fail("init", "kOk for XNNPACK in a build without it");
+  if (s != Status::kOk) return 0;
+  if (est.step() != Status::kNotReady) fail("step before begin", "not kNotReady");
+
+  s = est.begin(view, seed, budget, known);
+  if (s != Status::kOk) {
+    if (est.step() != Status::kNotReady) fail("step after a failed begin", "not kNotReady");
+    return 0;
+  }
+  check(est.result(), "after begin");
+  const int steps = opt.mode == hbeo::Mode::kPointEstimate ? 1 : budget;
+  if (use_clock) {
+    uint64_t calls = 0;
+    s = est.run(count_clock, &calls, deadline);
+    if (s != Status::kOk && s != Status::kDeadline) fail("run", "neither kOk nor kDeadline");
+    if (est.result().status != s) fail("run", "result status differs from the returned one");
+    check(est.result(), "after run");
+  } else {
+    for (int i = 0; i < steps; ++i) {
+      s = est.step();
+      if (s != Status::kOk) fail("step", "not kOk within the budget");
+      check(est.result(), "after step");
+    }
+    if (est.result().steps_done != steps) fail("step", "steps_done differs from the steps run");
+  }
+  if (est.step() != Status::kBudgetExhausted && !(use_clock && s == Status::kDeadline))
+    fail("step after the budget", "not kBudgetExhausted");
+  return 0;
+}
