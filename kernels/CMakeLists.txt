@@ -1,22 +1,30 @@
 # hbeo::kernels — pure functions over caller-owned buffers. Depends on the
-# C++ standard library only. Variants are picked by file name:
+# C++ standard library only. Variants are picked by file name, one row per
+# ISA here (src/dispatch.cpp holds the matching row of kernels):
 #   *__sse2.cpp, *__avx2.cpp : x86-64 only (avx2 files get -mavx2, never -mfma)
 #   *__neon.cpp              : aarch64 only
 #   anything else            : every build
+set(_isa_arch_sse2 x86)
+set(_isa_flags_sse2 "")
+set(_isa_arch_avx2 x86)
+set(_isa_flags_avx2 -mavx2)
+set(_isa_arch_neon arm)
+set(_isa_flags_neon "")
+
 file(GLOB_RECURSE HBEO_KERNEL_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 set(_kept)
 foreach(src IN LISTS HBEO_KERNEL_SOURCES)
-  if(src MATCHES "__(sse2|avx2)\\.cpp$")
-    if(HBEO_ARCH STREQUAL "x86")
+  set(_isa "")
+  if(src MATCHES "__([a-z0-9]+)\\.cpp$")
+    set(_isa ${CMAKE_MATCH_1})
+  endif()
+  if(DEFINED _isa_arch_${_isa})
+    if(HBEO_ARCH STREQUAL "${_isa_arch_${_isa}}")
       list(APPEND _kept ${src})
-      if(src MATCHES "__avx2\\.cpp$")
-        set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2")
+      if(NOT "${_isa_flags_${_isa}}" STREQUAL "")
+        set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${_isa_flags_${_isa}}")
       endif()
-    endif()
-  elseif(src MATCHES "__neon\\.cpp$")
-    if(HBEO_ARCH STREQUAL "arm")
-      list(APPEND _kept ${src})
     endif()
   else()
     list(APPEND _kept ${src})
@@ -29,6 +37,8 @@ set_target_properties(hbeo_kernels PROPERTIES EXPORT_NAME kernels OUTPUT_NAME hb
 target_include_directories(hbeo_kernels PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Private: "simd/<isa>.h", "sdf/sdf_internal.h" from any source file.
+target_include_directories(hbeo_kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(hbeo_kernels PRIVATE ${HBEO_TARGET_FLAGS}
   $<$<COMPILE_LANGUAGE:CXX>:${HBEO_TARGET_CXX_FLAGS}>)
 target_compile_definitions(hbeo_kernels PUBLIC

@@ -92,11 +92,17 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
 
 using SdfFn = Status (*)(const uint8_t*, int, int, float*, void*, std::size_t);
 
+// The variant of isa by its own name. Called only where isa_available(isa):
+// an ISA this build lacks never reaches the default.
 SdfFn variant(Isa isa) {
   switch (isa) {
+#if defined(HBEO_ARCH_X86)
     case Isa::kSse2: return sdf_f32_u8__sse2;
     case Isa::kAvx2: return sdf_f32_u8__avx2;
+#endif
+#if defined(HBEO_ARCH_ARM)
     case Isa::kNeon: return sdf_f32_u8__neon;
+#endif
     default: return sdf_f32_u8_ref;
   }
 }

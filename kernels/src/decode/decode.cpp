@@ -1,8 +1,8 @@
-// Reference shape decode (paper eq. 2) and its dispatch point.
+// Reference shape decode (paper eq. 2); decode_s8_f32 picks a variant in
+// ../dispatch.cpp.
 #include "hbeo/kernels/decode.h"
 
 #include "decode_tile.h"
-#include "hbeo/kernels/isa.h"
 
 namespace hbeo::kernels {
 
@@ -17,20 +17,6 @@ void decode_s8_f32_ref(int d, int n_vox, const int8_t* basis,
       acc = acc + static_cast<float>(basis[static_cast<ptrdiff_t>(j) * n_vox + v]) * c;
     }
     out[v] = acc;
-  }
-}
-
-void decode_s8_f32(int d, int n_vox, const int8_t* basis, const float* scale,
-                   const float* mean, const float* coeff, float* out) {
-  switch (isa_active()) {
-#if defined(HBEO_ARCH_X86)
-    case Isa::kAvx2: decode_s8_f32__avx2(d, n_vox, basis, scale, mean, coeff, out); return;
-    case Isa::kSse2: decode_s8_f32__sse2(d, n_vox, basis, scale, mean, coeff, out); return;
-#endif
-#if defined(HBEO_ARCH_ARM)
-    case Isa::kNeon: decode_s8_f32__neon(d, n_vox, basis, scale, mean, coeff, out); return;
-#endif
-    default: decode_s8_f32_ref(d, n_vox, basis, scale, mean, coeff, out); return;
   }
 }
 

@@ -1,10 +1,9 @@
-// Reference network kernels (the golden, bit-exact path) and the single
-// dispatch point of conv2d / fc. Deliberately plain: the SIMD variants in
-// nn__<isa>.cpp must reproduce these loops bit for bit.
+// Reference network kernels (the golden, bit-exact path). Deliberately
+// plain: the SIMD variants in nn__<isa>.cpp must reproduce these loops bit
+// for bit; conv2d_f32 / fc_f32 pick one in ../dispatch.cpp.
 #include "hbeo/kernels/nn.h"
 
 #include "hbeo/kernels/detmath.h"
-#include "hbeo/kernels/isa.h"
 #include "nn_check.h"
 
 namespace hbeo::kernels {
@@ -85,34 +84,6 @@ void fc_f32_ref(int in, int out, const float* x, const float* w,
       acc = acc + x[i] * w[static_cast<ptrdiff_t>(i) * out + o];
     }
     y[o] = act == Act::kRelu ? relu1(acc) : acc;
-  }
-}
-
-void conv2d_f32(const Conv2dShape& s, const float* in, const float* w,
-                const float* bias, Act act, float* out) {
-  switch (isa_active()) {
-#if defined(HBEO_ARCH_X86)
-    case Isa::kAvx2: conv2d_f32__avx2(s, in, w, bias, act, out); return;
-    case Isa::kSse2: conv2d_f32__sse2(s, in, w, bias, act, out); return;
-#endif
-#if defined(HBEO_ARCH_ARM)
-    case Isa::kNeon: conv2d_f32__neon(s, in, w, bias, act, out); return;
-#endif
-    default: conv2d_f32_ref(s, in, w, bias, act, out); return;
-  }
-}
-
-void fc_f32(int in, int out, const float* x, const float* w, const float* b,
-            Act act, float* y) {
-  switch (isa_active()) {
-#if defined(HBEO_ARCH_X86)
-    case Isa::kAvx2: fc_f32__avx2(in, out, x, w, b, act, y); return;
-    case Isa::kSse2: fc_f32__sse2(in, out, x, w, b, act, y); return;
-#endif
-#if defined(HBEO_ARCH_ARM)
-    case Isa::kNeon: fc_f32__neon(in, out, x, w, b, act, y); return;
-#endif
-    default: fc_f32_ref(in, out, x, w, b, act, y); return;
   }
 }
 

@@ -1,29 +1,9 @@
-// NEON conv2d / fc: 4 lanes across output channels, separate vmulq + vaddq
-// (vfmaq / vmlaq would round once and break bit-identity with the reference).
-#include <arm_neon.h>
-
+// NEON conv2d / fc: 4 lanes across output channels, 4 pixels x 16 channels
+// per tile.
 #include "nn_tile.h"
+#include "simd/neon.h"
 
 namespace hbeo::kernels {
-namespace {
-
-struct VNeon {
-  using reg = float32x4_t;
-  static constexpr int W = 4;
-  static reg zero() { return vdupq_n_f32(0.0f); }
-  static reg set1(float v) { return vdupq_n_f32(v); }
-  static reg load(const float* p) { return vld1q_f32(p); }
-  static void store(float* p, reg v) { vst1q_f32(p, v); }
-  static reg add(reg a, reg b) { return vaddq_f32(a, b); }
-  static reg mul(reg a, reg b) { return vmulq_f32(a, b); }
-  // vmaxq propagates NaN; select keeps the reference's (a > 0 ? a : 0).
-  static reg relu(reg a) {
-    const reg z = vdupq_n_f32(0.0f);
-    return vbslq_f32(vcgtq_f32(a, z), a, z);
-  }
-};
-
-}  // namespace
 
 void conv2d_f32__neon(const Conv2dShape& s, const float* in, const float* w,
                       const float* bias, Act act, float* out) {

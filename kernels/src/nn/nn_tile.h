@@ -1,5 +1,6 @@
-// Shared body of the SIMD conv2d / fc variants (XNNPACK-style: one template,
-// one traits struct per ISA). Included only by the *__<isa>.cpp files; its
+// Shared body of the SIMD conv2d / fc variants (XNNPACK-style: one template
+// over the ISA's vector traits V, simd/<isa>.h). Included only by the
+// *__<isa>.cpp files; its
 // contents have internal linkage so that each ISA's copy, compiled with its
 // own flags, can never be merged with another one by the linker.
 //
@@ -48,7 +49,7 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
   using R = typename V::reg;
   R acc[P][NB];
   for (int nb = 0; nb < NB; ++nb) {
-    const R b = bias != nullptr ? V::load(bias + c0 + nb * V::W) : V::zero();
+    const R b = bias != nullptr ? V::loadu(bias + c0 + nb * V::kLanes) : V::zero();
     for (int p = 0; p < P; ++p) acc[p][nb] = b;
   }
   const ptrdiff_t oc = s.out_c;
@@ -61,7 +62,7 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
     const float* wk = w + static_cast<ptrdiff_t>(ky) * K * oc + c0;
     for (int kx = 0; kx < K; ++kx) {
       R wv[NB];
-      for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wk + kx * oc + nb * V::W);
+      for (int nb = 0; nb < NB; ++nb) wv[nb] = V::loadu(wk + kx * oc + nb * V::kLanes);
       const int ix0 = ix_base + kx;
       for (int p = 0; p < P; ++p) {
         const int ix = ix0 + p * st;
@@ -78,7 +79,7 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
     for (int nb = 0; nb < NB; ++nb) {
       R r = acc[p][nb];
       if (act == Act::kRelu) r = V::relu(r);
-      V::store(op + nb * V::W, r);
+      V::storeu(op + nb * V::kLanes, r);
     }
   }
 }
@@ -98,7 +99,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
   using R = typename V::reg;
   R acc[P][NB];
   for (int nb = 0; nb < NB; ++nb) {
-    const R b = bias != nullptr ? V::load(bias + c0 + nb * V::W) : V::zero();
+    const R b = bias != nullptr ? V::loadu(bias + c0 + nb * V::kLanes) : V::zero();
     for (int p = 0; p < P; ++p) acc[p][nb] = b;
   }
   const ptrdiff_t oc = s.out_c;
@@ -115,7 +116,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
         const float* ip = in + off0;
         for (int ci = 0; ci < s.in_c; ++ci) {
           R wv[NB];
-          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
+          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::loadu(wp + nb * V::kLanes);
           for (int p = 0; p < P; ++p) {
             const R x = V::set1(ip[p * pix_step + ci]);
             for (int nb = 0; nb < NB; ++nb) {
@@ -132,7 +133,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
         if (p_lo > p_hi) continue;
         for (int ci = 0; ci < s.in_c; ++ci) {
           R wv[NB];
-          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::load(wp + nb * V::W);
+          for (int nb = 0; nb < NB; ++nb) wv[nb] = V::loadu(wp + nb * V::kLanes);
           for (int p = 0; p < P; ++p) {
             if (p < p_lo || p > p_hi) continue;  // padded tap: skipped
             const R x = V::set1(in[off0 + p * pix_step + ci]);
@@ -150,7 +151,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
     for (int nb = 0; nb < NB; ++nb) {
       R r = acc[p][nb];
       if (act == Act::kRelu) r = V::relu(r);
-      V::store(op + nb * V::W, r);
+      V::storeu(op + nb * V::kLanes, r);
     }
   }
 }
@@ -191,9 +192,9 @@ inline void conv2d_simd(const Conv2dShape& s, const float* in, const float* w,
   if (!conv2d_args_ok(s, in, w, out)) return;
   const int oh = s.out_h();
   const int ow = s.out_w();
-  constexpr int kBig = NB * V::W;
+  constexpr int kBig = NB * V::kLanes;
   const int big_end = s.out_c / kBig * kBig;
-  const int vec_end = s.out_c / V::W * V::W;
+  const int vec_end = s.out_c / V::kLanes * V::kLanes;
   for (int oy = 0; oy < oh; ++oy) {
     const int base = oy * s.stride - s.pad;
     const int ky0 = base < 0 ? -base : 0;
@@ -201,7 +202,7 @@ inline void conv2d_simd(const Conv2dShape& s, const float* in, const float* w,
     for (int c0 = 0; c0 < big_end; c0 += kBig) {
       conv_row_block<V, P, NB>(s, in, w, bias, act, out, oy, c0, ky0, ky1);
     }
-    for (int c0 = big_end; c0 < vec_end; c0 += V::W) {
+    for (int c0 = big_end; c0 < vec_end; c0 += V::kLanes) {
       conv_row_block<V, P, 1>(s, in, w, bias, act, out, oy, c0, ky0, ky1);
     }
     if (vec_end < s.out_c) {
@@ -221,20 +222,20 @@ inline void fc_block(int in, int out, const float* x, const float* w,
   using R = typename V::reg;
   R acc[NB];
   for (int nb = 0; nb < NB; ++nb) {
-    acc[nb] = b != nullptr ? V::load(b + o0 + nb * V::W) : V::zero();
+    acc[nb] = b != nullptr ? V::loadu(b + o0 + nb * V::kLanes) : V::zero();
   }
   const float* wp = w + o0;
   for (int i = 0; i < in; ++i) {
     const R xv = V::set1(x[i]);
     for (int nb = 0; nb < NB; ++nb) {
-      acc[nb] = V::add(acc[nb], V::mul(xv, V::load(wp + nb * V::W)));
+      acc[nb] = V::add(acc[nb], V::mul(xv, V::loadu(wp + nb * V::kLanes)));
     }
     wp += out;
   }
   for (int nb = 0; nb < NB; ++nb) {
     R r = acc[nb];
     if (act == Act::kRelu) r = V::relu(r);
-    V::store(y + o0 + nb * V::W, r);
+    V::storeu(y + o0 + nb * V::kLanes, r);
   }
 }
 
@@ -242,11 +243,11 @@ template <class V, int NB>
 inline void fc_simd(int in, int out, const float* x, const float* w,
                     const float* b, Act act, float* y) {
   if (!fc_args_ok(in, out, x, w, y)) return;
-  constexpr int kBig = NB * V::W;
+  constexpr int kBig = NB * V::kLanes;
   const int big_end = out / kBig * kBig;
-  const int vec_end = out / V::W * V::W;
+  const int vec_end = out / V::kLanes * V::kLanes;
   for (int o = 0; o < big_end; o += kBig) fc_block<V, NB>(in, out, x, w, b, act, y, o);
-  for (int o = big_end; o < vec_end; o += V::W) fc_block<V, 1>(in, out, x, w, b, act, y, o);
+  for (int o = big_end; o < vec_end; o += V::kLanes) fc_block<V, 1>(in, out, x, w, b, act, y, o);
   for (int o = vec_end; o < out; ++o) {
     float acc = b != nullptr ? b[o] : 0.0f;
     for (int i = 0; i < in; ++i) {

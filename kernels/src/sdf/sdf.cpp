@@ -1,10 +1,10 @@
-// Reference EDT / SDF and the dispatch. The reference is the separable exact
-// transform of Felzenszwalb & Huttenlocher ("Distance Transforms of Sampled
-// Functions", 2012): a 1-D distance along each column, then the lower envelope
-// of parabolas along each row, in exact integer arithmetic.
+// Reference EDT / SDF; sdf_f32_u8 and sdf_error_frobenius pick a variant in
+// ../dispatch.cpp. The reference is the separable exact transform of
+// Felzenszwalb & Huttenlocher ("Distance Transforms of Sampled Functions",
+// 2012): a 1-D distance along each column, then the lower envelope of
+// parabolas along each row, in exact integer arithmetic.
 #include <cstring>
 
-#include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/sdf.h"
 #include "sdf_internal.h"
 
@@ -113,34 +113,6 @@ Status sdf_f32_u8_ref(const uint8_t* mask, int w, int h, float* out, void* scrat
   return Status::kOk;
 }
 
-#if !defined(HBEO_ARCH_X86)
-Status sdf_f32_u8__sse2(const uint8_t* m, int w, int h, float* o, void* s, std::size_t n) {
-  return sdf_f32_u8_ref(m, w, h, o, s, n);
-}
-Status sdf_f32_u8__avx2(const uint8_t* m, int w, int h, float* o, void* s, std::size_t n) {
-  return sdf_f32_u8_ref(m, w, h, o, s, n);
-}
-#endif
-#if !defined(HBEO_ARCH_ARM)
-Status sdf_f32_u8__neon(const uint8_t* m, int w, int h, float* o, void* s, std::size_t n) {
-  return sdf_f32_u8_ref(m, w, h, o, s, n);
-}
-#endif
-
-Status sdf_f32_u8(const uint8_t* mask, int w, int h, float* out, void* scratch,
-                  std::size_t scratch_len) {
-  switch (isa_active()) {
-#if defined(HBEO_ARCH_X86)
-    case Isa::kSse2: return sdf_f32_u8__sse2(mask, w, h, out, scratch, scratch_len);
-    case Isa::kAvx2: return sdf_f32_u8__avx2(mask, w, h, out, scratch, scratch_len);
-#endif
-#if defined(HBEO_ARCH_ARM)
-    case Isa::kNeon: return sdf_f32_u8__neon(mask, w, h, out, scratch, scratch_len);
-#endif
-    default: return sdf_f32_u8_ref(mask, w, h, out, scratch, scratch_len);
-  }
-}
-
 namespace sdf_detail {
 
 float error_frobenius_ref(const float* a, const float* b, int n) {
@@ -153,33 +125,6 @@ float error_frobenius_ref(const float* a, const float* b, int n) {
   return sdf_detail::sqrt_ieee(combine8(s));
 }
 
-#if !defined(HBEO_ARCH_X86)
-float error_frobenius__sse2(const float* a, const float* b, int n) {
-  return error_frobenius_ref(a, b, n);
-}
-float error_frobenius__avx2(const float* a, const float* b, int n) {
-  return error_frobenius_ref(a, b, n);
-}
-#endif
-#if !defined(HBEO_ARCH_ARM)
-float error_frobenius__neon(const float* a, const float* b, int n) {
-  return error_frobenius_ref(a, b, n);
-}
-#endif
-
 }  // namespace sdf_detail
-
-float sdf_error_frobenius(const float* a, const float* b, int n) {
-  switch (isa_active()) {
-#if defined(HBEO_ARCH_X86)
-    case Isa::kSse2: return sdf_detail::error_frobenius__sse2(a, b, n);
-    case Isa::kAvx2: return sdf_detail::error_frobenius__avx2(a, b, n);
-#endif
-#if defined(HBEO_ARCH_ARM)
-    case Isa::kNeon: return sdf_detail::error_frobenius__neon(a, b, n);
-#endif
-    default: return sdf_detail::error_frobenius_ref(a, b, n);
-  }
-}
 
 }  // namespace hbeo::kernels

@@ -75,9 +75,14 @@ inline float combine8(const float* s) {
 // Returned by sdf_error_frobenius for a null pointer or n < 0 (a norm is >= 0).
 constexpr float kFrobeniusBadArg = -1.0f;
 
+// Variants of sdf_error_frobenius; only this architecture's are built.
 float error_frobenius_ref(const float* a, const float* b, int n);
+#if defined(HBEO_ARCH_X86)
 float error_frobenius__sse2(const float* a, const float* b, int n);
 float error_frobenius__avx2(const float* a, const float* b, int n);
+#endif
+#if defined(HBEO_ARCH_ARM)
 float error_frobenius__neon(const float* a, const float* b, int n);
+#endif
 
 }  // namespace hbeo::kernels::sdf_detail

@@ -1,5 +1,5 @@
-// The signed field and the Frobenius error, written once over a small vector
-// interface V (one per ISA file: sdf__sse2.cpp, sdf__avx2.cpp, sdf__neon.cpp).
+// The signed field and the Frobenius error, written once over the ISA's
+// vector traits V (simd/<isa>.h; instantiated in sdf__<isa>.cpp).
 //
 // Every distance here is an integer below 2^24, held exactly in a float, so
 // min/add/mul on it are exact and the result equals the reference's bit for
@@ -18,8 +18,8 @@ namespace hbeo::kernels::sdf_detail {
 // block: once every lane's best d <= r^2, no i at distance >= r can win. d
 // starts at f(x), the i = x candidate.
 template <class V>
-typename V::T row_min(const float* f, int w, int x0, typename V::T d) {
-  using T = typename V::T;
+typename V::reg row_min(const float* f, int w, int x0, typename V::reg d) {
+  using T = typename V::reg;
   constexpr int L = V::kLanes;
   const T one = V::set1(1.0f);
   // Lane offsets x - i kept as running vectors: no int-to-float per candidate.
@@ -48,7 +48,7 @@ typename V::T row_min(const float* f, int w, int x0, typename V::T d) {
 template <class V>
 Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
                 std::size_t scratch_len) {
-  using T = typename V::T;
+  using T = typename V::reg;
   constexpr int L = V::kLanes;
   Status st = check_args(mask, w, h, out, scratch, scratch_len);
   if (st != Status::kOk) return st;
@@ -125,7 +125,7 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
 // Lane j of the 8 partial sums holds indices i = j (mod 8), as in the reference.
 template <class V>
 float error_frobenius_simd(const float* a, const float* b, int n) {
-  using T = typename V::T;
+  using T = typename V::reg;
   constexpr int L = V::kLanes;
   constexpr int kAcc = 8 / L;
   if (a == nullptr || b == nullptr || n < 0) return kFrobeniusBadArg;

@@ -12,14 +12,20 @@ namespace hbeo::kernels {
 
 void decode_s8_f32(int d, int n_vox, const int8_t* basis, const float* scale,
                    const float* mean, const float* coeff, float* out);
+// Variants, for tests and benchmarks (decode_s8_f32 picks one, isa.h). Only
+// this architecture's are declared: the others are not in the library.
 void decode_s8_f32_ref(int d, int n_vox, const int8_t* basis,
                        const float* scale, const float* mean,
                        const float* coeff, float* out);
+#if defined(HBEO_ARCH_X86)
 void decode_s8_f32__sse2(int, int, const int8_t*, const float*, const float*,
                          const float*, float*);
 void decode_s8_f32__avx2(int, int, const int8_t*, const float*, const float*,
                          const float*, float*);
+#endif
+#if defined(HBEO_ARCH_ARM)
 void decode_s8_f32__neon(int, int, const int8_t*, const float*, const float*,
                          const float*, float*);
+#endif
 
 }  // namespace hbeo::kernels

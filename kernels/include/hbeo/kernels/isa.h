@@ -1,6 +1,11 @@
-// One dispatch point for every kernel family (XNNPACK-style "configs").
-// All variants of a kernel are bit-identical to its scalar reference, so the
-// choice changes speed only, never results.
+// Which SIMD variant the dispatched kernels run (conv2d_f32, fc_f32,
+// decode_s8_f32, sdf_f32_u8, sdf_error_frobenius). One dispatch point for
+// every family, XNNPACK "configs" style: kernels/src/dispatch.cpp lists the
+// variants this architecture builds, best first, and fills one table of
+// kernels from the chosen one; a kernel it lacks comes from the next one
+// down, the scalar reference (complete) last. All variants are
+// bit-identical to the reference, so the choice changes speed only, never
+// results.
 #pragma once
 #include <cstdint>
 
@@ -14,8 +19,9 @@ bool isa_available(Isa isa);
 // environment variable HBEO_ISA (scalar|sse2|avx2|neon) names another that is
 // available.
 Isa isa_active();
-// Forces a variant (tests, benchmarks). Returns false, and changes nothing,
-// when it is unavailable. Not thread-safe: call before estimating.
+// Forces a variant (tests, benchmarks) and refills the table from it.
+// Returns false, and changes nothing, when it is unavailable. Not
+// thread-safe: call before estimating.
 bool isa_force(Isa isa);
 const char* isa_name(Isa isa);
 

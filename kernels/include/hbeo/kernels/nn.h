@@ -43,16 +43,22 @@ Status fc_f32_validate(int in, int out);
 // Weights HWIO: w[((ky * kernel + kx) * in_c + ci) * out_c + co]; bias[out_c]
 // (bias may be null: the sum then starts from +0). The dispatching
 // conv2d_f32 picks the variant of isa_active(); all give the same bits.
+// The named variants (tests, benchmarks) are declared only on the
+// architecture whose library has them.
 void conv2d_f32(const Conv2dShape& s, const float* in, const float* w,
                 const float* bias, Act act, float* out);
 void conv2d_f32_ref(const Conv2dShape& s, const float* in, const float* w,
                     const float* bias, Act act, float* out);
+#if defined(HBEO_ARCH_X86)
 void conv2d_f32__sse2(const Conv2dShape&, const float*, const float*,
                       const float*, Act, float*);
 void conv2d_f32__avx2(const Conv2dShape&, const float*, const float*,
                       const float*, Act, float*);
+#endif
+#if defined(HBEO_ARCH_ARM)
 void conv2d_f32__neon(const Conv2dShape&, const float*, const float*,
                       const float*, Act, float*);
+#endif
 
 // Fully connected, weights transposed: w[i * out + o]; b may be null.
 // y[o] = act(b[o] + sum_i x[i] * w[i * out + o]), i ascending.
@@ -60,12 +66,16 @@ void fc_f32(int in, int out, const float* x, const float* w, const float* b,
             Act act, float* y);
 void fc_f32_ref(int in, int out, const float* x, const float* w,
                 const float* b, Act act, float* y);
+#if defined(HBEO_ARCH_X86)
 void fc_f32__sse2(int, int, const float*, const float*, const float*, Act,
                   float*);
 void fc_f32__avx2(int, int, const float*, const float*, const float*, Act,
                   float*);
+#endif
+#if defined(HBEO_ARCH_ARM)
 void fc_f32__neon(int, int, const float*, const float*, const float*, Act,
                   float*);
+#endif
 
 // In place, elementwise; n <= 0 or null does nothing. ReLU as above.
 void relu_f32(int n, float* x);

@@ -38,10 +38,15 @@ Status sdf_f32_u8(const uint8_t* mask, int w, int h, float* out, void* scratch,
 // pointer or n < 0, 0 for n == 0.
 float sdf_error_frobenius(const float* a, const float* b, int n);
 
-// Variants, for tests and benchmarks (dispatch picks one).
+// Variants, for tests and benchmarks (sdf_f32_u8 picks one, isa.h). Only
+// this architecture's are declared: the others are not in the library.
 Status sdf_f32_u8_ref(const uint8_t*, int, int, float*, void*, std::size_t);
+#if defined(HBEO_ARCH_X86)
 Status sdf_f32_u8__sse2(const uint8_t*, int, int, float*, void*, std::size_t);
 Status sdf_f32_u8__avx2(const uint8_t*, int, int, float*, void*, std::size_t);
+#endif
+#if defined(HBEO_ARCH_ARM)
 Status sdf_f32_u8__neon(const uint8_t*, int, int, float*, void*, std::size_t);
+#endif
 
 }  // namespace hbeo::kernels
