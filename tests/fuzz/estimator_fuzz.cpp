@@ -39,13 +39,57 @@ using hbeo::Status;
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const char* why) {
+// What the failing input decoded to, for the report.
+struct Context {
+  const hbeo::Options* opt = nullptr;
+  const hbeo::View* view = nullptr;
+  int budget = 0;
+  uint64_t seed = 0;
+  bool known = false;
+} g_ctx;
+
+void print_pose(const char* name, const hbeo::Pose& p) {
+  std::fprintf(stderr, "  %s r = (%g, %g, %g) R = [%g %g %g; %g %g %g; %g %g %g]\n", name, p.r[0],
+               p.r[1], p.r[2], p.R[0], p.R[1], p.R[2], p.R[3], p.R[4], p.R[5], p.R[6], p.R[7],
+               p.R[8]);
+}
+
+[[noreturn]] void fail(const char* what, const char* why, const hbeo::Result* r = nullptr) {
   std::fprintf(stderr, "estimator_fuzz: %s: %s\n", what, why);
+  if (g_ctx.opt != nullptr) {
+    const hbeo::Options& o = *g_ctx.opt;
+    std::fprintf(stderr,
+                 "  mode %d backend %d top_k %d means_first %d depth_residual %d perspective %d "
+                 "mirror_tta %d prior_eps %g sdf_weight %g dr_weight %g dr_clip %g\n",
+                 int(o.mode), int(o.backend), o.top_k, o.means_first, o.depth_residual,
+                 o.perspective, o.mirror_tta, o.prior_eps, o.sdf_weight, o.depth_residual_weight,
+                 o.depth_residual_clip);
+  }
+  if (g_ctx.view != nullptr) {
+    const hbeo::View& v = *g_ctx.view;
+    std::fprintf(stderr, "  view %dx%d %s camera fx %g fy %g cx %g cy %g ortho %d; budget %d seed %llu known_shape %d\n",
+                 v.image.width, v.image.height, v.image.depth_mm ? "mm" : "m", v.camera.fx,
+                 v.camera.fy, v.camera.cx, v.camera.cy, v.camera.orthographic, g_ctx.budget,
+                 static_cast<unsigned long long>(g_ctx.seed), g_ctx.known);
+  }
+  if (r != nullptr) {
+    std::fprintf(stderr, "  status %d steps_done %d n_top %d\n", int(r->status), r->steps_done,
+                 r->n_top);
+    print_pose("map", r->map);
+    print_pose("mle", r->mle);
+    for (int i = 0; i < r->n_top; ++i)
+      std::fprintf(stderr, "  top[%d] r_crop (%g, %g, %g) log_lik %g e_r %g log_post %g step %d\n",
+                   i, r->top[i].r_crop[0], r->top[i].r_crop[1], r->top[i].r_crop[2],
+                   r->top[i].log_lik, r->top[i].e_r, r->top[i].log_post, r->top[i].step);
+    std::fprintf(stderr, "  ray_R [%g %g %g; %g %g %g; %g %g %g]\n", r->ray_R[0], r->ray_R[1],
+                 r->ray_R[2], r->ray_R[3], r->ray_R[4], r->ray_R[5], r->ray_R[6], r->ray_R[7],
+                 r->ray_R[8]);
+  }
   std::abort();
 }
 
 void check(const hbeo::Result& r, const char* when) {
-  if (const char* why = hbeo_test::check_result(r)) fail(when, why);
+  if (const char* why = hbeo_test::check_result(r)) fail(when, why, &r);
 }
 
 struct FreeDeleter {
@@ -104,6 +148,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   hbeo::View view;
   view.image = fi.img;
   view.camera = fi.cam;
+
+  g_ctx = Context{&opt, &view, budget, seed, known != nullptr};
 
   std::size_t bytes = hbeo::arena_bytes(model::kModel, opt.backend);
   const bool no_backend = bytes == 0;  // XNNPACK not built

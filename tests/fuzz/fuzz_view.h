@@ -5,7 +5,7 @@
 // Image layout (after the target's own header), little-endian, bytes past the
 // end of the input read as 0:
 //   u8  flags   bit0 depth in uint16 mm (else float metres)
-//               bit1 large sizes (u16 each: width, height = v % 1400 - 8,
+//               bit1 large sizes (u16 each: width = v % 1300 - 8, height = v % 1100 - 8,
 //                    up to past the 1280 x 1024 bound); else u8 each, v % 80 - 2
 //               bit2 both depth pointers (bit0 clear) or none (bit0 set)
 //               bit3 mask pointer null
@@ -61,8 +61,8 @@ inline void decode_image(Reader& rd, FuzzImage* out) {
   const uint8_t flags = rd.u8();
   int w, h;
   if (flags & 2) {
-    w = int(rd.u16() % 1400) - 8;
-    h = int(rd.u16() % 1400) - 8;
+    w = int(rd.u16() % 1300) - 8;
+    h = int(rd.u16() % 1100) - 8;
   } else {
     w = int(rd.u8() % 80) - 2;
     h = int(rd.u8() % 80) - 2;
@@ -104,12 +104,20 @@ inline void decode_image(Reader& rd, FuzzImage* out) {
   const int H = h > 0 ? h : 1;
   const int rx0 = rect[0] * W / 256, ry0 = rect[1] * H / 256;
   const int rx1 = rect[2] * W / 256, ry1 = rect[3] * H / 256;
-  for (std::size_t i = 0; i < n; ++i) {
-    const uint8_t pm = L ? P[(2 * i) % L] : 0;
-    const uint8_t pd = L ? P[(2 * i + 1) % L] : 0;
+  // Pattern positions 2i and 2i + 1 (mod L), advanced without a division.
+  std::size_t jm = 0, jd = L > 1 ? 1 : 0;
+  int x = 0, y = 0;  // pixel i = x + W y
+  for (std::size_t i = 0; i < n; ++i, x = (x + 1 == W) ? 0 : x + 1, y += (x == 0)) {
+    const uint8_t pm = L ? P[jm] : 0;
+    const uint8_t pd = L ? P[jd] : 0;
+    if (L) {
+      jm += 2;
+      jd += 2;
+      while (jm >= L) jm -= L;
+      while (jd >= L) jd -= L;
+    }
     uint8_t m;
     if (rect_mode) {
-      const int x = int(i % std::size_t(W)), y = int(i / std::size_t(W));
       m = (x >= rx0 && x <= rx1 && y >= ry0 && y <= ry1 && !(pm & 64)) ? 1 : 0;
     } else {
       m = pm & 0x81;

@@ -474,3 +474,82 @@ TEST_CASE("mirror_columns_f32 reverses every row, twice is the identity", "[adap
     }
   }
 }
+
+// Found by tests/fuzz/adapter_fuzz: a principal point far outside the image
+// (or a tiny focal length) overflowed the ray's float square, and ray_R came
+// out as no rotation; a focal length or depth at the edge of float gave a
+// metric width of 0 or Inf and a NaN crop with kOk.
+TEST_CASE("adapt_view: cameras and depths at the edge of float", "[adapter]") {
+  const int W = 16, H = 12;
+  std::vector<float> dm(W * H, 1.5f);
+  std::vector<uint8_t> mask(W * H, 0);
+  for (int y = 3; y < 8; ++y)
+    for (int x = 4; x < 10; ++x) mask[y * W + x] = 1;
+  DepthImage img;
+  img.width = W;
+  img.height = H;
+  img.depth_m = dm.data();
+  img.mask = mask.data();
+  AdapterParams p;
+  static float crop[kAdapterMaxCrop * kAdapterMaxCrop];
+  static uint8_t cm[kAdapterMaxCrop * kAdapterMaxCrop];
+  AdapterInfo info;
+
+  auto rotation_ok = [](const float R[9]) {
+    for (int i = 0; i < 9; ++i)
+      if (!std::isfinite(R[i])) return false;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        double d = 0;
+        for (int k = 0; k < 3; ++k) d += double(R[3 * i + k]) * R[3 * j + k];
+        if (std::fabs(d - (i == j)) > 1e-5) return false;
+      }
+    const double det = double(R[0]) * (double(R[4]) * R[8] - double(R[5]) * R[7]) -
+                       double(R[1]) * (double(R[3]) * R[8] - double(R[5]) * R[6]) +
+                       double(R[2]) * (double(R[3]) * R[7] - double(R[4]) * R[6]);
+    return std::fabs(det - 1.0) < 1e-5;
+  };
+
+  SECTION("principal point far outside: ray_R stays a rotation") {
+    for (float f : {1e-3f, 1.0f, 500.0f})
+      for (float c : {1e3f, 1e10f, 1.8e19f, 2e19f, 1e30f, 3e38f, -3e38f}) {
+        CAPTURE(f, c);
+        const Camera cams[] = {{f, f, c, 6.f, 0}, {f, f, 8.f, c, 0}, {f, f, c, -c, 0}};
+        for (const Camera& cam : cams) {
+          const Status s = adapt_view(img, cam, p, crop, cm, &info);
+          if (s != Status::kOk) {
+            REQUIRE(s == Status::kInvalidArgument);  // metric width out of float
+            continue;
+          }
+          REQUIRE(rotation_ok(info.ray_R));
+        }
+      }
+    // Continuity across the float/double switch: nearly the same ray.
+    REQUIRE(adapt_view(img, Camera{1.0f, 1.0f, 1.8e19f, 6.f, 0}, p, crop, cm, &info) == Status::kOk);
+    float a[9];
+    std::memcpy(a, info.ray_R, sizeof a);
+    REQUIRE(adapt_view(img, Camera{1.0f, 1.0f, 2.0e19f, 6.f, 0}, p, crop, cm, &info) == Status::kOk);
+    for (int i = 0; i < 9; ++i) REQUIRE(std::fabs(a[i] - info.ray_R[i]) < 1e-6f);
+    REQUIRE(info.ray_R[2] == -1.0f);  // R e_z = the ray, along -x
+  }
+  SECTION("metric width or normalised depth outside float: kInvalidArgument") {
+    REQUIRE(adapt_view(img, Camera{2e-38f, 2e-38f, 8.f, 6.f, 0}, p, crop, cm, &info) ==
+            Status::kInvalidArgument);
+    REQUIRE(adapt_view(img, Camera{1e-38f, 1e-38f, 0.f, 0.f, 1}, p, crop, cm, &info) ==
+            Status::kInvalidArgument);
+    std::vector<float> tiny(W * H, 1e-44f);
+    img.depth_m = tiny.data();
+    REQUIRE(adapt_view(img, Camera{3e38f, 3e38f, 8.f, 6.f, 0}, p, crop, cm, &info) ==
+            Status::kInvalidArgument);
+    // Depths 1 .. 3e38 m under fx = 1e38: a finite metric width (0.72 m),
+    // but the farthest depth overflows once normalised.
+    std::vector<float> wide(W * H, 1.0f);
+    wide[5 * W + 6] = 3e38f;
+    img.depth_m = wide.data();
+    REQUIRE(adapt_view(img, Camera{1e38f, 1e38f, 8.f, 6.f, 0}, p, crop, cm, &info) ==
+            Status::kInvalidArgument);
+    // The same image with a sane far depth and camera is fine.
+    wide[5 * W + 6] = 3.0f;
+    REQUIRE(adapt_view(img, Camera{500.f, 500.f, 8.f, 6.f, 0}, p, crop, cm, &info) == Status::kOk);
+  }
+}

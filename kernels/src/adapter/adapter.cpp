@@ -101,6 +101,12 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
   const float d_mean = static_cast<float>(d_sum / static_cast<double>(count));
   const float metric = cam.orthographic ? S / cam.fx : S / cam.fx * d_mean;
   const float inv_metric = 1.0f / metric;
+  // A focal length or depth at the edge of float (fx of 1e-38 or 3e38 pixels
+  // per metre, denormal depths) gives a metric width of 0 or Inf and a crop
+  // of NaN: such a camera is rejected, as are normalised depths that
+  // overflow below.
+  if (!finitef(metric) || !(metric > 0.0f) || !finitef(inv_metric))
+    return Status::kInvalidArgument;
 
   const int n = params.crop;
   const float nf = static_cast<float>(n);
@@ -117,8 +123,10 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
       if (!row_in || sx < 0.0f || px >= W) continue;
       const int i = py * W + px;
       if (!img.mask[i]) continue;
+      const float z = (depth_at(img, i) - d_min) * inv_metric;
+      if (!finitef(z)) return Status::kInvalidArgument;
       crop_mask[o] = 1;
-      crop_depth[o] = (depth_at(img, i) - d_min) * inv_metric;
+      crop_depth[o] = z;
     }
   }
 
@@ -134,8 +142,25 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
     for (int k = 0; k < 9; ++k) info->ray_R[k] = (k % 4 == 0) ? 1.0f : 0.0f;
   } else {
     const float r[3] = {(ccx - cam.cx) / cam.fx, (ccy - cam.cy) / cam.fy, 1.0f};
-    const float inv = 1.0f / __builtin_sqrtf(r[0] * r[0] + r[1] * r[1] + 1.0f);
-    const float nrm[3] = {r[0] * inv, r[1] * inv, inv};
+    const float q = r[0] * r[0] + r[1] * r[1] + 1.0f;
+    float nrm[3];
+    if (finitef(q)) {
+      const float inv = 1.0f / __builtin_sqrtf(q);
+      nrm[0] = r[0] * inv;
+      nrm[1] = r[1] * inv;
+      nrm[2] = inv;
+    } else {
+      // A principal point far outside the image, or a tiny focal length: the
+      // ray is all but perpendicular to the axis and its float square
+      // overflows. Every finite input fits IEEE double here (at most
+      // ~2.4e83, squared ~6e166).
+      const double a = (static_cast<double>(ccx) - cam.cx) / cam.fx;
+      const double b = (static_cast<double>(ccy) - cam.cy) / cam.fy;
+      const double inv = 1.0 / __builtin_sqrt(a * a + b * b + 1.0);
+      nrm[0] = static_cast<float>(a * inv);
+      nrm[1] = static_cast<float>(b * inv);
+      nrm[2] = static_cast<float>(inv);
+    }
     rotation_z_to(nrm, info->ray_R);
   }
   return Status::kOk;
