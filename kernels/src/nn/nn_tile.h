@@ -1,8 +1,8 @@
 // Shared body of the SIMD conv2d / fc variants (XNNPACK-style: one template
 // over the ISA's vector traits V, simd/<isa>.h). Included only by the
-// *__<isa>.cpp files; its
-// contents have internal linkage so that each ISA's copy, compiled with its
-// own flags, can never be merged with another one by the linker.
+// *__<isa>.cpp files; its contents have internal linkage so that each ISA's
+// copy, compiled with its own flags, can never be merged with another one by
+// the linker.
 //
 // Every output keeps the reference order of nn.h: acc = bias, then
 // acc = acc + in * w over ky, kx, ci with padded taps skipped. Vectors run
