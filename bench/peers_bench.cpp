@@ -202,8 +202,8 @@ bool setup() {
     hbeo::Estimator est;
     if (est.init(base, hbeo::arena_bytes(m), &m, o) != Status::kOk || est.begin(v, 1, 1) != Status::kOk)
       return fail(std::string("estimator: ") + est.message());
-    g.crop.assign(est.input_crop(), est.input_crop() + m.input * m.input);
-    g.ref_head.assign(est.head_outputs(), est.head_outputs() + g.head_n);
+    g.crop.assign(est.frame().crop_depth, est.frame().crop_depth + m.input * m.input);
+    g.ref_head.assign(est.frame().head, est.frame().head + g.head_n);
   }
 
   std::size_t amax = 0;

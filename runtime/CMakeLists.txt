@@ -5,6 +5,9 @@ set(_rt_sources
   src/model.cpp
   src/arena.cpp
   src/estimator.cpp
+  src/proposal.cpp
+  src/verifier.cpp
+  src/renderer.cpp
   src/result_hash.cpp)
 if(TARGET hbeo_kernels_xnnpack)
   list(APPEND _rt_sources src/xnn_net.cpp)

@@ -17,6 +17,7 @@ const char* status_message(Status s) {
     case Status::kBudgetExhausted: return "step budget exhausted";
     case Status::kBackendError: return "network backend failed";
     case Status::kDeadline: return "deadline reached before the step budget ended";
+    case Status::kNoCandidate: return "no scored candidate (deadline before the first step, or no candidate rendered)";
   }
   return "unknown status";
 }

@@ -1,3 +1,6 @@
+// The arena plan (estimator.h): every buffer with its lifetime, laid out by a
+// greedy first-fit planner so that buffers never live at the same time
+// share bytes.
 #include <cstddef>
 
 #include "hbeo/estimator.h"
@@ -10,6 +13,40 @@ namespace {
 constexpr std::size_t kAlign = 64;
 std::size_t up(std::size_t x) { return (x + kAlign - 1) / kAlign * kAlign; }
 
+bool overlap(const ArenaBuffer& a, const ArenaBuffer& b) {
+  return a.first <= b.last && b.first <= a.last;
+}
+
+// Largest first (ties: lower index), each at the lowest 64-aligned offset
+// that no placed buffer of an overlapping lifetime covers.
+void place_all(ArenaPlan* p) {
+  bool placed[kArenaBufs] = {};
+  for (;;) {
+    int pick = -1;
+    for (int i = 0; i < kArenaBufs; ++i)
+      if (p->buf[i].name != nullptr && !placed[i] &&
+          (pick < 0 || p->buf[i].bytes > p->buf[pick].bytes))
+        pick = i;
+    if (pick < 0) break;
+    ArenaBuffer& b = p->buf[pick];
+    std::size_t at = 0;
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (int j = 0; j < kArenaBufs; ++j) {
+        const ArenaBuffer& o = p->buf[j];
+        if (!placed[j] || !overlap(b, o)) continue;
+        if (at < o.offset + o.bytes && o.offset < at + b.bytes) {
+          at = up(o.offset + o.bytes);
+          moved = true;
+        }
+      }
+    }
+    b.offset = at;
+    placed[pick] = true;
+    if (at + b.bytes > p->total) p->total = at + b.bytes;
+  }
+}
+
 }  // namespace
 
 Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
@@ -18,47 +55,50 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   const char* why = nullptr;
   Status s = validate_model(&m, &why);
   if (!ok(s)) return s;
+  if (backend != Backend::kReference && backend != Backend::kXnnpack) return Status::kInvalidArgument;
 
-  // Ping-pong holds every layer output but the head's (which has its own).
-  std::size_t act = 1;
-  for (int i = 0; i + 1 < m.n_layers; ++i) {
-    const LayerDesc& l = m.layers[i];
-    std::size_t n = std::size_t(l.out_h) * l.out_w * l.out_c;
-    if (n > act) act = n;
-  }
+  const int L = m.n_layers;
+  p->phase_decode = kPhaseLayer0 + L;
+  p->phase_input = p->phase_decode + 1;
+  p->phase_steps = p->phase_input + 1;
+  const int steps = p->phase_steps;
   const std::size_t px = std::size_t(m.input) * m.input;
   const std::size_t vox = std::size_t(m.grid) * m.grid * m.grid;
-  // Options::mirror_tta decodes its second shape into act[0].
-  if (act < vox) act = vox;
-
-  std::size_t at = 0;
-  auto take = [&](std::size_t bytes) {
-    std::size_t o = up(at);
-    at = o + bytes;
-    return o;
+  const std::size_t f = sizeof(float);
+  auto def = [&](int b, const char* name, std::size_t bytes, int first, int last) {
+    p->buf[b] = ArenaBuffer{name, 0, up(bytes), first, last};
   };
-  p->act[0] = take(act * sizeof(float));
-  p->act[1] = take(act * sizeof(float));
-  p->head = take(std::size_t(model_head_outputs(m)) * sizeof(float));
-  p->in_depth = take(px * sizeof(float));
-  p->crop_mask = take(px);
-  p->in_sdf = take(px * sizeof(float));
-  p->shape = take(vox * sizeof(float));
-  p->grid = take(sizeof(kernels::VoxelGrid));
-  p->sil = take(px);
-  p->cand_depth = take(px * sizeof(float));
-  p->cand_sdf = take(px * sizeof(float));
-  p->sdf_scratch_bytes = kernels::sdf_scratch_bytes(m.input, m.input);
-  p->sdf_scratch = take(p->sdf_scratch_bytes);
-  p->top = take(std::size_t(kMaxTopK) * sizeof(Candidate));
-  if (backend == Backend::kXnnpack) {
-    p->backend_bytes = detail::xnn_net_bytes(m);
-    if (p->backend_bytes == 0) return Status::kBackendError;
-    p->backend = take(p->backend_bytes);
-  } else if (backend != Backend::kReference) {
-    return Status::kInvalidArgument;
+  def(kBufCropDepth, "crop depth", px * f, kPhaseAdapt, steps);
+  def(kBufCropMask, "crop mask", px, kPhaseAdapt, steps);
+  def(kBufHead, "head outputs", std::size_t(model_head_outputs(m)) * f, kPhaseLayer0 + L - 1, steps);
+  // Written after the mirrored pass, read until the density is built.
+  def(kBufHeadMirror, "head outputs, mirrored pass", std::size_t(model_head_outputs(m)) * f,
+      kPhaseLayer0, p->phase_decode);
+  def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, p->phase_decode);
+  def(kBufOccupancyMirror, "decoded occupancy, mirrored pass", vox * f, p->phase_decode,
+      p->phase_decode);
+  def(kBufGrid, "voxel grid", sizeof(kernels::VoxelGrid), p->phase_decode, steps);
+  def(kBufInputSdf, "input SDF", px * f, p->phase_input, steps);
+  def(kBufSdfScratch, "SDF scratch", kernels::sdf_scratch_bytes(m.input, m.input), p->phase_input,
+      steps);
+  def(kBufTop, "top candidates", std::size_t(kMaxTopK) * sizeof(Candidate), p->phase_input, steps);
+  def(kBufSilhouette, "candidate silhouette", px, steps, steps);
+  def(kBufCandDepth, "candidate depth", px * f, steps, steps);
+  def(kBufCandSdf, "candidate SDF", px * f, steps, steps);
+  def(kBufResidual, "depth residual", px * f, steps, steps);
+  def(kBufResidualSort, "depth residual, median copy", px * f, steps, steps);
+  // Layer i's output lives while layer i writes it and layer i + 1 reads it.
+  for (int i = 0; i + 1 < L; ++i) {
+    const LayerDesc& l = m.layers[i];
+    def(kBufLayer0 + i, "layer output", std::size_t(l.out_h) * l.out_w * l.out_c * f,
+        kPhaseLayer0 + i, kPhaseLayer0 + i + 1);
   }
-  p->total = at;
+  if (backend == Backend::kXnnpack) {
+    const std::size_t bytes = detail::xnn_net_bytes(m);
+    if (bytes == 0) return Status::kBackendError;
+    def(kBufBackend, "XNNPACK network", bytes, kPhaseAdapt, steps);
+  }
+  place_all(p);
   return Status::kOk;
 }
 

@@ -11,10 +11,10 @@ namespace hbeo::detail {
 // packing is CPU-dependent); 0 when this build has no XNNPACK.
 std::size_t xnn_net_bytes(const ModelDesc& m);
 // Creates and sets up one operator per layer in mem, bound to the fixed
-// buffers (input -> act ping-pong -> head). *net points into mem.
+// buffers: layer i reads outs[i - 1] (input for i = 0) and writes outs[i]
+// (the last one is the head). *net points into mem.
 Status xnn_net_init(void* mem, std::size_t bytes, const ModelDesc& m,
-                    const float* input, float* act0, float* act1, float* head,
-                    void** net, std::size_t* used);
+                    const float* input, float* const* outs, void** net, std::size_t* used);
 Status xnn_net_run(void* net);
 void xnn_net_release(void* net);
 

@@ -72,8 +72,8 @@ std::size_t xnn_net_bytes(const ModelDesc& m) {
 }
 
 Status xnn_net_init(void* mem, std::size_t bytes, const ModelDesc& m,
-                    const float* input, float* act0, float* act1, float* head,
-                    void** net_out, std::size_t* used) {
+                    const float* input, float* const* outs, void** net_out,
+                    std::size_t* used) {
   *net_out = nullptr;
   if (bytes < xnn_net_bytes(m)) return Status::kScratchTooSmall;
   Status s = k::xnn_backend_init();
@@ -85,7 +85,6 @@ Status xnn_net_init(void* mem, std::size_t bytes, const ModelDesc& m,
   std::size_t head_bytes = up(sizeof(XnnNet)) + up(sf * sizeof(float));
   k::xnn_arena_init(&net->arena, base + head_bytes, bytes - head_bytes);
   net->n = 0;
-  float* act[2] = {act0, act1};
   const float* in = input;
   for (int i = 0; i < m.n_layers; ++i) {
     k::XnnLayer xl = to_xnn(m.layers[i]);
@@ -95,7 +94,7 @@ Status xnn_net_init(void* mem, std::size_t bytes, const ModelDesc& m,
       return s;
     }
     net->n = i + 1;
-    float* out = (i + 1 == m.n_layers) ? head : act[i % 2];
+    float* out = outs[i];
     s = k::xnn_op_setup(&net->ops[i], in, out);
     if (!ok(s)) {
       xnn_net_release(net);

@@ -148,9 +148,9 @@ bool compare_view(const hbeo::View& view, Totals* tot) {
   if (as != Status::kOk) return false;
   REQUIRE(bs == Status::kOk);
   // The runtime's network input is bit for bit that crop.
-  REQUIRE(std::memcmp(ref.est.input_crop(), crop.data(), crop.size() * sizeof(float)) == 0);
+  REQUIRE(std::memcmp(ref.est.frame().crop_depth, crop.data(), crop.size() * sizeof(float)) == 0);
 
-  const std::vector<float> want = m.torch_net.forward(ref.est.input_crop());
+  const std::vector<float> want = m.torch_net.forward(ref.est.frame().crop_depth);
   REQUIRE(int(want.size()) == m.head_n);
 
   // Reference backend on each ISA: within tolerance of libtorch, and every
@@ -160,7 +160,7 @@ bool compare_view(const hbeo::View& view, Totals* tot) {
   for (k::Isa isa : available_isas()) {
     REQUIRE(k::isa_force(isa));
     REQUIRE(ref.est.begin(view, 1, 1) == Status::kOk);
-    const float* got = ref.est.head_outputs();
+    const float* got = ref.est.frame().head;
     INFO("reference backend, isa " << k::isa_name(isa));
     CHECK(within(got, want, &tot->ref));
     if (first.empty()) {
@@ -175,9 +175,9 @@ bool compare_view(const hbeo::View& view, Totals* tot) {
     static Runner xnn(hbeo::Backend::kXnnpack);
     REQUIRE(xnn.init_status == Status::kOk);
     REQUIRE(xnn.est.begin(view, 1, 1) == Status::kOk);
-    REQUIRE(std::memcmp(xnn.est.input_crop(), crop.data(), crop.size() * sizeof(float)) == 0);
+    REQUIRE(std::memcmp(xnn.est.frame().crop_depth, crop.data(), crop.size() * sizeof(float)) == 0);
     INFO("XNNPACK backend");
-    CHECK(within(xnn.est.head_outputs(), want, &tot->xnn));
+    CHECK(within(xnn.est.frame().head, want, &tot->xnn));
   }
   tot->last = want;
   ++tot->views;

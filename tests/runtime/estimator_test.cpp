@@ -153,7 +153,7 @@ TEST_CASE("posterior candidates: e_R and ln posterior follow eqs. 7, 8, 10") {
     CHECK(c.e_r > 0.0f);
     double e4 = std::pow(double(c.e_r), 4.0);
     CHECK(double(c.log_post) == Approx(double(c.log_lik) - std::log(e4 + 1.0)).margin(1e-3));
-    CHECK(c.log_lik == Approx(k::gmm3_log_density(rig.est.mixture(), c.r_crop)));
+    CHECK(c.log_lik == Approx(k::gmm3_log_density(rig.est.frame().density.pass[0], c.r_crop)));
   }
 }
 
@@ -177,7 +177,7 @@ TEST_CASE("modes") {
     hbeo::Result r;
     REQUIRE(rig.est.estimate(f.view(), hbeo::Budget{40}, 5, &r) == Status::kOk);
     CHECK(r.steps_done == 1);
-    const k::Gmm3& g = rig.est.mixture();
+    const k::Gmm3& g = rig.est.frame().density.pass[0];
     int best = 0;
     for (int i = 1; i < g.k; ++i)
       if (g.weight[i] > g.weight[best]) best = i;
@@ -189,7 +189,7 @@ TEST_CASE("modes") {
     o.top_k = hbeo::kMaxTopK;
     Rig rig(o);
     REQUIRE(rig.est.begin(f.view(), 5, 12) == Status::kOk);
-    const k::Gmm3& g = rig.est.mixture();
+    const k::Gmm3& g = rig.est.frame().density.pass[0];
     float last_w = 2.0f;
     for (int i = 0; i < g.k; ++i) {
       REQUIRE(rig.est.step() == Status::kOk);
@@ -293,11 +293,22 @@ TEST_CASE("deadline from the caller's clock") {
   hbeo::Result r;
   CHECK(rig.est.estimate(f.view(), b, 1, &r) == Status::kDeadline);
   CHECK(r.status == Status::kDeadline);
-  CHECK(r.steps_done == 10);  // the clock reads 1..9 before steps 1..9, 10 stops
+  // The clock is read before every step, the first included: 1..9 before
+  // steps 0..8, then 10 stops.
+  CHECK(r.steps_done == 9);
+  CHECK(ticks == 10);
   b.deadline_ns = 1000000;
   ticks = 0;
   CHECK(rig.est.estimate(f.view(), b, 1, &r) == Status::kOk);
   CHECK(r.steps_done == 50);
+  SECTION("a deadline already past: no step, and no pose") {
+    ticks = 100;
+    b.deadline_ns = 10;
+    CHECK(rig.est.estimate(f.view(), b, 1, &r) == Status::kDeadline);
+    CHECK(r.steps_done == 0);
+    CHECK(r.status == Status::kNoCandidate);
+    CHECK(r.n_top == 0);
+  }
 }
 
 TEST_CASE("bad inputs give a clear status, never a crash") {
@@ -472,7 +483,7 @@ TEST_CASE("regression-head model: point estimate only") {
   hbeo::Result r;
   REQUIRE(est.estimate(f.view(), hbeo::Budget{100}, 1, &r) == Status::kOk);
   CHECK(r.steps_done == 1);
-  const float* pose = est.head_outputs() + lm.desc.shape_dim + lm.desc.n_classes;
+  const float* pose = est.frame().head + lm.desc.shape_dim + lm.desc.n_classes;
   CHECK(std::memcmp(r.top[0].r_crop, pose, 12) == 0);
   hbeo::Options om = o;
   om.mirror_tta = true;  // the mirror needs a mixture
@@ -532,7 +543,7 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
     REQUIRE(ref.est.begin(f.view(), 1, 5) == Status::kOk);
     const int n = hbeo::model_head_outputs(model::kModel);
     for (int i = 0; i < n; ++i)
-      CHECK(x.head_outputs()[i] == Approx(ref.est.head_outputs()[i]).margin(1e-4).epsilon(1e-4));
+      CHECK(x.frame().head[i] == Approx(ref.est.frame().head[i]).margin(1e-4).epsilon(1e-4));
     REQUIRE(x.run() == Status::kOk);
     CHECK(x.result().steps_done == 5);
   }
@@ -554,8 +565,8 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
     REQUIRE(refm.est.begin(f.view(), 1, 5) == Status::kOk);
     REQUIRE(ref.est.begin(f.view(), 1, 5) == Status::kOk);
     const int C = model::kModel.input;
-    CHECK(std::memcmp(xm.input_crop(), ref.est.input_crop(), sizeof(float) * std::size_t(C) * C) == 0);
-    const k::Gmm3 &gx = xm.mirror_mixture(), &gr = refm.est.mirror_mixture();
+    CHECK(std::memcmp(xm.frame().crop_depth, ref.est.frame().crop_depth, sizeof(float) * std::size_t(C) * C) == 0);
+    const k::Gmm3 &gx = xm.frame().density.pass[1], &gr = refm.est.frame().density.pass[1];
     REQUIRE(gx.k == gr.k);
     for (int c = 0; c < gx.k; ++c) {
       CHECK(gx.weight[c] == Approx(gr.weight[c]).margin(1e-3));
@@ -599,7 +610,7 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   // Every candidate's e_R is the SDF error of the known box at its pose.
   std::vector<uint8_t> in_mask(px), sil(px), scratch(k::sdf_scratch_bytes(c, c));
   std::vector<float> in_sdf(px), cand_sdf(px);
-  for (int p = 0; p < px; ++p) in_mask[p] = with.est.input_crop()[p] != m.adapter_background;
+  for (int p = 0; p < px; ++p) in_mask[p] = with.est.frame().crop_depth[p] != m.adapter_background;
   REQUIRE(k::sdf_f32_u8(in_mask.data(), c, c, in_sdf.data(), scratch.data(), scratch.size()) == Status::kOk);
   for (int i = 0; i < a.n_top; ++i) {
     float R[9];
@@ -777,26 +788,26 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
       for (int y = 0; y < C; ++y)
         for (int x = 0; x < C; ++x)
           crop_mirrored =
-              crop_mirrored && a.est.input_crop()[y * C + x] ==
-                                   b.est.input_crop()[y * C + (C - 1 - x)];
+              crop_mirrored && a.est.frame().crop_depth[y * C + x] ==
+                                   b.est.frame().crop_depth[y * C + (C - 1 - x)];
       REQUIRE(crop_mirrored);
       // So each view's mirrored pass is the other's plain pass, bit for bit,
       // and the averaged class probabilities agree.
-      CHECK(std::memcmp(&a.est.mirror_mixture(), &b.est.mixture(),
+      CHECK(std::memcmp(&a.est.frame().density.pass[1], &b.est.frame().density.pass[0],
                         sizeof(k::Gmm3)) == 0);
-      CHECK(std::memcmp(&b.est.mirror_mixture(), &a.est.mixture(),
+      CHECK(std::memcmp(&b.est.frame().density.pass[1], &a.est.frame().density.pass[0],
                         sizeof(k::Gmm3)) == 0);
       CHECK(std::memcmp(a.est.result().class_prob, b.est.result().class_prob,
                         sizeof(float) * hbeo::kMaxClasses) == 0);
       // Even steps draw from the plain mixture, odd steps from the mirrored
       // one, mapped back; ln p(r) is the equal mix of the two densities.
-      const k::Gmm3 &g = a.est.mixture();
-      const k::Gmm3 &gm = a.est.mirror_mixture();
+      const k::Gmm3 &g = a.est.frame().density.pass[0];
+      const k::Gmm3 &gm = a.est.frame().density.pass[1];
       REQUIRE(g.k == model::kModel.mdn_k);
       REQUIRE(gm.k == g.k);
       for (int i = 0; i < 6; ++i) {
-        REQUIRE(a.est.step() == Status::kOk);
-        const hbeo::Candidate &c = a.est.last_candidate();
+        hbeo::Candidate c;
+        REQUIRE(a.est.step(&c) == Status::kOk);
         float want[3];
         if (i % 2 == 0) {
           k::gmm3_sample(g, seed, 0, uint64_t(i), want);
@@ -867,7 +878,7 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
       Frame f;
       REQUIRE(load_frame(kFrameNames[i], &f));
       CHECK(run_hash(plain.est, f.view(), 20, 7) != ref[i]);
-      CHECK(plain.est.mirror_mixture().k == 0);
+      CHECK(plain.est.frame().density.pass[1].k == 0);
     }
   }
 }

@@ -8,10 +8,9 @@
 #include <memory>
 #include <set>
 
-#include "hbeo/kernels/decode.h"
 #include "hbeo/kernels/raycast.h"
-#include "hbeo/kernels/sdf.h"
 #include "hbeo/kernels/so3.h"
+#include "hbeo/renderer.h"
 #include "pipeline.h"
 #include "render.h"
 #include "voxelize.h"
@@ -179,8 +178,9 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
     if (!ok(st)) return fail(s);
     float best_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
     for (int i = 0; i < N; ++i) {
+      Candidate drawn;
       const double a = cpu_now();
-      st = s->est.step();
+      st = s->est.step(&drawn);
       t += cpu_now() - a;
       if (!ok(st)) return fail(s);
       const Result& res = s->est.result();
@@ -198,12 +198,12 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
       }
       if (oracle_curve >= 0 || figure) {
         float Rc[9];
-        crop_pose(res.ray_R, s->est.last_candidate().r_crop, Rc);
+        crop_pose(res.ray_R, drawn.r_crop, Rc);
         const float e = k::so3_geodesic_deg(Rc, Rt);
         best_oracle = std::min(best_oracle, e);
         if (e > worst) {
           worst = e;
-          std::memcpy(worst_r, s->est.last_candidate().r_crop, sizeof worst_r);
+          std::memcpy(worst_r, drawn.r_crop, sizeof worst_r);
         }
         if (oracle_curve >= 0) {
           r->curve[oracle_curve][i] = best_oracle;
@@ -238,36 +238,23 @@ void Evaluator::run_view(const View& v, ViewRecord* r) {
         f.sdf[j].assign(size_t(px), 0.0f);
         f.mask[j].assign(size_t(px), 0);
       }
-      std::vector<uint8_t> scratch(k::sdf_scratch_bytes(c, c));
-      k::AdapterParams ap;
-      ap.crop = c;
-      ap.margin = m.adapter_margin;
-      ap.background = m.adapter_background;
-      k::AdapterInfo info;
-      if (!ok(k::adapt_view(v.image, v.camera, ap, f.depth[0].data(), f.mask[0].data(), &info)))
-        return;
-      k::sdf_f32_u8(f.mask[0].data(), c, c, f.sdf[0].data(), scratch.data(), scratch.size());
-      const int nvox = m.grid * m.grid * m.grid;
-      std::vector<float> shape(static_cast<size_t>(nvox));
-      k::decode_s8_f32(m.shape_dim, nvox, m.basis, m.basis_scale, m.shape_mean,
-                       s->est.head_outputs(), shape.data());
-      auto grid = std::make_unique<k::VoxelGrid>();
-      if (!ok(k::voxel_grid_build_f32(shape.data(), m.grid, m.shape_threshold, grid.get()))) return;
+      // The input crop and its SDF as the estimator saw them, the two
+      // candidates through the estimator's own renderer (renderer.h).
+      const FrameState& fr = s->est.frame();
+      std::memcpy(f.depth[0].data(), fr.crop_depth, sizeof(float) * size_t(px));
+      std::memcpy(f.mask[0].data(), fr.crop_mask, size_t(px));
+      std::memcpy(f.sdf[0].data(), fr.crop_sdf, sizeof(float) * size_t(px));
+      std::vector<uint8_t> scratch(render_scratch_bytes(c));
       const float* rc[2] = {res.top[0].r_crop, worst_r};
       for (int j = 1; j < 3; ++j) {
         float R[9];
         k::so3_exp(rc[j - 1], R);
+        RenderTargets t{f.mask[j].data(), f.depth[j].data(), f.sdf[j].data(), scratch.data(),
+                        scratch.size()};
         k::OrthoFit fit{};
-        if (!ok(k::raycast_ortho_fitted(*grid, R, c, m.adapter_margin, f.depth[j].data(),
-                                        f.mask[j].data(), &fit)))
-          return;
-        // Same normalisation as the input crop: relative to the nearest point, in crop widths.
-        float zmin = 1e30f;
-        for (int p = 0; p < px; ++p)
-          if (f.mask[j][p]) zmin = std::min(zmin, f.depth[j][p]);
-        for (int p = 0; p < px; ++p)
-          f.depth[j][p] = f.mask[j][p] ? (f.depth[j][p] - zmin) / fit.side : m.adapter_background;
-        k::sdf_f32_u8(f.mask[j].data(), c, c, f.sdf[j].data(), scratch.data(), scratch.size());
+        if (!ok(render_candidate(*fr.shape, R, fr.camera, t, &fit))) return;
+        normalize_candidate_depth(f.mask[j].data(), f.depth[j].data(), c, fit.side,
+                                  m.adapter_background, f.depth[j].data());
       }
       f.valid = true;
       fig_ = std::move(f);

@@ -19,54 +19,11 @@
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/status.h"
 #include "hbeo/model.h"
+#include "hbeo/options.h"
+#include "hbeo/pipeline.h"
+#include "hbeo/renderer.h"
 
 namespace hbeo {
-
-constexpr int kMaxTopK = 16;
-
-enum class Mode : uint8_t {
-  kPosterior = 0,      // paper eq. 10 (MAP): ln p(r) - ln(e_R^4 + eps)
-  kLikelihood = 1,     // paper eq. 9 (MLE) only: no raycast
-  kPointEstimate = 2,  // one step: regression output, or the top mdn mean
-  kUniformSdf = 3,     // baseline: uniform SO(3) samples scored by e_R alone
-};
-
-enum class Backend : uint8_t { kReference = 0, kXnnpack = 1 };
-
-struct Options {
-  Mode mode = Mode::kPosterior;
-  Backend backend = Backend::kReference;
-  int top_k = 8;               // candidates kept, 1..kMaxTopK
-  bool means_first = false;    // first steps = mixture means, highest weight first
-  // Ablation: add -w * (mean clipped absolute depth residual, median-aligned,
-  // crop widths) to ln posterior (docs/runtime.md).
-  bool depth_residual = false;
-  float depth_residual_weight = 300.0f;
-  float depth_residual_clip = 0.1f;  // crop widths
-  float prior_eps = 1.0f;      // eps of the prior 1 / (e_R^4 + eps), paper eq. 8
-  // Ablation: weight w of the silhouette term, ln p(r) - w ln(e_R^4 + eps);
-  // 1 is the paper's eq. 10, 0 leaves the mixture alone (docs/runtime.md).
-  float sdf_weight = 1.0f;
-  // Pinhole views only (ignored for orthographic ones): render each candidate
-  // through the crop's virtual pinhole camera, at the distance the input's
-  // depth gives, instead of orthographically (docs/runtime.md). Off: the paper's
-  // orthographic silhouette.
-  bool perspective = false;
-  // Ablation (posterior, likelihood and point-estimate modes, mdn head):
-  // test-time mirroring.
-  // The network also runs on the column-mirrored crop, which is the view of
-  // the object mirrored across its lateral plane at pose F R M (docs/runtime.md).
-  // The pose density becomes the equal mix of the two passes' mixtures, the
-  // mirrored one read through r -> log(F exp(r) M) (with that map's Jacobian,
-  // a ratio of Haar densities: docs/runtime.md); even steps sample the
-  // first, odd steps the second (after the plain pass's means, with
-  // means_first). The decoded occupancy and the class
-  // probabilities are the mean of the two passes (the mirrored occupancy
-  // mirrored back); Result::shape stays the unmirrored pass's coefficients.
-  // The point estimate is the component mean, of both passes' 2K, where the
-  // mixed density is highest.
-  bool mirror_tta = false;
-};
 
 // Deadline clock: nanoseconds from any fixed origin, supplied by the caller.
 using ClockFn = uint64_t (*)(void* ctx);
@@ -82,14 +39,6 @@ struct Budget {
 struct View {
   kernels::DepthImage image;
   kernels::Camera camera;
-};
-
-struct Candidate {
-  float r_crop[3];   // sampled axis-angle, crop (virtual camera) frame
-  float log_lik;     // ln p(r), paper eq. 3
-  float e_r;         // paper eq. 7; -1 when not computed (likelihood mode)
-  float log_post;    // ln p(r) - ln(e_R^4 + eps) (+ depth term if enabled)
-  int step;          // step index that drew it
 };
 
 struct Pose {
@@ -118,30 +67,77 @@ struct Result {
 // probabilities, shape coefficients, candidates): the golden tests' hash.
 uint64_t result_hash(const Result& r, uint64_t h = 0xcbf29ce484222325ull);
 
-// Where init puts each buffer (byte offsets from the 64-aligned arena start).
-struct ArenaPlan {
-  std::size_t act[2];        // ping-pong activations (max layer size)
-  std::size_t head;          // head outputs
-  std::size_t crop_mask;     // input crop mask (u8)
-  std::size_t in_sdf;        // SDF of the input mask
-  std::size_t shape;         // decoded shape, grid^3 floats
-  std::size_t grid;          // kernels::VoxelGrid
-  std::size_t sil;           // candidate silhouette (u8)
-  std::size_t cand_depth;    // candidate depth (depth residual)
-  std::size_t cand_sdf;      // candidate SDF
-  std::size_t sdf_scratch;   // sdf_f32_u8 scratch
-  std::size_t sdf_scratch_bytes;
-  std::size_t in_depth;      // copy of the normalised input crop depth
-  std::size_t top;           // kMaxTopK candidates
-  std::size_t backend;       // XNNPACK operators and buffers (0 bytes if unused)
-  std::size_t backend_bytes;
-  std::size_t total;
+// The arena plan: every buffer the estimator uses, with its lifetime in the
+// phases of one estimate. Buffers whose lifetimes do not overlap share bytes
+// (a greedy first-fit planner over lifetimes, largest buffer first, as
+// tflite-micro's greedy planner); docs/runtime.md shows the default model's
+// plan. Offsets are from the 64-aligned arena start.
+enum Phase : uint8_t {
+  kPhaseAdapt = 0,     // input adapter -> crop depth and mask
+  kPhaseLayer0 = 1,    // network layer i runs in phase kPhaseLayer0 + i
+  // then, after the last layer (phase_decode(model) etc.):
+  //   decode  shape decode and the verifier's grid
+  //   input   input SDF, candidate list reset
+  //   steps   the anytime steps
 };
 
-// Plans the arena for a model; the codegen's kArenaBytes is plan.total for
-// Backend::kReference. kBadModel for an invalid model.
+enum ArenaBuf : uint8_t {
+  kBufCropDepth = 0,   // network input: the adapted crop's depth
+  kBufCropMask,        // the crop's mask (u8)
+  kBufHead,            // head outputs of the plain pass (Result::shape points here)
+  kBufHeadMirror,      // head outputs of the mirrored pass (Options::mirror_tta)
+  kBufOccupancy,       // decoded occupancy, grid^3 floats
+  kBufOccupancyMirror, // the mirrored pass's occupancy (Options::mirror_tta)
+  kBufGrid,            // kernels::VoxelGrid the verifier raycasts
+  kBufInputSdf,        // SDF of the crop mask
+  kBufSdfScratch,      // sdf_f32_u8 scratch (input SDF, then each candidate's)
+  kBufTop,             // kMaxTopK candidates
+  kBufSilhouette,      // candidate silhouette (u8)
+  kBufCandDepth,       // candidate depth (perspective render, depth residual)
+  kBufCandSdf,         // candidate SDF
+  kBufResidual,        // depth residual: per-pixel differences
+  kBufResidualSort,    // depth residual: the copy the median is selected in
+  kBufBackend,         // XNNPACK operators and buffers (Backend::kXnnpack)
+  kBufLayer0,          // output of network layer i (the last layer writes kBufHead)
+  kArenaBufs = kBufLayer0 + kMaxLayers - 1
+};
+
+struct ArenaBuffer {
+  const char* name = nullptr;  // null: not used by this model and options
+  std::size_t offset = 0, bytes = 0;
+  int first = 0, last = 0;     // phases, inclusive
+};
+
+struct ArenaPlan {
+  ArenaBuffer buf[kArenaBufs];
+  int phase_decode = 0, phase_input = 0, phase_steps = 0;
+  std::size_t total = 0;  // bytes from the arena start to the end of the last buffer
+  std::size_t offset(ArenaBuf b) const { return buf[b].offset; }
+  std::size_t bytes(ArenaBuf b) const { return buf[b].bytes; }
+};
+
+// Plans the arena for a model: every buffer that any Options of this backend
+// may use (so one arena size serves every option). codegen's kArenaBytes is
+// plan.total for Backend::kReference. kBadModel for an invalid model.
 Status plan_arena(const ModelDesc& model, Backend backend, ArenaPlan* plan);
 std::size_t arena_bytes(const ModelDesc& model, Backend backend = Backend::kReference);
+
+// What the last begin() computed, read-only: the network's input and outputs,
+// the pose density and the verifier's shape and camera. For tools that draw an
+// answer (renderer.h) and for tests; valid until the next begin().
+struct FrameState {
+  const float* crop_depth = nullptr;   // input x input, the network input
+  const uint8_t* crop_mask = nullptr;  // input x input
+  const float* crop_sdf = nullptr;     // SDF of crop_mask (null in likelihood mode)
+  const float* head = nullptr;         // head outputs (docs/weights-format.md)
+  const float* head_mirror = nullptr;  // the mirrored pass's (Options::mirror_tta), or null
+  // pass[0]: the plain pass's mixture (crop frame); pass[1] the mirrored
+  // pass's (mirrored crop's frame), with Options::mirror_tta.
+  PoseDensity density{};
+  kernels::AdapterInfo adapter{};
+  const kernels::VoxelGrid* shape = nullptr;  // what the verifier raycasts, or null
+  CropCamera camera{};                 // how the verifier renders candidates
+};
 
 class Estimator {
  public:
@@ -152,6 +148,7 @@ class Estimator {
 
   // arena must be 64-byte aligned, at least arena_bytes(model) long, and
   // outlive the estimator (the destructor releases XNNPACK operators in it).
+  // Composes the proposal and the verifier terms from options (options.h).
   Status init(void* arena, std::size_t arena_size, const ModelDesc* model,
               const Options& options = Options());
   // Adapter, network, shape decode, mixture, input SDF; resets the candidates.
@@ -161,15 +158,21 @@ class Estimator {
   // shape. Build it with kernels::voxel_grid_build_u8. It is copied; the
   // network's shape coefficients are still reported.
   // A grid of another size or without an occupied voxel -> kInvalidArgument.
+  // On failure result() holds no pose and its status is the failure's.
   Status begin(const View& view, uint64_t seed, int budget_steps,
                const kernels::VoxelGrid* known_shape = nullptr);
-  // One candidate. kBudgetExhausted once the budget is spent.
-  Status step();
-  // Steps until the budget of begin() is spent or, after the first step, the
-  // caller's clock reaches deadline_ns (then kDeadline; the result is valid).
+  // One candidate: drawn by the proposal, scored by the verifier. drawn (may
+  // be null) receives it, whether or not it entered the top k.
+  // kBudgetExhausted once the budget is spent.
+  Status step(Candidate* drawn = nullptr);
+  // Steps until the budget of begin() is spent or the caller's clock reaches
+  // deadline_ns (checked before every step, the first included; then
+  // kDeadline, and result() holds the best so far, or kNoCandidate if no
+  // step ran).
   Status run(ClockFn clock = nullptr, void* clock_ctx = nullptr,
              uint64_t deadline_ns = 0);
-  // Best so far; valid at any moment after begin().
+  // Best so far; after begin(). Its status says whether it holds a pose:
+  // kOk or kDeadline do (finite, |r| <= pi, R a rotation), anything else not.
   const Result& result() const { return result_; }
   // begin + run, result copied to *out.
   Status estimate(const View& view, const Budget& budget, uint64_t seed,
@@ -179,29 +182,33 @@ class Estimator {
   const char* message() const { return message_; }
   const ModelDesc* model() const { return model_; }
   const Options& options() const { return opt_; }
+  const Proposal& proposal() const { return proposal_; }
+  const Verifier& verifier() const { return verifier_; }
+  const ArenaPlan& arena_plan() const { return plan_; }
   std::size_t arena_used() const { return plan_.total; }
   // Bytes the XNNPACK network really took of its (upper-bound) region.
   std::size_t backend_bytes_used() const { return backend_used_; }
-  // Network outputs of the last begin() (head layout of docs/weights-format.md).
-  const float* head_outputs() const { return head_; }
-  // Network input of the last begin(): the adapter's input x input crop.
-  const float* input_crop() const { return in_depth_; }
-  const kernels::Gmm3& mixture() const { return gmm_; }
-  // Options::mirror_tta: the mirrored pass's mixture, in the mirrored crop's
-  // frame (k = 0 without the option).
-  const kernels::Gmm3& mirror_mixture() const { return gmm_mirror_; }
-  const kernels::AdapterInfo& adapter_info() const { return info_; }
-  // The candidate the last step() drew (step = -1 before the first); the
-  // evaluation's oracle baselines need every candidate, not only the top k.
-  const Candidate& last_candidate() const { return last_; }
+  // What the last begin() computed (see FrameState).
+  const FrameState& frame() const { return frame_; }
 
  private:
   Status fail(Status s, const char* why);
+  Status fail_begin(Status s, const char* why);
+  Status check_begin_args(const kernels::VoxelGrid* known_shape, int budget_steps);
+  Status adapt(const View& view);
   Status run_network();
-  void candidate_pose(int step, float r[3], float* log_lik);
-  float log_density(const float r[3]) const;
+  Status run_passes();
+  Status build_shape(const kernels::VoxelGrid* known_shape);
+  void build_density();
+  Status prepare_input_sdf();
+  void reset_candidates(uint64_t seed, int budget_steps);
+  void score(Candidate* c);
   void insert_top(const Candidate& c);
   void publish();
+  template <class T>
+  T* buf(ArenaBuf b) const {
+    return reinterpret_cast<T*>(arena_ + plan_.offset(b));
+  }
 
   const ModelDesc* model_ = nullptr;
   Options opt_;
@@ -209,36 +216,24 @@ class Estimator {
   uint8_t* arena_ = nullptr;
   bool ready_ = false;   // init succeeded
   bool begun_ = false;   // begin succeeded
-  bool pinhole_ = false;  // the view of the last begin() came from a pinhole camera
   const char* message_ = "not initialised";
 
-  float* act_[2] = {nullptr, nullptr};
-  float* head_ = nullptr;
-  uint8_t* crop_mask_ = nullptr;
-  float* in_sdf_ = nullptr;
-  float* shape_ = nullptr;
-  kernels::VoxelGrid* grid_ = nullptr;
-  uint8_t* sil_ = nullptr;
-  float* cand_depth_ = nullptr;
-  float* cand_sdf_ = nullptr;
-  void* sdf_scratch_ = nullptr;
-  float* in_depth_ = nullptr;
-  Candidate* top_ = nullptr;
+  // Composed at init from the options (pipeline.h).
+  Proposal proposal_{};
+  Verifier verifier_{};
+
   void* backend_ = nullptr;
   std::size_t backend_used_ = 0;
 
-  kernels::AdapterInfo info_{};
-  kernels::Gmm3 gmm_{};
-  kernels::Gmm3 gmm_mirror_{};  // Options::mirror_tta: the mirrored pass's mixture
+  FrameState frame_{};
   int order_[kernels::kGmmMaxComponents] = {};  // components by weight, descending
+  float point_r_[3] = {0, 0, 0};                // regression head's pose
   uint64_t seed_ = 0;
   int budget_ = 0;
   int steps_ = 0;
   int n_top_ = 0;
+  Candidate* top_ = nullptr;
   Candidate mle_{};
-  Candidate last_{};
-  float point_r_[3] = {0, 0, 0};
-  float in_depth_min_ = 0.0f;
   Result result_{};
 };
 

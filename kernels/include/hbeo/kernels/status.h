@@ -19,6 +19,8 @@ enum class Status : int32_t {
   kBudgetExhausted = 10,  // step() after the budget ended (not an error for result())
   kBackendError = 11,     // optional backend (XNNPACK) failed
   kDeadline = 12,         // deadline passed before the step budget ended
+  kNoCandidate = 13,      // no scored candidate: the deadline came before the
+                          // first step, or no candidate could be rendered
 };
 
 // Static message for a status code; never null.

@@ -1,0 +1,74 @@
+// hbeo::Options — what one estimator does: its mode, backend, the proposal
+// that draws each step's pose and the verifier terms that score it.
+//
+// The estimator composes its parts from these fields once, at init
+// (docs/runtime.md, "Structure"): the fields choose units, they are not read
+// again in the anytime loop. Presets name the configurations the docs and
+// the evaluation talk about:
+//   Options::paper()        the paper's HBEO-MDN Posterior (eq. 10), as published
+//   Options::recommended()  the most accurate measured configuration
+#pragma once
+#include <cstdint>
+
+namespace hbeo {
+
+constexpr int kMaxTopK = 16;
+
+enum class Mode : uint8_t {
+  kPosterior = 0,      // paper eq. 10 (MAP): ln p(r) - ln(e_R^4 + eps)
+  kLikelihood = 1,     // paper eq. 9 (MLE) only: no raycast
+  kPointEstimate = 2,  // one step: regression output, or the top mdn mean
+  kUniformSdf = 3,     // baseline: uniform SO(3) samples scored by e_R alone
+};
+
+enum class Backend : uint8_t { kReference = 0, kXnnpack = 1 };
+
+struct Options {
+  Mode mode = Mode::kPosterior;
+  Backend backend = Backend::kReference;
+  int top_k = 8;  // candidates kept, 1..kMaxTopK
+
+  // --- proposal (runtime/src/proposal.cpp) ---
+  // The first K steps are the mixture's component means, highest weight first.
+  bool means_first = false;
+  // Test-time mirroring (posterior, likelihood and point-estimate modes, mdn
+  // head): a second network pass on the column-mirrored crop, which sees the
+  // object mirrored across its lateral plane at pose F R M. The pose density
+  // is the equal mix of both passes' mixtures (the mirrored one read through
+  // r -> log(F exp(r) M), with that map's Jacobian); odd steps sample the
+  // mirrored mixture. The decoded occupancy and class probabilities are the
+  // mean of the two passes; Result::shape stays the plain pass's
+  // coefficients. The point estimate is the component mean, of both passes'
+  // 2K, where the mixed density is highest (docs/runtime.md).
+  bool mirror_tta = false;
+
+  // --- verifier terms (runtime/src/verifier.cpp) ---
+  // Silhouette prior, paper eq. 8: ln prior = -sdf_weight ln(e_R^4 + prior_eps).
+  // sdf_weight 1 is the paper's eq. 10; 0 leaves the mixture alone.
+  float prior_eps = 1.0f;
+  float sdf_weight = 1.0f;
+  // Depth residual: -w * (mean clipped absolute depth difference, median
+  // aligned, crop widths) where both silhouettes cover (docs/runtime.md).
+  bool depth_residual = false;
+  float depth_residual_weight = 300.0f;
+  float depth_residual_clip = 0.1f;  // crop widths
+  // Pinhole views only (ignored for orthographic ones): render each candidate
+  // through the crop's virtual pinhole camera, at the distance the input's
+  // depth gives, instead of orthographically. Off: the paper's orthographic
+  // silhouette.
+  bool perspective = false;
+
+  // The paper's configuration (Posterior, orthographic silhouette prior).
+  static Options paper() { return Options{}; }
+  // The most accurate configuration measured (docs/RESULTS.md, row
+  // "Posterior + mirror + depth residual"): the paper's posterior with
+  // test-time mirroring and the depth residual.
+  static Options recommended() {
+    Options o;
+    o.mirror_tta = true;
+    o.depth_residual = true;
+    return o;
+  }
+};
+
+}  // namespace hbeo

@@ -1,0 +1,96 @@
+// The parts of one anytime step, composed once at Estimator::init from the
+// Options (docs/runtime.md, "Structure"):
+//
+//   proposal  ->  renderer (renderer.h)  ->  verifier terms  ->  top k
+//   draws r       silhouette, depth, SDF      add to ln posterior
+//
+// A proposal is at most one prefix (the first prefix_steps steps) and one
+// source; a verifier is an ordered list of scoring terms, each adding its
+// score to the candidate's ln posterior. A new proposal or term is one
+// function here (proposal.cpp / verifier.cpp) and one line where they are
+// composed (compose_proposal / compose_verifier).
+#pragma once
+#include <cstdint>
+
+#include "hbeo/kernels/gmm.h"
+#include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/status.h"
+#include "hbeo/model.h"
+#include "hbeo/options.h"
+
+namespace hbeo {
+
+struct Candidate {
+  float r_crop[3];   // sampled axis-angle, crop (virtual camera) frame
+  float log_lik;     // ln p(r), paper eq. 3
+  float e_r;         // paper eq. 7; -1 when not computed (likelihood mode)
+  float log_post;    // ln p(r) - ln(e_R^4 + eps) (+ depth term if enabled)
+  int step;          // step index that drew it
+};
+
+// The pose density of one frame: the mixture of the plain network pass and,
+// with test-time mirroring, the mirrored pass's (its own crop's frame).
+struct PoseDensity {
+  kernels::Gmm3 pass[2];
+  int n_passes = 0;
+};
+// ln p(r), paper eq. 3; with two passes ln(p_1(r)/2 + p_2(r')/2 h(|r|)/h(|r'|)),
+// r' = the lateral mirror of r and h the Haar density in axis-angle.
+float log_density(const PoseDensity& d, const float r[3]);
+
+// ---------------------------------------------------------------- proposal
+struct ProposalContext {
+  const PoseDensity* density;
+  const int* order;       // the plain pass's components by weight, highest first
+  const float* point_r;   // the regression head's pose (regression models)
+  uint64_t seed;
+};
+using DrawFn = void (*)(const ProposalContext& ctx, int step, float r[3]);
+
+struct Proposal {
+  DrawFn prefix = nullptr;  // steps 0 .. prefix_steps-1
+  int prefix_steps = 0;
+  DrawFn source = nullptr;  // every other step
+  const char* name = "";
+};
+// kInvalidArgument with *why for options the model cannot serve.
+Status compose_proposal(const Options& o, const ModelDesc& m, Proposal* out, const char** why);
+void propose(const Proposal& p, const ProposalContext& ctx, int step, float r[3]);
+
+// ---------------------------------------------------------------- verifier
+// One candidate's render next to the input crop (all size x size).
+struct ScoreInput {
+  int px = 0;
+  const uint8_t* in_mask = nullptr;   // the crop mask
+  const float* in_depth = nullptr;    // the normalised crop depth
+  const float* in_sdf = nullptr;      // the crop mask's SDF
+  const uint8_t* silhouette = nullptr;
+  const float* depth = nullptr;       // normalise_candidate_depth'ed (needs_depth)
+  const float* sdf = nullptr;         // (needs_sdf)
+  kernels::OrthoFit fit{};
+  float* scratch[2] = {nullptr, nullptr};  // px floats each, free for a term
+};
+
+struct ScoreTerm;
+using TermFn = void (*)(const ScoreTerm& t, const ScoreInput& in, Candidate* c);
+struct ScoreTerm {
+  TermFn apply = nullptr;
+  float weight = 0, param = 0;  // the term's own parameters (verifier.cpp)
+  const char* name = "";
+};
+
+constexpr int kMaxScoreTerms = 4;
+struct Verifier {
+  ScoreTerm term[kMaxScoreTerms];
+  int n_terms = 0;
+  bool renders = false;      // false: the candidate is not rendered (likelihood mode)
+  bool needs_sdf = false;    // some term reads ScoreInput::sdf
+  bool needs_depth = false;  // some term reads ScoreInput::depth
+  bool perspective = false;  // pinhole views render through the crop's camera
+  bool prior_only = false;   // ln posterior starts at 0, not ln p(r) (uniform baseline)
+};
+Status compose_verifier(const Options& o, Verifier* out, const char** why);
+// Adds every term's score to c->log_post, in order.
+void verify(const Verifier& v, const ScoreInput& in, Candidate* c);
+
+}  // namespace hbeo

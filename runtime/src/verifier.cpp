@@ -1,0 +1,100 @@
+// Verifier terms: how a rendered candidate is scored against the input crop
+// (pipeline.h). Each term adds its score to the candidate's ln posterior.
+#include <algorithm>
+#include <cstring>
+
+#include "hbeo/kernels/detmath.h"
+#include "hbeo/kernels/sdf.h"
+#include "hbeo/pipeline.h"
+
+namespace hbeo {
+
+namespace k = hbeo::kernels;
+
+namespace {
+
+bool finite(float x) { return (x - x) == 0.0f; }
+
+// Paper eqs. 7-8: e_R = ||SDF(D) - SDF(D_R)||_F at the crop size; ln prior =
+// -w ln(e_R^4 + eps) (w = 1 is the paper's eq. 10; 1 multiplies by one, the
+// same bits as without it). weight = w, param = eps.
+void silhouette_prior(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
+  const float e = k::sdf_error_frobenius(in.in_sdf, in.sdf, in.px);
+  c->e_r = e;
+  const float e2 = e * e;
+  const float log_prior = -t.weight * k::log_f32(e2 * e2 + t.param);
+  c->log_post = c->log_post + log_prior;
+}
+
+// Depth agreement where both silhouettes cover: both depths relative to
+// their nearest point, in crop widths; the differences aligned at their
+// median (a stray nearest point only shifts them) and clipped, then their
+// mean absolute value times w. weight = w, param = the clip.
+void depth_residual(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
+  if (!(in.fit.side > 0.0f)) return;
+  float* diff = in.scratch[0];  // in pixel order
+  int n = 0;
+  for (int p = 0; p < in.px; ++p) {
+    if (in.silhouette[p] == 0 || in.in_mask[p] == 0) continue;
+    diff[n++] = in.in_depth[p] - in.depth[p];
+  }
+  if (n == 0) return;
+  // The n/2-th order statistic, on a copy: the same value whatever the
+  // algorithm. The sum runs over diff in pixel order, not in the order
+  // nth_element left behind (which is the library's own), so the bits are
+  // the same too.
+  float* sel = in.scratch[1];
+  std::memcpy(sel, diff, sizeof(float) * size_t(n));
+  std::nth_element(sel, sel + n / 2, sel + n);
+  const float med = sel[n / 2];
+  const float clip = t.param;
+  float sum = 0.0f;
+  for (int i = 0; i < n; ++i) {
+    const float a = __builtin_fabsf(diff[i] - med);
+    sum = sum + (a < clip ? a : clip);
+  }
+  c->log_post = c->log_post - t.weight * (sum / float(n));
+}
+
+Status refuse(const char** why, const char* text) {
+  *why = text;
+  return Status::kInvalidArgument;
+}
+
+void add(Verifier* v, TermFn fn, float weight, float param, const char* name) {
+  v->term[v->n_terms++] = ScoreTerm{fn, weight, param, name};
+}
+
+}  // namespace
+
+Status compose_verifier(const Options& o, Verifier* v, const char** why) {
+  const char* unused = nullptr;
+  if (why == nullptr) why = &unused;
+  *v = Verifier{};
+  if (!finite(o.prior_eps) || !(o.prior_eps > 0.0f))
+    return refuse(why, "init: prior_eps must be finite and > 0");
+  if (!finite(o.sdf_weight) || o.sdf_weight < 0.0f)
+    return refuse(why, "init: sdf_weight must be finite and >= 0");
+  if (!finite(o.depth_residual_weight) || o.depth_residual_weight < 0.0f)
+    return refuse(why, "init: depth_residual_weight must be finite and >= 0");
+  if (!finite(o.depth_residual_clip) || o.depth_residual_clip <= 0.0f)
+    return refuse(why, "init: depth_residual_clip must be finite and > 0");
+  if (o.mode == Mode::kLikelihood) return Status::kOk;  // paper eq. 9: no render
+
+  v->renders = true;
+  v->perspective = o.perspective;
+  v->prior_only = o.mode == Mode::kUniformSdf;
+  add(v, silhouette_prior, o.sdf_weight, o.prior_eps, "silhouette SDF prior (eq. 8)");
+  v->needs_sdf = true;
+  if (o.depth_residual) {
+    add(v, depth_residual, o.depth_residual_weight, o.depth_residual_clip, "depth residual");
+    v->needs_depth = true;
+  }
+  return Status::kOk;
+}
+
+void verify(const Verifier& v, const ScoreInput& in, Candidate* c) {
+  for (int i = 0; i < v.n_terms; ++i) v.term[i].apply(v.term[i], in, c);
+}
+
+}  // namespace hbeo
