@@ -12,6 +12,10 @@ target_compile_options(hbeo-firmware-demo PRIVATE ${HBEO_TARGET_FLAGS}
 target_compile_definitions(hbeo-firmware-demo PRIVATE
   HBEO_DEMO_FRAMES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/frames")
 
+# hbeo-arena-plan: the default model's arena plan as a table (docs/runtime.md).
+add_executable(hbeo-arena-plan arena_plan.cpp)
+target_link_libraries(hbeo-arena-plan PRIVATE hbeo_runtime hbeo_model_default)
+
 add_executable(hbeo-make-frames make_frames.cpp)
 target_link_libraries(hbeo-make-frames PRIVATE hbeo_runtime)  # frame.h: hbeo::View
 target_compile_options(hbeo-make-frames PRIVATE -ffp-contract=off)
