@@ -75,7 +75,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 
 std::string shape_str(const Tensor& t) {
   std::string s = "[";
-  for (uint32_t i = 0; i < t.ndim; ++i) {
+  for (uint32_t i = 0; i < t.ndim && i < 4; ++i) {
     if (i) s += ",";
     s += std::to_string(t.shape[i]);
   }
@@ -176,80 +176,174 @@ uint32_t crc32_ieee(const uint8_t* data, std::size_t n, uint32_t crc) {
   return ~crc;
 }
 
+namespace {
+
+// A metadata byte the format refuses: control characters other than the
+// line separator '\n' and tab, and DEL. (Bytes >= 0x80 pass: UTF-8 text.)
+bool bad_meta_byte(unsigned char c) { return (c < 0x20 && c != '\t' && c != '\n') || c == 0x7F; }
+
+std::string byte_hex(unsigned char c) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "0x%02X", unsigned(c));
+  return buf;
+}
+
+std::string u64s(uint64_t v) { return std::to_string(v); }
+
+}  // namespace
+
+bool valid_tensor_name(const std::string& n) {
+  if (n.empty() || n.size() > kMaxTensorName) return false;
+  auto alpha = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; };
+  if (!alpha(n[0])) return false;
+  for (char c : n)
+    if (!(alpha(c) || (c >= '0' && c <= '9') || c == '.')) return false;
+  return true;
+}
+
+bool known_tensor_name(const std::string& n) {
+  if (n == "subspace.basis" || n == "subspace.scale" || n == "subspace.mean") return true;
+  // layer.<i>.weight / layer.<i>.bias, i a decimal without leading zeros.
+  if (n.rfind("layer.", 0) != 0) return false;
+  std::size_t i = 6, j = i;
+  while (j < n.size() && n[j] >= '0' && n[j] <= '9') ++j;
+  if (j == i || j - i > 9 || (n[i] == '0' && j - i > 1)) return false;
+  const std::string rest = n.substr(j);
+  return rest == ".weight" || rest == ".bias";
+}
+
+bool checked_numel(const uint32_t* shape, uint32_t ndim, uint64_t limit, uint64_t* out) {
+  if (ndim < 1 || ndim > 4) return false;
+  uint64_t n = 1;
+  for (uint32_t k = 0; k < ndim; ++k) {
+    if (shape[k] == 0 || n > limit / shape[k]) return false;  // before the multiply
+    n *= shape[k];
+  }
+  *out = n;
+  return true;
+}
+
 bool parse_weights(const uint8_t* b, std::size_t n, WeightsFile* out,
                    std::string* err) {
   *out = WeightsFile();
-  if (n < 32 + 4) return fail(err, "truncated: file shorter than the 32-byte header");
+  if (n < kHeaderBytes + 4)
+    return fail(err, "truncated: " + u64s(n) + " bytes, shorter than the 32-byte header and the CRC");
   if (std::memcmp(b, kWeightsMagic, 8) != 0)
-    return fail(err, "not an hbeo weights file (bad magic)");
-  uint32_t version = rd32(b + 8);
+    return fail(err, "header field 'magic': not an hbeo weights file (bad magic)");
+  const uint32_t version = rd32(b + 8);
   if (version != kWeightsVersion)
-    return fail(err, "unsupported weights version " + std::to_string(version) +
+    return fail(err, "header field 'version': unsupported weights version " + std::to_string(version) +
                          " (this build reads version 1)");
-  uint64_t meta_bytes = rd32(b + 12);
-  uint64_t count = rd32(b + 16);
-  uint64_t data_bytes = rd64(b + 24);
-  if (count > 4096) return fail(err, "corrupt header: tensor_count too large");
-  uint64_t table_at = 32 + meta_bytes;
-  uint64_t d = round_up(table_at + count * kTensorEntryBytes, kDataAlign);
-  if (data_bytes > (uint64_t(1) << 40) || d + data_bytes + 4 > n) {
-    return fail(err, "truncated: header says " + std::to_string(d + data_bytes + 4) +
-                         " bytes, file has " + std::to_string(n));
-  }
-  if (d + data_bytes + 4 != n)
-    return fail(err, "trailing bytes after the CRC (" +
-                         std::to_string(n - (d + data_bytes + 4)) + ")");
-  uint32_t want = rd32(b + d + data_bytes);
-  uint32_t got = crc32_ieee(b, d + data_bytes);
-  if (want != got) return fail(err, "corrupted: CRC-32 mismatch");
+  const uint64_t meta_bytes = rd32(b + 12);
+  const uint64_t count = rd32(b + 16);
+  const uint32_t reserved = rd32(b + 20);
+  const uint64_t data_bytes = rd64(b + 24);
+  if (reserved != 0)
+    return fail(err, "header field 'reserved' is " + std::to_string(reserved) + ", must be 0");
+  if (count > kMaxTensorCount)
+    return fail(err, "header field 'tensor_count' = " + u64s(count) + " exceeds " +
+                         std::to_string(kMaxTensorCount));
+  if (data_bytes > kMaxDataBytes)
+    return fail(err, "header field 'data_bytes' = " + u64s(data_bytes) + " exceeds 2^40");
+  // Every extent below is compared with what is left of the file before it is
+  // added, so no sum can wrap (n >= 36, meta_bytes < 2^32, count <= 4096).
+  const uint64_t body = n - 4;  // bytes before the CRC
+  const uint64_t table_at = kHeaderBytes + meta_bytes;
+  if (meta_bytes > body - kHeaderBytes)
+    return fail(err, "truncated: header field 'meta_bytes' = " + u64s(meta_bytes) +
+                         " runs past the end of the " + u64s(n) + "-byte file");
+  const uint64_t table_bytes = count * kTensorEntryBytes;
+  if (table_bytes > body - table_at)
+    return fail(err, "truncated: the tensor table (header field 'tensor_count' = " + u64s(count) +
+                         ") runs past the end of the " + u64s(n) + "-byte file");
+  const uint64_t d = round_up(table_at + table_bytes, kDataAlign);
+  if (d > body || data_bytes > body - d)
+    return fail(err, "truncated: header fields say " + u64s(d) + " + data_bytes " + u64s(data_bytes) +
+                         " + 4 bytes, the file has " + u64s(n));
+  if (d + data_bytes != body)
+    return fail(err, "header field 'data_bytes' = " + u64s(data_bytes) + " leaves " +
+                         u64s(body - d - data_bytes) + " trailing bytes after the data");
+  const uint32_t want = rd32(b + body);
+  const uint32_t got = crc32_ieee(b, body);
+  if (want != got) return fail(err, "corrupted: CRC-32 mismatch (field 'crc')");
 
-  std::string meta(reinterpret_cast<const char*>(b + 32), meta_bytes);
-  std::size_t pos = 0;
-  while (pos < meta.size()) {
-    std::size_t nl = meta.find('\n', pos);
-    if (nl == std::string::npos) return fail(err, "metadata: last line lacks '\\n'");
-    std::string line = meta.substr(pos, nl - pos);
+  // Metadata: key=value lines, each ended by '\n'.
+  const char* meta = reinterpret_cast<const char*>(b + kHeaderBytes);
+  std::size_t pos = 0, line_no = 0;
+  while (pos < meta_bytes) {
+    ++line_no;
+    std::size_t nl = pos;
+    while (nl < meta_bytes && meta[nl] != '\n') {
+      if (bad_meta_byte(static_cast<unsigned char>(meta[nl])))
+        return fail(err, "metadata line " + std::to_string(line_no) + ": control byte " +
+                             byte_hex(static_cast<unsigned char>(meta[nl])));
+      ++nl;
+    }
+    if (nl == meta_bytes) return fail(err, "metadata: last line lacks '\\n'");
+    std::string line(meta + pos, nl - pos);
     pos = nl + 1;
     std::size_t eq = line.find('=');
     if (eq == std::string::npos || eq == 0)
-      return fail(err, "metadata: line without key=value: '" + line + "'");
+      return fail(err, "metadata line " + std::to_string(line_no) + ": not key=value: '" + line + "'");
     std::string key = line.substr(0, eq);
     if (out->get(key)) return fail(err, "metadata: duplicate key '" + key + "'");
     out->meta.emplace_back(key, line.substr(eq + 1));
   }
 
+  for (uint64_t at = table_at + table_bytes; at < d; ++at)
+    if (b[at] != 0)
+      return fail(err, "padding between the tensor table and the data is not zero (byte " + u64s(at) + ")");
+
   for (uint64_t i = 0; i < count; ++i) {
     const uint8_t* e = b + table_at + i * kTensorEntryBytes;
-    Tensor t;
+    const std::string which = "tensor " + u64s(i);
     std::size_t len = 0;
     while (len < kTensorNameBytes && e[len] != 0) ++len;
-    if (len == 0 || len == kTensorNameBytes)
-      return fail(err, "tensor " + std::to_string(i) + ": bad name");
+    if (len == 0) return fail(err, which + ": field 'name' is empty");
+    if (len == kTensorNameBytes)
+      return fail(err, which + ": field 'name' is not NUL-terminated within 64 bytes");
+    for (std::size_t k = len; k < kTensorNameBytes; ++k)
+      if (e[k] != 0) return fail(err, which + ": field 'name' has bytes after its NUL");
+    Tensor t;
     t.name.assign(reinterpret_cast<const char*>(e), len);
-    uint32_t dt = rd32(e + 64);
+    if (!valid_tensor_name(t.name)) {
+      std::string shown;  // printable, so the message itself is safe to print
+      for (char c : t.name)
+        shown += (c >= 0x20 && c < 0x7F) ? std::string(1, c) : "\\x" + byte_hex(static_cast<unsigned char>(c)).substr(2);
+      return fail(err, which + ": field 'name' '" + shown +
+                           "' does not match [A-Za-z_][A-Za-z0-9_.]*");
+    }
+    const std::string tn = "tensor '" + t.name + "'";
+    const uint32_t dt = rd32(e + 64);
     if (dt != 1 && dt != 2)
-      return fail(err, "tensor '" + t.name + "': unknown dtype " + std::to_string(dt));
+      return fail(err, tn + ": field 'dtype' = " + std::to_string(dt) + " (1 = f32, 2 = s8)");
     t.dtype = static_cast<DType>(dt);
     t.ndim = rd32(e + 68);
     if (t.ndim < 1 || t.ndim > 4)
-      return fail(err, "tensor '" + t.name + "': ndim must be 1..4");
-    uint64_t numel = 1;
+      return fail(err, tn + ": field 'ndim' = " + std::to_string(t.ndim) + ", must be 1..4");
     for (int k = 0; k < 4; ++k) {
       t.shape[k] = rd32(e + 72 + 4 * k);
-      if (t.shape[k] == 0) return fail(err, "tensor '" + t.name + "': zero dimension");
+      if (t.shape[k] == 0)
+        return fail(err, tn + ": field 'shape[" + std::to_string(k) + "]' is 0");
       if (uint32_t(k) >= t.ndim && t.shape[k] != 1)
-        return fail(err, "tensor '" + t.name + "': unused dimension is not 1");
-      numel *= t.shape[k];
-      if (numel > (uint64_t(1) << 36)) return fail(err, "tensor '" + t.name + "': too large");
+        return fail(err, tn + ": field 'shape[" + std::to_string(k) + "]' is unused (ndim " +
+                             std::to_string(t.ndim) + ") but not 1");
     }
-    uint64_t off = rd64(e + 88), nbytes = rd64(e + 96);
+    uint64_t numel = 0;
+    if (!checked_numel(t.shape, t.ndim, kMaxTensorElements, &numel))
+      return fail(err, tn + ": field 'shape' " + shape_str(t) + " has more than 2^36 elements");
+    const uint64_t off = rd64(e + 88), nbytes = rd64(e + 96);
+    for (std::size_t k = 104; k < kTensorEntryBytes; ++k)
+      if (e[k] != 0) return fail(err, tn + ": the entry's reserved bytes 104..127 are not zero");
     if (nbytes != numel * dtype_size(t.dtype))
-      return fail(err, "tensor '" + t.name + "': nbytes does not match its shape");
+      return fail(err, tn + ": field 'nbytes' = " + u64s(nbytes) + ", its shape " + shape_str(t) +
+                           " needs " + u64s(numel * dtype_size(t.dtype)));
     if (off % kDataAlign != 0)
-      return fail(err, "tensor '" + t.name + "': offset not a multiple of 64");
+      return fail(err, tn + ": field 'offset' = " + u64s(off) + " is not a multiple of 64");
     if (off > data_bytes || nbytes > data_bytes - off)
-      return fail(err, "tensor '" + t.name + "': data outside the data block");
-    if (out->find(t.name)) return fail(err, "duplicate tensor '" + t.name + "'");
+      return fail(err, tn + ": field 'offset' = " + u64s(off) + " + nbytes " + u64s(nbytes) +
+                           " lies outside the " + u64s(data_bytes) + "-byte data block");
+    if (out->find(t.name)) return fail(err, "duplicate tensor '" + t.name + "' (field 'name')");
     t.data.assign(b + d + off, b + d + off + nbytes);
     out->tensors.push_back(std::move(t));
   }
@@ -271,21 +365,39 @@ bool read_weights(const std::string& path, WeightsFile* out, std::string* err) {
 bool serialize_weights(const WeightsFile& wf, std::vector<uint8_t>* out,
                        std::string* err) {
   std::string meta;
-  for (const auto& kv : wf.meta) {
+  for (std::size_t i = 0; i < wf.meta.size(); ++i) {
+    const auto& kv = wf.meta[i];
     if (kv.first.empty() || kv.first.find_first_of("=\n") != std::string::npos ||
         kv.second.find('\n') != std::string::npos)
       return fail(err, "metadata key/value with '=' or newline: '" + kv.first + "'");
+    for (char c : kv.first + kv.second)
+      if (bad_meta_byte(static_cast<unsigned char>(c)))
+        return fail(err, "metadata '" + kv.first + "': control byte " +
+                             byte_hex(static_cast<unsigned char>(c)));
+    for (std::size_t j = 0; j < i; ++j)
+      if (wf.meta[j].first == kv.first) return fail(err, "metadata: duplicate key '" + kv.first + "'");
     meta += kv.first + "=" + kv.second + "\n";
   }
+  if (meta.size() > 0xFFFFFFFFu) return fail(err, "metadata larger than 4 GiB");
+  if (wf.tensors.size() > kMaxTensorCount)
+    return fail(err, "more than " + std::to_string(kMaxTensorCount) + " tensors");
   std::vector<uint64_t> offsets;
   uint64_t data_bytes = 0;
-  for (const auto& t : wf.tensors) {
-    if (t.name.empty() || t.name.size() >= kTensorNameBytes)
-      return fail(err, "tensor name must be 1..63 bytes: '" + t.name + "'");
-    if (t.ndim < 1 || t.ndim > 4) return fail(err, "tensor '" + t.name + "': ndim 1..4");
-    if (t.data.size() != t.numel() * dtype_size(t.dtype))
+  for (std::size_t i = 0; i < wf.tensors.size(); ++i) {
+    const Tensor& t = wf.tensors[i];
+    if (!valid_tensor_name(t.name))
+      return fail(err, "tensor name '" + t.name + "' does not match [A-Za-z_][A-Za-z0-9_.]* (1..63 bytes)");
+    for (std::size_t j = 0; j < i; ++j)
+      if (wf.tensors[j].name == t.name) return fail(err, "duplicate tensor '" + t.name + "'");
+    if (t.dtype != DType::kF32 && t.dtype != DType::kS8)
+      return fail(err, "tensor '" + t.name + "': unknown dtype");
+    uint64_t numel = 0;
+    if (!checked_numel(t.shape, t.ndim, kMaxTensorElements, &numel))
+      return fail(err, "tensor '" + t.name + "': ndim 1..4, dimensions >= 1, at most 2^36 elements");
+    if (t.data.size() != numel * dtype_size(t.dtype))
       return fail(err, "tensor '" + t.name + "': data size does not match its shape");
     data_bytes = round_up(data_bytes, kDataAlign);
+    if (t.data.size() > kMaxDataBytes - data_bytes) return fail(err, "tensor data larger than 2^40 bytes");
     offsets.push_back(data_bytes);
     data_bytes += t.data.size();
   }
@@ -379,6 +491,11 @@ bool parse_layer(const std::string& text, LayerSpec* out, std::string* err) {
   int need = l.kind == LayerSpec::kConv ? 31 : 24;
   if (seen != need || !have_act) return fail(err, "layer '" + text + "' misses a field");
   if (l.cin < 1 || l.cout < 1) return fail(err, "layer '" + text + "': channels must be >= 1");
+  // The runtime's bounds (runtime/src/model.cpp): conv cout <= 4096, fc out <= 65536.
+  if (l.kind == LayerSpec::kConv && (l.cin > 4096 || l.cout > 4096))
+    return fail(err, "layer '" + text + "': conv channels must be <= 4096");
+  if (l.kind == LayerSpec::kFc && (l.cin > (1 << 24) || l.cout > 65536))
+    return fail(err, "layer '" + text + "': fc in <= 2^24, out <= 65536");
   if (l.kind == LayerSpec::kConv &&
       (l.k < 1 || l.k > 7 || l.stride < 1 || l.stride > 4 || l.pad < 0 || l.pad >= l.k))
     return fail(err, "layer '" + text + "': kernel 1..7, stride 1..4, 0 <= pad < k");
@@ -399,6 +516,20 @@ std::string format_layer(const LayerSpec& l) {
 
 bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
   ModelSpec m;
+  // Tensors first: every name must be one the generated C++ can carry, and
+  // every data block must hold exactly its shape (checked before anything
+  // below reads the data).
+  for (const auto& t : wf.tensors) {
+    if (!valid_tensor_name(t.name))
+      return fail(err, "tensor name '" + t.name + "' does not match [A-Za-z_][A-Za-z0-9_.]* (1..63 bytes)");
+    uint64_t numel = 0;
+    if (t.dtype != DType::kF32 && t.dtype != DType::kS8)
+      return fail(err, "tensor '" + t.name + "': unknown dtype");
+    if (!checked_numel(t.shape, t.ndim, kMaxTensorElements, &numel) ||
+        t.data.size() != numel * dtype_size(t.dtype))
+      return fail(err, "tensor '" + t.name + "': shape " + shape_str(t) + " and data size " +
+                           std::to_string(t.data.size()) + " disagree");
+  }
   auto need = [&](const char* key, std::string* v) {
     const std::string* p = wf.get(key);
     if (!p) return fail(err, std::string("missing metadata key '") + key + "'");
@@ -431,8 +562,14 @@ bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
   m.classes = split(s, ',');
   if (m.classes.empty() || int(m.classes.size()) > kMaxClasses)
     return fail(err, "classes: 1.." + std::to_string(kMaxClasses) + " names");
-  for (const auto& c : m.classes)
-    if (c.empty() || c.size() > 31) return fail(err, "classes: names must be 1..31 bytes");
+  for (const auto& c : m.classes) {
+    bool good = !c.empty() && c.size() <= 31;
+    for (char ch : c)
+      good = good && ((ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                      (ch >= '0' && ch <= '9') || ch == '_' || ch == '-');
+    if (!good)
+      return fail(err, "metadata 'classes': name '" + c + "' must be 1..31 bytes of [A-Za-z0-9_-]");
+  }
   if (!need_int("input", &m.input, 4, kMaxInput)) return false;
   if (!need_float("adapter.margin", &m.adapter_margin)) return false;
   if (m.adapter_margin < 0.0f || m.adapter_margin > 1.0f)
@@ -525,6 +662,18 @@ bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
     return false;
   m.has_mean = wf.find("subspace.mean") != nullptr;
   if (m.has_mean && !expect_tensor(wf, "subspace.mean", DType::kF32, {nvox}, err)) return false;
+  // Only the tensors the format lists for this graph (docs/weights-format.md).
+  for (const auto& t : wf.tensors) {
+    bool listed = t.name == "subspace.basis" || t.name == "subspace.scale" ||
+                  t.name == "subspace.mean";
+    for (int i = 0; i < n_layers && !listed; ++i) {
+      const std::string p = "layer." + std::to_string(i);
+      listed = t.name == p + ".weight" || t.name == p + ".bias";
+    }
+    if (!listed)
+      return fail(err, "unknown tensor '" + t.name + "' (docs/weights-format.md lists layer.<i>.weight, "
+                       "layer.<i>.bias for i < layers, subspace.basis, subspace.scale, subspace.mean)");
+  }
   for (const auto& t : wf.tensors) {
     if (t.dtype != DType::kF32) continue;
     const float* f = t.f32();

@@ -1,7 +1,9 @@
-// Reader and writer of the hbeo weights file (`.hbw`, docs/weights-format.md).
-// Host only: the trainer's export writes it, hbeo-codegen and tests read it.
-// Errors are returned as false plus a message, never thrown, so the tools can
-// print one clear line and exit non-zero.
+// Reader and writer of the hbeo weights file (`.hbw`, docs/weights-format.md):
+// the project's only implementation of the format. Host only: the trainer's
+// export (training/learn/hbw.h) writes it through write_weights, hbeo-codegen,
+// hbeo-eval and the tests read it through read_weights / parse_weights.
+// Errors are returned as false plus a message that names the offending field,
+// never thrown, so the tools can print one clear line and exit non-zero.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -15,7 +17,14 @@ constexpr char kWeightsMagic[8] = {'H', 'B', 'E', 'O', 'W', 'T', '0', '1'};
 constexpr uint32_t kWeightsVersion = 1;
 constexpr std::size_t kTensorEntryBytes = 128;
 constexpr std::size_t kTensorNameBytes = 64;
+// A tensor name is 1..63 bytes of [A-Za-z_][A-Za-z0-9_.]* (NUL-padded to 64).
+constexpr std::size_t kMaxTensorName = kTensorNameBytes - 1;
 constexpr std::size_t kDataAlign = 64;
+constexpr std::size_t kHeaderBytes = 32;
+constexpr uint32_t kMaxTensorCount = 4096;
+// Largest element count of one tensor; also bounds data_bytes (2^40).
+constexpr uint64_t kMaxTensorElements = uint64_t(1) << 36;
+constexpr uint64_t kMaxDataBytes = uint64_t(1) << 40;
 
 enum class DType : uint32_t { kF32 = 1, kS8 = 2 };
 
@@ -28,6 +37,9 @@ struct Tensor {
   uint32_t shape[4] = {1, 1, 1, 1};
   std::vector<uint8_t> data;  // nbytes = numel * dtype_size
 
+  // Product of the used dimensions. Only meaningful for a tensor whose shape
+  // passed checked_numel (every parsed tensor, every one serialize_weights or
+  // parse_model accepts).
   std::size_t numel() const;
   const float* f32() const { return reinterpret_cast<const float*>(data.data()); }
   const int8_t* s8() const { return reinterpret_cast<const int8_t*>(data.data()); }
@@ -50,15 +62,30 @@ struct WeightsFile {
                  const int8_t* values);
 };
 
+// True for a name the format allows: 1..63 bytes, [A-Za-z_][A-Za-z0-9_.]*.
+// Only such names reach the generated C++ (as identifiers, '.' -> '_').
+bool valid_tensor_name(const std::string& name);
+// True for a name docs/weights-format.md lists (layer.<i>.weight,
+// layer.<i>.bias, subspace.basis, subspace.scale, subspace.mean), for any i.
+bool known_tensor_name(const std::string& name);
+// Element count of ndim (1..4) dimensions, each >= 1, with every product
+// checked before it is formed; false (and *out untouched) when a dimension is
+// 0 or the count would exceed `limit`.
+bool checked_numel(const uint32_t* shape, uint32_t ndim, uint64_t limit, uint64_t* out);
+
 // CRC-32, IEEE 802.3 polynomial (reflected 0xEDB88320), same as zlib crc32.
 uint32_t crc32_ieee(const uint8_t* data, std::size_t n, uint32_t crc = 0);
 
-// Container level: magic, version, table, alignment, CRC. Does not interpret
-// the metadata (see parse_model for that).
+// Container level: header fields, sizes (each checked for overflow before it
+// is used), CRC, metadata lines, tensor table entries (name pattern, dtype,
+// ndim, shape, offset, nbytes, zero padding). Does not interpret the metadata
+// or the tensor set (see parse_model for that).
 bool parse_weights(const uint8_t* bytes, std::size_t n, WeightsFile* out,
                    std::string* err);
 bool read_weights(const std::string& path, WeightsFile* out, std::string* err);
 // Deterministic: tensors in order, each at the next multiple of 64 from D.
+// Refuses what parse_weights would refuse (names, shapes, metadata bytes,
+// duplicates), so a file it writes always reads back.
 bool serialize_weights(const WeightsFile& wf, std::vector<uint8_t>* out,
                        std::string* err);
 bool write_weights(const std::string& path, const WeightsFile& wf,
@@ -100,7 +127,9 @@ bool parse_layer(const std::string& text, LayerSpec* out, std::string* err);
 std::string format_layer(const LayerSpec& l);
 
 // Checks every key and tensor against the graph: shapes chain, head size =
-// shape_dim + classes + pose outputs, tensor shapes and dtypes, bounds.
+// shape_dim + classes + pose outputs, tensor shapes and dtypes, bounds, class
+// names ([A-Za-z0-9_-], 1..31 bytes), tensor names (valid_tensor_name), and no
+// tensor the format does not list for this graph.
 bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err);
 
 // Writes the metadata keys for a spec (tensors are added separately).

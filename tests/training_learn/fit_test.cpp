@@ -255,7 +255,7 @@ TEST_CASE("tiny end-to-end fit: loss falls, pose error far below chance", "[fit]
     // The run directory exports to a file the loader accepts.
     REQUIRE(export_run(dir, sub, dir + "/model.hbw", &err));
     HbwFile f;
-    REQUIRE(read_hbw(dir + "/model.hbw", &f, &err));
+    REQUIRE(hbeo::codegen::read_weights(dir + "/model.hbw", &f, &err));
     REQUIRE(f.get("train.seed"));
     CHECK(*f.get("train.seed") == "5");
     REQUIRE(f.get("shape_threshold"));
@@ -263,7 +263,7 @@ TEST_CASE("tiny end-to-end fit: loss falls, pose error far below chance", "[fit]
     // The verifier's occupancy threshold is an export choice, written as given.
     REQUIRE(export_run(dir, sub, dir + "/t.hbw", &err, 0.3f));
     HbwFile t;
-    REQUIRE(read_hbw(dir + "/t.hbw", &t, &err));
+    REQUIRE(hbeo::codegen::read_weights(dir + "/t.hbw", &t, &err));
     REQUIRE(t.get("shape_threshold"));
     CHECK(*t.get("shape_threshold") == "0.3");
     std::filesystem::remove_all(dir);

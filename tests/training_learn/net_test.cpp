@@ -3,13 +3,12 @@
 // back into libtorch gives the trained network's outputs.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "hbw.h"
 #include "net.h"
-#ifdef HBEO_HAVE_CODEGEN_LIB
 #include "weights_file.h"
-#endif
 
 // libtorch pulls in glog, whose CHECK would shadow Catch's.
 #undef CHECK
@@ -115,38 +114,55 @@ TEST_CASE("export folds BatchNorm and permutes fc inputs; loading back matches",
     const HbwFile f = export_hbw(net, sub, info);
     const std::string path = "/tmp/hbeo_learn_export_test_" + std::to_string(trial) + ".hbw";
     std::string err;
-    REQUIRE(write_hbw(path, f, &err));
+    // The one reader and writer (codegen/weights_file.h) carries the export.
+    REQUIRE(hbeo::codegen::write_weights(path, f, &err));
     HbwFile g;
-    REQUIRE(read_hbw(path, &g, &err));
+    REQUIRE(hbeo::codegen::read_weights(path, &g, &err));
+    CHECK(g.meta == f.meta);
     HbwModule m;
     REQUIRE(m.load(g, &err));
 
-#ifdef HBEO_HAVE_CODEGEN_LIB
-    // codegen's model parser accepts the file, and this library's own writer
-    // produces the very same bytes.
-    hbeo::codegen::WeightsFile wf;
-    REQUIRE(hbeo::codegen::read_weights(path, &wf, &err));
+    // codegen's model parser accepts the file; the bytes on disk are the
+    // serialisation of the export, and reading them back gives them again.
     hbeo::codegen::ModelSpec spec;
     INFO(err);
-    REQUIRE(hbeo::codegen::parse_model(wf, &spec, &err));
+    REQUIRE(hbeo::codegen::parse_model(g, &spec, &err));
     CHECK(spec.head_outputs() == cfg.head_outputs());
-    const std::string own = path + ".own";
-    REQUIRE(write_hbw_own(own, f, &err));
-    std::vector<uint8_t> b1, b2;
-    REQUIRE(hbeo::codegen::serialize_weights(wf, &b1, &err));
+    std::vector<uint8_t> disk, b1, b2;
     {
-      std::FILE* fp = std::fopen(own.c_str(), "rb");
+      std::FILE* fp = std::fopen(path.c_str(), "rb");
       REQUIRE(fp);
       int ch;
-      while ((ch = std::fgetc(fp)) != EOF) b2.push_back(uint8_t(ch));
+      while ((ch = std::fgetc(fp)) != EOF) disk.push_back(uint8_t(ch));
       std::fclose(fp);
     }
-    CHECK(b1 == b2);
-    HbwFile h;
-    REQUIRE(read_hbw_own(own, &h, &err));
-    CHECK(h.meta == g.meta);
-    std::remove(own.c_str());
-#endif
+    REQUIRE(hbeo::codegen::serialize_weights(f, &b1, &err));
+    REQUIRE(hbeo::codegen::serialize_weights(g, &b2, &err));
+    CHECK(b1 == disk);
+    CHECK(b2 == disk);
+    // Layout, read by hand: each tensor at the next multiple of 64 after the
+    // previous one's end, in export order, data_bytes the last one's end.
+    auto u32 = [&](std::size_t at) {
+      uint32_t v;
+      std::memcpy(&v, &disk[at], 4);
+      return v;
+    };
+    auto u64 = [&](std::size_t at) {
+      uint64_t v;
+      std::memcpy(&v, &disk[at], 8);
+      return v;
+    };
+    const std::size_t table = 32 + u32(12);
+    REQUIRE(u32(16) == f.tensors.size());
+    uint64_t end = 0;
+    for (std::size_t i = 0; i < f.tensors.size(); ++i) {
+      const std::size_t e = table + 128 * i;
+      CHECK(std::string(reinterpret_cast<const char*>(&disk[e])) == f.tensors[i].name);
+      CHECK(u64(e + 88) == (end + 63) / 64 * 64);
+      CHECK(u64(e + 96) == f.tensors[i].data.size());
+      end = u64(e + 88) + u64(e + 96);
+    }
+    CHECK(u64(24) == end);
     std::remove(path.c_str());
 
     torch::NoGradGuard ng;

@@ -27,11 +27,9 @@ if(TARGET hbeo_training_data)
   target_link_libraries(hbeo_training_learn PUBLIC hbeo_training_data)
   target_compile_definitions(hbeo_training_learn PUBLIC HBEO_HAVE_TRAINING_DATA=1)
 endif()
-# The .hbw container is written by codegen's writer when that library exists.
-if(TARGET hbeo_codegen_lib)
-  target_link_libraries(hbeo_training_learn PUBLIC hbeo_codegen_lib)
-  target_compile_definitions(hbeo_training_learn PUBLIC HBEO_HAVE_CODEGEN_LIB=1)
-endif()
+# The .hbw file is read and written only by codegen's weights library
+# (codegen/weights_file.h); codegen/ is configured before training/.
+target_link_libraries(hbeo_training_learn PUBLIC hbeo_codegen_lib)
 target_compile_options(hbeo_training_learn PRIVATE -Wall -Wextra)
 
 add_executable(hbeo-train main.cpp)

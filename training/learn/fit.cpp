@@ -536,7 +536,7 @@ bool export_run(const std::string& dir, const Subspace& sub, const std::string& 
     info.provenance.push_back({"train.init_wall_s", m["init_wall_s"]});
     info.provenance.push_back({"train.init_command", m["init_command"]});
   }
-  return write_hbw(out_path, export_hbw(net, sub, info), error);
+  return codegen::write_weights(out_path, export_hbw(net, sub, info), error);
 }
 
 }  // namespace hbeo::learn

@@ -1,7 +1,11 @@
-// The .hbw weights file (docs/weights-format.md): writer, reader, export of a
-// trained HbeoNet (BatchNorm folded, HWIO convs, [in][out] fc, NCHW -> NHWC
-// permutation of the first fc's inputs, target scale folded into the head),
-// and a libtorch module rebuilt from a file for parity tests. Host only.
+// Export of a trained HbeoNet to the .hbw weights file (docs/weights-format.md:
+// BatchNorm folded, HWIO convs, [in][out] fc, NCHW -> NHWC permutation of the
+// first fc's inputs, target scale folded into the head), and a libtorch module
+// rebuilt from a file for parity tests. Host only.
+//
+// The file itself is read and written only by codegen's weights library
+// (codegen/weights_file.h, target hbeo_codegen_lib): write with
+// codegen::write_weights, read with codegen::read_weights.
 #pragma once
 #include <cstdint>
 #include <map>
@@ -11,31 +15,18 @@
 
 #include "net.h"
 #include "subspace.h"
+#include "weights_file.h"
 
 namespace hbeo::learn {
 
-struct HbwTensor {
-  std::string name;
-  uint32_t dtype = 1;  // 1 f32, 2 s8
-  std::vector<uint32_t> shape;
-  std::vector<uint8_t> bytes;
-  const float* f32() const { return reinterpret_cast<const float*>(bytes.data()); }
-};
+// The trainer's name for the one in-memory weights file.
+using HbwFile = codegen::WeightsFile;
 
-struct HbwFile {
-  std::vector<std::pair<std::string, std::string>> meta;  // in file order
-  std::vector<HbwTensor> tensors;
-  const std::string* get(const std::string& key) const;
-  const HbwTensor* tensor(const std::string& name) const;
-};
-
-uint32_t crc32_ieee(const uint8_t* p, size_t n, uint32_t crc = 0);
-bool write_hbw(const std::string& path, const HbwFile& f, std::string* error);
-bool read_hbw(const std::string& path, HbwFile* f, std::string* error);
-// The same format written by this file's own code (used when codegen's
-// library is absent, and to cross-check it in tests).
-bool write_hbw_own(const std::string& path, const HbwFile& f, std::string* error);
-bool read_hbw_own(const std::string& path, HbwFile* f, std::string* error);
+// codegen::read_weights under the name the parity test and the peers bench
+// use; no reader of its own.
+inline bool read_hbw(const std::string& path, HbwFile* f, std::string* error) {
+  return codegen::read_weights(path, f, error);
+}
 
 struct ExportInfo {
   std::vector<std::string> classes;
