@@ -3,7 +3,9 @@
 // keeps one record per view; aggregate() turns the records into the paper's
 // tables (1-3) and the error-against-N curves (figure 3).
 #pragma once
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -99,6 +101,8 @@ struct FigureExample {
   std::vector<uint8_t> mask[3];
 };
 
+struct AnytimeRun;
+
 class Evaluator {
  public:
   // mdn must have an mdn head; regression may be null (the HBEO rows are then empty).
@@ -117,7 +121,19 @@ class Evaluator {
 
  private:
   struct Slot;
+  // Draws one view at true rotation R into *v (filling the track's fields
+  // of *r); false rejects it (r->error says why) and the loop redraws.
+  using ViewDraw = std::function<bool(const std::array<double, 9>& R, data::SplitMix* rng,
+                                      ViewRecord* r, View* v)>;
+  void view_loop(const char* track, uint64_t salt, int object_index, const EvalObject& obj,
+                 const ViewDraw& draw, std::vector<ViewRecord>* out);
   void run_view(const View& v, ViewRecord* r);
+  void run_point(Slot* s, const View& v, ViewRecord* r, double* err, double* t, int pred);
+  void run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
+                   std::vector<int>* post_mle_step);
+  void keep_figure(const Slot& s, const ViewRecord& r, float good, float worst,
+                   const float worst_r[3]);
+  static void mark_failed(const Slot* s, ViewRecord* r);
   const ModelDesc* mdn_;
   const ModelDesc* reg_;
   EvalOptions o_;

@@ -1,0 +1,227 @@
+// aggregate(): one track's records into the paper's tables (1-3), the
+// error-against-N curves (figure 3) and the per-object figures.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "evaluate.h"
+#include "render.h"
+
+namespace hbeo::eval {
+
+namespace {
+
+using Views = std::vector<const ViewRecord*>;
+
+bool in_class(const ViewRecord* r, const std::string& c) { return c == "all" || r->cls == c; }
+
+// The track's classes in first-seen order, then "all"; view and failure
+// counts; the views that ran.
+Views collect_views(const std::vector<ViewRecord>& recs, TrackAggregate* a) {
+  Views rs;
+  for (const auto& r : recs) {
+    if (r.track != a->track) continue;
+    if (std::find(a->classes.begin(), a->classes.end(), r.cls) == a->classes.end())
+      a->classes.push_back(r.cls);
+    a->views[r.cls]++;
+    a->views["all"]++;
+    if (!r.ok) {
+      a->failed[r.cls]++;
+      a->failed["all"]++;
+      continue;
+    }
+    rs.push_back(&r);
+  }
+  a->classes.push_back("all");
+  return rs;
+}
+
+// One table row: err(r) for every view where it is set (>= 0), per class,
+// and the median of time(r) over the views where that is set.
+template <class Err, class Time>
+void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Time time) {
+  for (const auto& c : a->classes) {
+    std::vector<double> e;
+    std::vector<int> obj;
+    for (auto* r : rs) {
+      const double v = err(r);
+      if (in_class(r, c) && v >= 0) {
+        e.push_back(v);
+        obj.push_back(r->object_index);
+      }
+    }
+    if (e.empty()) continue;
+    Summary s = summarize(e);
+    s.ci95_objects = ci95_clustered(e, obj);
+    row.per_class[c] = s;
+  }
+  std::vector<double> times;
+  for (auto* r : rs) {
+    const double t = time(r);
+    if (t >= 0) times.push_back(t);
+  }
+  if (times.empty()) return;
+  row.runtime_median_s = median(times);
+  a->rows.push_back(row);
+}
+
+void add_point(TrackAggregate* a, const Views& rs, const char* label, const char* key,
+               double ViewRecord::*err, double ViewRecord::*t) {
+  add_row(a, rs, Row{label, key, 0, {}, -1}, [&](const ViewRecord* r) { return r->*err; },
+          [&](const ViewRecord* r) { return r->*t; });
+}
+
+// A curve's answer after n steps (views that ran fewer steps are left out).
+void add_curve(TrackAggregate* a, const Views& rs, int steps, const char* label, int curve, int n) {
+  if (n > steps) return;
+  auto at = [&](const std::vector<float>& v) {
+    return int(v.size()) >= n ? double(v[size_t(n - 1)]) : -1.0;
+  };
+  add_row(a, rs, Row{label, curve_name(curve), n, {}, -1},
+          [&](const ViewRecord* r) { return at(r->curve[curve]); },
+          [&](const ViewRecord* r) { return at(r->time[curve]); });
+}
+
+// The paper's rows (tables 1 and 2) and ours beside them, at N = 5, 25, 100
+// and steps.
+void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
+  std::vector<int> ns;
+  for (int n : {5, 25, 100})
+    if (n <= steps) ns.push_back(n);
+  if (ns.empty() || ns.back() != steps) ns.push_back(steps);
+  auto curve_rows = [&](const char* label, int curve) {
+    for (int n : ns) add_curve(a, rs, steps, label, curve, n);
+  };
+  curve_rows("HBEO-MDN Likelihood", kLikelihood);
+  curve_rows("HBEO-MDN Posterior", kPosteriorMap);
+  add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
+            &ViewRecord::time_regression);
+  add_curve(a, rs, steps, "Random Sample + Oracle", kUniformOracle, steps);
+  add_curve(a, rs, steps, "Random Sample + SDF Error", kUniformSdf, steps);
+  add_point(a, rs, "HBEO-MDN top mean (beyond the paper)", "mdn_top_mean",
+            &ViewRecord::err_mdn_mean, &ViewRecord::time_mdn_mean);
+  add_point(a, rs, "HBEO-MDN point estimate + test-time mirror (beyond the paper)",
+            "mdn_mirror_point", &ViewRecord::err_mdn_mean_mirror, &ViewRecord::time_mdn_mean_mirror);
+  curve_rows("Posterior + means first (beyond the paper)", kMeansFirstMap);
+  curve_rows("Posterior + depth residual (beyond the paper)", kDepthResidualMap);
+  curve_rows("Posterior + silhouette weight w (beyond the paper)", kSdfWeightMap);
+  curve_rows("Posterior + test-time mirror (beyond the paper)", kMirrorTtaMap);
+  curve_rows("Posterior + test-time mirror + depth residual (beyond the paper)", kMirrorDepthMap);
+  curve_rows("Posterior + known shape: the object's own voxels (beyond the paper)", kKnownShapeMap);
+  curve_rows("Posterior + known shape + test-time mirror + depth residual (beyond the paper)",
+             kKnownFullMap);
+  curve_rows("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap);
+  add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
+}
+
+// Figure 3: mean error and its 95 % interval after every N, per class and curve.
+void add_curves(TrackAggregate* a, const Views& rs, int steps) {
+  for (const auto& c : a->classes) {
+    for (int cv = 0; cv < kNumCurves; ++cv) {
+      CurveStats cs;
+      for (int n = 1; n <= steps; ++n) {
+        std::vector<double> e;
+        for (auto* r : rs)
+          if (in_class(r, c) && int(r->curve[cv].size()) >= n) e.push_back(r->curve[cv][size_t(n - 1)]);
+        if (e.empty()) break;
+        const Summary s = summarize(e);
+        const double h = std::isnan(s.ci95) ? 0.0 : s.ci95;
+        cs.mean.push_back(s.mean);
+        cs.lo.push_back(s.mean - h);
+        cs.hi.push_back(s.mean + h);
+      }
+      if (!cs.mean.empty()) a->curves[c][cv] = cs;
+    }
+  }
+}
+
+// Table 3: discretised azimuth / elevation accuracy of each prediction.
+void add_bins(TrackAggregate* a, const Views& rs, const std::vector<std::string>& bin_classes) {
+  const double deg = 180.0 / data::kPi;
+  for (const auto& c : bin_classes) {
+    if (std::find(a->classes.begin(), a->classes.end(), c) == a->classes.end()) continue;
+    for (int p = 0; p < kNumPred; ++p) {
+      std::vector<double> paz, taz, pel, tel;
+      for (auto* r : rs)
+        if (in_class(r, c) && r->has_pred[p]) {
+          paz.push_back(r->pred[p].azimuth * deg);
+          taz.push_back(r->truth.azimuth * deg);
+          pel.push_back(r->pred[p].elevation * deg);
+          tel.push_back(r->truth.elevation * deg);
+        }
+      if (paz.empty()) continue;
+      ChairBins b;
+      b.method = pred_name(p);
+      b.n = int(paz.size());
+      for (int j = 0; j < 4; ++j) b.az[j] = bin_accuracy(paz, taz, kBinsAz[j], true);
+      for (int j = 0; j < 3; ++j) b.el[j] = bin_accuracy(pel, tel, kBinsEl[j], false);
+      a->bins[c].push_back(b);
+    }
+  }
+}
+
+// Per object at N = steps: grouped by class in `classes` order, highest
+// posterior mean first (ties: object name).
+void add_objects(TrackAggregate* a, const Views& rs, int steps) {
+  std::map<std::string, Views> by_object;
+  for (auto* r : rs)
+    if (int(r->curve[kPosteriorMap].size()) >= steps) by_object[r->object].push_back(r);
+  // Errors of one curve at N = steps over the views that ran it.
+  auto errors_at = [&](const Views& v, int curve) {
+    std::vector<double> e;
+    for (auto* r : v)
+      if (int(r->curve[curve].size()) >= steps) e.push_back(r->curve[curve][size_t(steps - 1)]);
+    return e;
+  };
+  auto mean_or_unset = [&](const std::vector<double>& e) { return e.empty() ? -1.0 : summarize(e).mean; };
+  for (const auto& kv : by_object) {
+    ObjectStats o;
+    o.object = kv.first;
+    o.cls = kv.second.front()->cls;
+    o.views = int(kv.second.size());
+    const std::vector<double> post = errors_at(kv.second, kPosteriorMap);
+    const Summary s = summarize(post);
+    o.posterior_mean = s.mean;
+    o.posterior_gross = s.gross_rate;
+    o.posterior_flip = summarize(post, 90.0).gross_rate;
+    o.known_shape_mean = mean_or_unset(errors_at(kv.second, kKnownShapeMap));
+    o.mdn_oracle_mean = mean_or_unset(errors_at(kv.second, kMdnOracle));
+    a->objects.push_back(o);
+  }
+  auto rank = [&](const std::string& c) {
+    return size_t(std::find(a->classes.begin(), a->classes.end(), c) - a->classes.begin());
+  };
+  std::sort(a->objects.begin(), a->objects.end(), [&](const ObjectStats& x, const ObjectStats& y) {
+    if (x.cls != y.cls) return rank(x.cls) < rank(y.cls);
+    if (x.posterior_mean != y.posterior_mean) return x.posterior_mean > y.posterior_mean;
+    return x.object < y.object;
+  });
+}
+
+double mle_mismatch_rate(const Views& rs, int steps) {
+  long mism = 0, tot = 0;
+  for (auto* r : rs) {
+    mism += r->mle_mismatch;
+    tot += steps;
+  }
+  return tot ? double(mism) / double(tot) : 0.0;
+}
+
+}  // namespace
+
+TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string& track, int steps,
+                         const std::vector<std::string>& bin_classes) {
+  TrackAggregate a;
+  a.track = track;
+  const Views rs = collect_views(recs, &a);
+  add_table_rows(&a, rs, steps);
+  add_curves(&a, rs, steps);
+  add_bins(&a, rs, bin_classes);
+  add_objects(&a, rs, steps);
+  a.mle_mismatch_rate = mle_mismatch_rate(rs, steps);
+  return a;
+}
+
+}  // namespace hbeo::eval
