@@ -26,6 +26,15 @@ uint16_t g_depth[hbeo::demo::kFrameMaxW * hbeo::demo::kFrameMaxH];
 uint8_t g_mask[hbeo::demo::kFrameMaxW * hbeo::demo::kFrameMaxH];
 
 constexpr int kMaxFrames = 64;
+
+// Accuracy bound of the committed frames (firmware_demo/frames/README.md):
+// in the posterior mode at a budget of 100 or more, each committed frame's
+// MAP error must stay within kErrBoundDeg (kErrBoundMirrorDeg with
+// --mirror-tta), else the demo exits with code 3. Other modes, smaller
+// budgets and other --frames folders are not checked.
+constexpr float kErrBoundDeg = 30.0f;
+constexpr float kErrBoundMirrorDeg = 45.0f;
+constexpr int kExitOverBound = 3;
 char g_names[kMaxFrames][256];
 
 uint64_t now_ns() {
@@ -126,7 +135,10 @@ int main(int argc, char** argv) {
     std::printf("%-22s %-9s %5s %-30s %8s %6s %9s\n", "frame", "class", "p", "MAP axis-angle (deg)",
                 "err(deg)", "steps", "ms");
   }
-  int failures = 0;
+  int failures = 0, over_bound = 0;
+  const bool check_bound = opt.mode == hbeo::Mode::kPosterior && budget >= 100 &&
+                           std::strcmp(dir, HBEO_DEMO_FRAMES_DIR) == 0;
+  const float bound = opt.mirror_tta ? kErrBoundMirrorDeg : kErrBoundDeg;
   for (int i = 0; i < n; ++i) {
     char path[1024];
     int len = std::snprintf(path, sizeof path, "%s/%s", dir, g_names[i]);
@@ -156,6 +168,11 @@ int main(int argc, char** argv) {
       continue;
     }
     float err = hbeo::kernels::so3_geodesic_deg(fh.R_gt, r.map.R);
+    if (check_bound && !(err <= bound)) {
+      std::fprintf(stderr, "hbeo-firmware-demo: %s: error %.2f deg above the bound %.0f deg (frames/README.md)\n",
+                   fh.name, double(err), double(bound));
+      ++over_bound;
+    }
     const float k = 57.29577951f;
     const char* cls = model::kModel.class_names[r.class_id];
     if (json) {
@@ -179,5 +196,6 @@ int main(int argc, char** argv) {
     }
   }
   if (json) std::printf("]}\n");
-  return failures == 0 ? 0 : 1;
+  if (failures != 0) return 1;
+  return over_bound == 0 ? 0 : kExitOverBound;
 }
