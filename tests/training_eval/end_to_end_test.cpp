@@ -9,9 +9,12 @@
 #include <sstream>
 #include <vector>
 
+#include "../../firmware_demo/frame.h"
 #include "codegen.h"
+#include "hbeo/kernels/so3.h"
 #include "procedural.h"
 #include "run.h"
+#include "weights_file.h"
 
 using namespace hbeo;
 using json = nlohmann::json;
@@ -223,4 +226,48 @@ TEST_CASE("merge_results appends to a file without markers and creates a missing
   REQUIRE(eval::merge_results(root + "/new.md", "x\n", &err));
   CHECK(read_text(root + "/new.md").find("<!-- eval:begin -->\nx\n") != std::string::npos);
   fs::remove_all(root);
+}
+
+// An accuracy bound, not a range check: the committed default model on the
+// committed demo frames, the demo's configuration (posterior, N = 100, seed
+// 1). Measured errors (firmware_demo/frames/README.md): airplane 20.79,
+// car 1.88, chair 6.54, sofa 13.76 deg, mean 10.74. Bounds: 30 deg per frame
+// (9.2 deg above the worst) and 15 deg mean (4.3 deg above), the figures the
+// README documents beside the frames. The runtime's bits are the same on
+// every build, so only a change to the model, the runtime or the frames moves
+// them.
+TEST_CASE("end to end: the committed model on the demo frames stays within the documented bound", "[e2e]") {
+  constexpr double kFrameBoundDeg = 30.0, kMeanBoundDeg = 15.0;
+  codegen::WeightsFile wf;
+  codegen::LoadedModel lm;
+  std::string err;
+  REQUIRE(codegen::read_weights(std::string(HBEO_SOURCE_DIR) + "/models/default.hbw", &wf, &err));
+  REQUIRE(codegen::load_model(wf, "default", &lm, &err));
+  const std::size_t bytes = hbeo::arena_bytes(lm.desc);
+  REQUIRE(bytes > 0);
+  std::vector<uint8_t> raw(bytes + 64);
+  uint8_t* arena = raw.data() + (64 - reinterpret_cast<std::uintptr_t>(raw.data()) % 64) % 64;
+  hbeo::Estimator est;
+  REQUIRE(est.init(arena, bytes, &lm.desc) == hbeo::Status::kOk);
+  const std::size_t cap = std::size_t(hbeo::demo::kFrameMaxW) * hbeo::demo::kFrameMaxH;
+  std::vector<uint16_t> depth(cap);
+  std::vector<uint8_t> mask(cap);
+  double sum = 0;
+  int n = 0;
+  for (const char* name : {"airplane_az120_el30", "car_az40_el20", "chair_az200_el25", "sofa_az300_el15"}) {
+    const std::string path = std::string(HBEO_SOURCE_DIR) + "/firmware_demo/frames/" + name + ".hbf";
+    hbeo::demo::FrameHeader fh;
+    REQUIRE(hbeo::demo::read_frame(path.c_str(), &fh, depth.data(), mask.data(), cap));
+    hbeo::Result r;
+    REQUIRE(est.estimate(hbeo::demo::frame_view(fh, depth.data(), mask.data()), hbeo::Budget{100}, 1, &r) ==
+            hbeo::Status::kOk);
+    REQUIRE(r.status == hbeo::Status::kOk);
+    const double e = hbeo::kernels::so3_geodesic_deg(fh.R_gt, r.map.R);
+    INFO(name << ": error " << e << " deg");
+    CHECK(e <= kFrameBoundDeg);
+    sum += e;
+    ++n;
+  }
+  INFO("mean error " << sum / n << " deg");
+  CHECK(sum / n <= kMeanBoundDeg);
 }
