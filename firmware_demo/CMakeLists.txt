@@ -19,3 +19,4 @@ target_link_libraries(hbeo-arena-plan PRIVATE hbeo_runtime hbeo_model_default)
 add_executable(hbeo-make-frames make_frames.cpp)
 target_link_libraries(hbeo-make-frames PRIVATE hbeo_runtime)  # frame.h: hbeo::View
 target_compile_options(hbeo-make-frames PRIVATE -ffp-contract=off)
+add_subdirectory(estimate)  # hbeo-estimate: your own depth image (docs/quickstart.md)
