@@ -37,6 +37,18 @@ inline float conv_one(const Conv2dShape& s, const float* in, const float* w,
   return act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
 }
 
+// Stores a P x NB tile of accumulators (pixel stride oc floats), with the
+// activation.
+template <class V, int P, int NB>
+inline void store_tile(typename V::reg (&acc)[P][NB], Act act, float* op, int oc) {
+  for (int p = 0; p < P; ++p)
+    for (int nb = 0; nb < NB; ++nb) {
+      typename V::reg r = acc[p][nb];
+      if (act == Act::kRelu) r = V::relu(r);
+      V::storeu(op + static_cast<ptrdiff_t>(p) * oc + nb * V::kLanes, r);
+    }
+}
+
 // in_c = 1 with a compile-time kernel edge (the first layer: a depth crop
 // has one channel): the tap loop unrolls and the per-tap pointer arithmetic
 // of the general tile, which dominates when each tap is one product, goes.
@@ -74,14 +86,7 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
       }
     }
   }
-  for (int p = 0; p < P; ++p) {
-    float* op = out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0 + p) * oc + c0;
-    for (int nb = 0; nb < NB; ++nb) {
-      R r = acc[p][nb];
-      if (act == Act::kRelu) r = V::relu(r);
-      V::storeu(op + nb * V::kLanes, r);
-    }
-  }
+  store_tile<V, P, NB>(acc, act, out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0) * oc + c0, oc);
 }
 
 // P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from
@@ -146,14 +151,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
       }
     }
   }
-  for (int p = 0; p < P; ++p) {
-    float* op = out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0 + p) * oc + c0;
-    for (int nb = 0; nb < NB; ++nb) {
-      R r = acc[p][nb];
-      if (act == Act::kRelu) r = V::relu(r);
-      V::storeu(op + nb * V::kLanes, r);
-    }
-  }
+  store_tile<V, P, NB>(acc, act, out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0) * oc + c0, oc);
 }
 
 // One channel block [c0, c0 + NB*W) over a whole output row, in tiles of P

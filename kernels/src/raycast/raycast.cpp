@@ -181,21 +181,19 @@ void clear_grid(VoxelGrid* out, int g) {
   std::memset(out->brick_rows, 0, sizeof(out->brick_rows));
 }
 
-}  // namespace
-
-Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out) {
-  if (!occ || !out) return Status::kInvalidArgument;
-  if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
-  if (g > kMaxGrid) return Status::kSizeTooLarge;
+// Fills the grid from one occupancy test per voxel (x fastest), with the
+// brick level and the count.
+template <class Occupied>
+void fill_grid(int g, Occupied occupied, VoxelGrid* out) {
   clear_grid(out, g);
   const int gb = g / kBrick;
   int count = 0;
   for (int z = 0; z < g; ++z) {
     for (int y = 0; y < g; ++y) {
-      const uint8_t* p = occ + (static_cast<size_t>(z) * g + y) * g;
+      const size_t row = static_cast<size_t>(z) * g + y;
       uint64_t r = 0;
       for (int x = 0; x < g; ++x)
-        if (p[x]) r |= uint64_t{1} << x;
+        if (occupied(row * g + x)) r |= uint64_t{1} << x;
       out->rows[z * g + y] = r;
       count += __builtin_popcountll(r);
       uint64_t br = 0;
@@ -205,6 +203,15 @@ Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out) {
     }
   }
   out->occupied = count;
+}
+
+}  // namespace
+
+Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out) {
+  if (!occ || !out) return Status::kInvalidArgument;
+  if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
+  if (g > kMaxGrid) return Status::kSizeTooLarge;
+  fill_grid(g, [occ](size_t i) { return occ[i] != 0; }, out);
   return Status::kOk;
 }
 
@@ -214,24 +221,7 @@ Status voxel_grid_build_f32(const float* values, int g, float threshold,
   if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
   if (g > kMaxGrid) return Status::kSizeTooLarge;
   if (!finitef(threshold)) return Status::kInvalidArgument;
-  clear_grid(out, g);
-  const int gb = g / kBrick;
-  int count = 0;
-  for (int z = 0; z < g; ++z) {
-    for (int y = 0; y < g; ++y) {
-      const float* p = values + (static_cast<size_t>(z) * g + y) * g;
-      uint64_t r = 0;
-      for (int x = 0; x < g; ++x)
-        if (p[x] > threshold) r |= uint64_t{1} << x;  // NaN -> empty
-      out->rows[z * g + y] = r;
-      count += __builtin_popcountll(r);
-      uint64_t br = 0;
-      for (int bx = 0; bx < gb; ++bx)
-        if ((r >> (bx * kBrick)) & 0xFu) br |= uint64_t{1} << bx;
-      out->brick_rows[(z / kBrick) * gb + y / kBrick] |= br;
-    }
-  }
-  out->occupied = count;
+  fill_grid(g, [values, threshold](size_t i) { return values[i] > threshold; }, out);  // NaN: empty
   return Status::kOk;
 }
 
