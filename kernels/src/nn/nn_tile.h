@@ -37,6 +37,15 @@ inline float conv_one(const Conv2dShape& s, const float* in, const float* w,
   return act == Act::kRelu ? (acc > 0.0f ? acc : 0.0f) : acc;
 }
 
+// Starts a P x NB tile of accumulators at the bias (or zero).
+template <class V, int P, int NB>
+inline void load_bias_tile(const float* bias, int c0, typename V::reg (&acc)[P][NB]) {
+  for (int nb = 0; nb < NB; ++nb) {
+    const typename V::reg b = bias != nullptr ? V::loadu(bias + c0 + nb * V::kLanes) : V::zero();
+    for (int p = 0; p < P; ++p) acc[p][nb] = b;
+  }
+}
+
 // Stores a P x NB tile of accumulators (pixel stride oc floats), with the
 // activation.
 template <class V, int P, int NB>
@@ -60,10 +69,7 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
                          int ky1) {
   using R = typename V::reg;
   R acc[P][NB];
-  for (int nb = 0; nb < NB; ++nb) {
-    const R b = bias != nullptr ? V::loadu(bias + c0 + nb * V::kLanes) : V::zero();
-    for (int p = 0; p < P; ++p) acc[p][nb] = b;
-  }
+  load_bias_tile<V, P, NB>(bias, c0, acc);
   const ptrdiff_t oc = s.out_c;
   const int st = s.stride;
   const int ix_base = ox0 * st - s.pad;
@@ -103,10 +109,7 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
   }
   using R = typename V::reg;
   R acc[P][NB];
-  for (int nb = 0; nb < NB; ++nb) {
-    const R b = bias != nullptr ? V::loadu(bias + c0 + nb * V::kLanes) : V::zero();
-    for (int p = 0; p < P; ++p) acc[p][nb] = b;
-  }
+  load_bias_tile<V, P, NB>(bias, c0, acc);
   const ptrdiff_t oc = s.out_c;
   const ptrdiff_t pix_step = static_cast<ptrdiff_t>(s.stride) * s.in_c;
   for (int ky = ky0; ky < ky1; ++ky) {
