@@ -1,0 +1,310 @@
+// results_markdown and merge_results (report.h): the section of
+// docs/RESULTS.md between the eval markers, in its parts: the run, then per
+// track the paper's tables 1-3, the hardest objects and the figure notes,
+// then figure 2.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "report.h"
+
+namespace hbeo::eval {
+
+namespace {
+
+std::string fmt(const char* f, double v) {
+  char b[512];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+// The paper's numbers (tables 1-3): class -> value; "runtime" in seconds.
+struct PaperRow {
+  const char* key;
+  int n;
+  double car, plane, couch, runtime;  // table 1 (mean deg)
+  double gcar, gplane, gcouch;        // table 2 (gross %)
+};
+const PaperRow kPaper[] = {
+    {"likelihood", 5, 6.92, 11.43, 10.84, 0.07, 3.73, 10.87, 9.57},
+    {"likelihood", 25, 6.10, 10.81, 10.77, 0.13, 2.67, 9.78, 9.09},
+    {"likelihood", 100, 6.26, 10.64, 10.80, 0.36, 2.80, 9.65, 8.95},
+    {"posterior_map", 5, 4.83, 9.77, 9.59, 0.12, 1.80, 8.13, 8.09},
+    {"posterior_map", 25, 3.70, 8.45, 8.12, 0.32, 1.20, 6.22, 6.38},
+    {"posterior_map", 100, 3.23, 8.06, 7.50, 1.06, 0.93, 5.78, 5.95},
+    {"hbeo_regression", 0, 9.45, 13.29, 18.84, 0.01, 6.87, 13.57, 31.27},
+};
+const PaperRow* paper_row(const std::string& key, int n) {
+  for (const auto& p : kPaper)
+    if (key == p.key && n == p.n) return &p;
+  return nullptr;
+}
+double paper_value(const PaperRow* p, const std::string& cls, bool gross) {
+  if (!p) return NAN;
+  if (cls == "car") return gross ? p->gcar : p->car;
+  if (cls == "airplane") return gross ? p->gplane : p->plane;
+  if (cls == "sofa") return gross ? p->gcouch : p->couch;
+  return NAN;
+}
+struct PaperBins {
+  const char* label;
+  const char* key;
+  double v[7];
+};
+const PaperBins kPaperBins[] = {
+    {"Render For CNN (paper, RGB)", "", {0.71, 0.63, 0.56, 0.40, 0.57, 0.56, 0.37}},
+    {"Pix3D (paper, RGB)", "", {0.76, 0.73, 0.61, 0.49, 0.87, 0.70, 0.61}},
+    {"HBEO (paper)", "hbeo_regression", {0.87, 0.76, 0.69, 0.53, 0.96, 0.91, 0.71}},
+    {"HBEO-MDN Likelihood (paper)", "likelihood", {0.78, 0.73, 0.70, 0.59, 0.97, 0.93, 0.75}},
+    {"HBEO-MDN Posterior (paper)", "posterior", {0.80, 0.76, 0.73, 0.62, 0.97, 0.93, 0.75}},
+};
+
+const char* bin_label(const std::string& key) {
+  if (key == "hbeo_regression") return "HBEO (regression)";
+  if (key == "likelihood") return "HBEO-MDN Likelihood, N = 100";
+  if (key == "posterior") return "HBEO-MDN Posterior, N = 100";
+  if (key == "means_first") return "Posterior + means first, N = 100";
+  if (key == "depth_residual") return "Posterior + depth residual, N = 100";
+  if (key == "known_shape") return "Posterior + known shape, N = 100";
+  if (key == "perspective") return "Posterior + perspective verifier, N = 100";
+  if (key == "mirror_tta") return "Posterior + test-time mirror, N = 100";
+  return "?";
+}
+
+// The run: command, models, objects, views, budget, threads, conventions.
+void intro_md(std::ostream& md, const RunInfo& info) {
+  const EvalOptions& o = info.options;
+  md << "## Evaluation (hbeo-eval)\n\n"
+     << "Made by `scripts/eval --views " << o.views_per_object << " --seed " << o.seed
+     << "`, which builds hbeo-eval and runs:\n\n    "
+     << info.command << "\n\n"
+     << "MDN model `" << info.model << "` (CRC-32 ";
+  {
+    char b[32];
+    std::snprintf(b, sizeof b, "%08x", info.model_crc);
+    md << b << (info.model_note.empty() ? "" : "; " + info.model_note) << ")";
+    if (!info.baseline.empty()) {
+      std::snprintf(b, sizeof b, "%08x", info.baseline_crc);
+      md << ", regression model `" << info.baseline << "` (CRC-32 " << b
+         << (info.baseline_note.empty() ? "" : "; " + info.baseline_note) << ")";
+    }
+  }
+  md << "; " << info.objects
+     << (o.split == data::Split::kVal ? " validation objects (the manifest's val split), "
+                                      : " held-out objects (the manifest's test split), ")
+     << o.views_per_object << " views per object and track, seed " << o.seed
+     << ", anytime budget " << o.steps << " steps; "
+     << (info.threads == 1 ? std::string("one worker thread") : std::to_string(info.threads) + " worker threads")
+     << ", " << fmt("%.0f", info.wall_s) << " s wall in all. Every estimate goes through `hbeo::Estimator` (reference backend). "
+     << "Errors are geodesic angles in degrees: mean ± half-width of its 95 % confidence "
+     << "interval (Student t over views; views of one object are not independent, so the "
+     << "interval is optimistic; `eval.json` also holds `ci95_objects_deg`, the interval over "
+     << "per-object means), gross = error > 15°. Runtime: median per estimate over all "
+     << "views of the track, in thread CPU time (begin + N steps, one thread; CPU time because "
+     << "the machine is shared, so wall time would count other processes). *(paper: …)* is the "
+     << "paper's ShapeNet number for the same method and N (couch = sofa; the paper has no "
+     << "chair column in tables 1–2). Ablation parameters: depth residual w = "
+     << fmt("%g", o.depth_residual_weight) << ", clip " << fmt("%g", o.depth_residual_clip)
+     << " crop widths; silhouette weight w = " << fmt("%g", o.sdf_weight) << ".\n\n";
+  if (!info.skipped.empty()) {
+    md << "Objects that failed to load (left out):\n\n";
+    for (const auto& s : info.skipped) md << "- " << s << "\n";
+    md << "\n";
+  }
+}
+
+// The track's heading and its views evaluated per class.
+void track_heading_md(std::ostream& md, const TrackAggregate& a, const EvalOptions& o) {
+  if (a.track == "ortho")
+    md << "### Orthographic track (the training renderer and view distribution)\n\n";
+  else
+    md << "### Sensor track (metric size, 640×480 pinhole fx = fy = 525, σ = "
+       << o.sensor_params.noise_mm_per_m2 << " mm·z², mm quantisation, jittered mask)\n\n";
+  md << "Views evaluated per class:";
+  for (size_t ci = 0; ci < a.classes.size(); ++ci) {
+    const std::string& c = a.classes[ci];
+    const int nv = a.views.count(c) ? a.views.at(c) : 0;
+    const int nf = a.failed.count(c) ? a.failed.at(c) : 0;
+    md << (ci ? ", " : " ") << c << " " << nv - nf;
+    if (nf) md << " (" << nf << " not evaluated)";
+  }
+  md << ".\n\n";
+}
+
+// One cell of table 1 (mean ± ci, table 0 here) or 2 (gross rate), with the paper's number.
+void error_cell_md(std::ostream& md, const Summary& s, int table, double paper) {
+  if (table == 0) {
+    md << " " << fmt("%.2f", s.mean);
+    if (!std::isnan(s.ci95)) md << " ± " << fmt("%.2f", s.ci95);
+  } else {
+    md << " " << fmt("%.1f %%", 100.0 * s.gross_rate);
+  }
+  if (!std::isnan(paper)) md << (table == 0 ? fmt(" *(paper: %.2f)*", paper) : fmt(" *(paper: %.2f %%)*", paper));
+  md << " |";
+}
+
+// Table 1 (table 0: mean error and runtime) or table 2 (table 1: gross-error rate).
+void error_table_md(std::ostream& md, const TrackAggregate& a, int table) {
+  md << (table == 0 ? "**Mean angular error (deg), table 1**\n\n"
+                    : "**Gross-error rate (> 15°), table 2**\n\n");
+  md << "| Method | N |";
+  for (const auto& c : a.classes) md << " " << c << " |";
+  if (table == 0) md << " Runtime |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < a.classes.size(); ++i) md << "---|";
+  if (table == 0) md << "---|";
+  md << "\n";
+  for (const auto& r : a.rows) {
+    md << "| " << r.method << " | " << (r.n_steps ? std::to_string(r.n_steps) : "—") << " |";
+    const PaperRow* pr = paper_row(r.key, r.n_steps);
+    for (const auto& c : a.classes) {
+      auto it = r.per_class.find(c);
+      if (it == r.per_class.end())
+        md << " — |";
+      else
+        error_cell_md(md, it->second, table, paper_value(pr, c, table == 1));
+    }
+    if (table == 0) {
+      md << " " << fmt("%.4f s", r.runtime_median_s);
+      if (pr) md << fmt(" *(paper: %.2f s, GPU)*", pr->runtime);
+      md << " |";
+    }
+    md << "\n";
+  }
+  md << "\n";
+}
+
+// Table 3 per bin set: discretised azimuth and elevation accuracy, ours and the paper's.
+void bins_tables_md(std::ostream& md, const TrackAggregate& a) {
+  for (const auto& kv : a.bins) {
+    md << "**" << kv.first << ": discretised azimuth and elevation accuracy, table 3**\n\n"
+       << "| Method | az 4 | az 8 | az 12 | az 24 | el 4 | el 6 | el 12 |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& b : kv.second) {
+      md << "| " << bin_label(b.method) << " |";
+      for (double v : b.az) md << " " << fmt("%.2f", v) << " |";
+      for (double v : b.el) md << " " << fmt("%.2f", v) << " |";
+      md << "\n";
+    }
+    for (const auto& p : kPaperBins) {
+      md << "| *" << p.label << "* |";
+      for (double v : p.v) md << " *" << fmt("%.2f", v) << "* |";
+      md << "\n";
+    }
+    md << "\nAzimuth and elevation come from R (object → camera) by inverting the data "
+          "pipeline's view construction R = Rz(roll)·Rx(el)·B·Ry(az) (training/data/render.h): "
+          "the camera's direction in object coordinates is c = −Rᵀe_z = (cos az cos el, sin el, "
+          "sin az cos el), so az = atan2(c_z, c_x), el = asin(c_y); +X (the front) faces the "
+          "camera at az = el = 0. Azimuth bins are 360°/n wide and centred on 0° (a wrapped "
+          "comparison: 355° and 3° share the front bin); elevation bins split [−90°, 90°] into n. "
+          "The paper's rows are Pix3D chairs (real photographs; HBEO rows from rendered depth of the "
+          "same views), ours are rendered held-out chairs.\n\n";
+  }
+}
+
+// Per class the objects with the highest posterior mean error.
+void hardest_objects_md(std::ostream& md, const TrackAggregate& a, int steps) {
+  if (a.objects.empty()) return;
+  constexpr int kShow = 3;
+  md << "**Hardest objects** (HBEO-MDN Posterior, N = " << steps << "; per class the " << kShow
+     << " objects with the highest mean error; every object is in `eval.json`, `objects`)\n\n"
+     << "| class | object | views | mean | > 15° | > 90° | known shape | MDN samples + Oracle |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, int> shown;
+  for (const auto& s : a.objects) {
+    if (shown[s.cls]++ >= kShow) continue;
+    md << "| " << s.cls << " | " << s.object << " | " << s.views << " | " << fmt("%.1f", s.posterior_mean)
+       << " | " << fmt("%.0f %%", 100.0 * s.posterior_gross) << " | " << fmt("%.0f %%", 100.0 * s.posterior_flip)
+       << " | " << (s.known_shape_mean < 0 ? std::string("—") : fmt("%.1f", s.known_shape_mean)) << " | "
+       << (s.mdn_oracle_mean < 0 ? std::string("—") : fmt("%.1f", s.mdn_oracle_mean)) << " |\n";
+  }
+  md << "\nMean and the known-shape and oracle columns in degrees. A high > 90° share means "
+        "the estimate often takes a flipped pose (end for end, or upside down) whose "
+        "silhouette matches the input's; a low oracle with a high mean is a verifier failure, "
+        "a high oracle a mixture that missed the pose.\n\n";
+}
+
+// The track's figure 3 (when made), the sensor track's frame and range notes,
+// the likelihood-mode check.
+void track_notes_md(std::ostream& md, const TrackAggregate& a, const EvalOptions& o, const std::string& fig) {
+  if (!fig.empty())
+    md << "![mean error against N, " << a.track << "](" << fig << ")\n\n"
+       << "Mean error against the number of samples N (like the paper's figure 3), shaded: 95 % "
+          "confidence band of the mean; one posterior run of " << o.steps
+       << " steps gives the whole curve (best-so-far after each step).\n\n";
+  if (a.track == "sensor")
+    md << "Pose compared in the camera frame; the runtime maps the crop's pose back through "
+          "the ray rotation of the crop centre. Distances put the object's height at 30–80 % of "
+          "the image (pushed back where its width would not fit), half the views off-centre; "
+          "objects that cannot be seen within " << o.sensor_params.max_range_m
+       << " m are not evaluated (at metric size the airplanes need tens of metres, beyond a "
+          "depth camera's range and the uint16 millimetre format).\n\n";
+  md << fmt("Likelihood-mode run against the MLE of the posterior run: %.4f of the steps "
+            "picked a different sample (0 expected: both take the highest density over the "
+            "same draws).\n\n", a.mle_mismatch_rate);
+}
+
+// Figure 2: the input and two candidates, depth over SDF.
+void sdf_figure_md(std::ostream& md, const FigureExample& fig, const std::string& fig2) {
+  if (!fig.valid || fig2.empty()) return;
+  md << "![input and candidates: depth and SDF](" << fig2 << ")\n\n"
+     << "Like the paper's figure 2: a " << fig.cls << " (" << fig.object << ", view " << fig.view
+     << "). Columns: the input crop, the MAP candidate (" << fmt("%.1f", fig.good_err)
+     << "° off), the worst of the drawn samples (" << fmt("%.1f", fig.poor_err)
+     << "° off), each raycast from the predicted shape. Top: depth (near = bright); bottom: "
+        "SDF of the silhouette (blue inside, red outside, one colour scale). The good "
+        "candidate's SDF matches the input's; the poor one's does not (paper eq. 7).\n\n";
+}
+
+}  // namespace
+
+std::string results_markdown(const RunInfo& info, const std::vector<TrackAggregate>& aggs,
+                             const std::vector<std::string>& figs, const FigureExample& fig,
+                             const std::string& fig2) {
+  std::ostringstream md;
+  intro_md(md, info);
+  for (size_t ti = 0; ti < aggs.size(); ++ti) {
+    const TrackAggregate& a = aggs[ti];
+    track_heading_md(md, a, info.options);
+    error_table_md(md, a, 0);
+    error_table_md(md, a, 1);
+    bins_tables_md(md, a);
+    hardest_objects_md(md, a, info.options.steps);
+    track_notes_md(md, a, info.options, ti < figs.size() ? figs[ti] : std::string());
+  }
+  sdf_figure_md(md, fig, fig2);
+  return md.str();
+}
+
+bool merge_results(const std::string& path, const std::string& section, std::string* error) {
+  const std::string b = "<!-- eval:begin -->", e = "<!-- eval:end -->";
+  std::string text;
+  {
+    std::ifstream f(path);
+    if (f) {
+      std::stringstream ss;
+      ss << f.rdbuf();
+      text = ss.str();
+    }
+  }
+  const std::string block = b + "\n" + section + e;
+  const size_t i = text.find(b), j = text.find(e);
+  if (i != std::string::npos && j != std::string::npos && j > i) {
+    text = text.substr(0, i) + block + text.substr(j + e.size());
+  } else {
+    if (text.empty()) text = "# hbeo results\n\n";
+    if (text.back() != '\n') text += "\n";
+    text += "\n" + block + "\n";
+  }
+  std::ofstream f(path);
+  f << text;
+  if (!f) {
+    *error = "cannot write " + path;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace hbeo::eval
