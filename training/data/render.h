@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "embree_scene.h"
 #include "mesh.h"
 
 namespace hbeo::data {
@@ -38,23 +39,6 @@ struct SplitMix {
 // Azimuth ~ U[0, 2pi); elevation = asin(U[-1, 1]) so view directions are
 // uniform on the sphere (the full range of elevations); roll ~ N(0, kRollSigma).
 ViewAngles sample_view(SplitMix* rng);
-
-// One triangle mesh as an Embree scene on a one-thread device (so the BVH,
-// and every hit, is the same on every run): what the renderers trace.
-class EmbreeMesh {
- public:
-  EmbreeMesh();
-  ~EmbreeMesh();
-  EmbreeMesh(const EmbreeMesh&) = delete;
-  EmbreeMesh& operator=(const EmbreeMesh&) = delete;
-  // Replaces the scene; errors: no device, no triangles, an index out of range.
-  bool set_mesh(const Mesh& m, std::string* error);
-  void* scene() const { return scene_; }  // RTCScene, null before set_mesh
-
- private:
-  void* device_ = nullptr;
-  void* scene_ = nullptr;
-};
 
 class OrthoRenderer {
  public:

@@ -1,10 +1,7 @@
 #include "sensor.h"
 
-#include <embree3/rtcore.h>
-
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "hbeo/kernels/rng.h"
 
@@ -83,33 +80,19 @@ void PinholeRenderer::render(const SensorParams& p, const double R[9], const dou
   }
   const int xa = std::max(0, int(std::floor(u0)) - 1), xb = std::min(W - 1, int(std::ceil(u1)) + 1);
   const int ya = std::max(0, int(std::floor(v0)) - 1), yb = std::min(H - 1, int(std::ceil(v1)) + 1);
-  RTCScene sc = static_cast<RTCScene>(mesh_.scene());
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
   // Object-frame origin -R^T t; direction R^T d with d_z = 1, so the hit's t is camera z.
-  const double o[3] = {-(R[0] * t[0] + R[3] * t[1] + R[6] * t[2]),
-                       -(R[1] * t[0] + R[4] * t[1] + R[7] * t[2]),
-                       -(R[2] * t[0] + R[5] * t[1] + R[8] * t[2])};
+  const float o[3] = {float(-(R[0] * t[0] + R[3] * t[1] + R[6] * t[2])),
+                      float(-(R[1] * t[0] + R[4] * t[1] + R[7] * t[2])),
+                      float(-(R[2] * t[0] + R[5] * t[1] + R[8] * t[2]))};
   for (int y = ya; y <= yb; ++y)
     for (int x = xa; x <= xb; ++x) {
       const double d[3] = {(x + 0.5 - p.cx) / p.fx, (y + 0.5 - p.cy) / p.fy, 1.0};
-      RTCRayHit rh;
-      rh.ray.org_x = float(o[0]);
-      rh.ray.org_y = float(o[1]);
-      rh.ray.org_z = float(o[2]);
-      rh.ray.dir_x = float(R[0] * d[0] + R[3] * d[1] + R[6] * d[2]);
-      rh.ray.dir_y = float(R[1] * d[0] + R[4] * d[1] + R[7] * d[2]);
-      rh.ray.dir_z = float(R[2] * d[0] + R[5] * d[1] + R[8] * d[2]);
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.mask = ~0u;
-      rh.ray.flags = 0;
-      rh.ray.time = 0.0f;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(sc, &ctx, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-      depth[y * W + x] = rh.ray.tfar;
+      const float dir[3] = {float(R[0] * d[0] + R[3] * d[1] + R[6] * d[2]),
+                            float(R[1] * d[0] + R[4] * d[1] + R[7] * d[2]),
+                            float(R[2] * d[0] + R[5] * d[1] + R[8] * d[2])};
+      float z;
+      if (!mesh_.first_hit(o, dir, &z)) continue;
+      depth[y * W + x] = z;
       mask[y * W + x] = 1;
     }
 }
