@@ -10,6 +10,11 @@ target_include_directories(hbeo_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(hbeo_test_main PUBLIC
   HBEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   HBEO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# Tests that would skip the XNNPACK backend when it is absent must run it
+# when the build has it (HBEO_HAVE_XNNPACK, cmake/HbeoDeps.cmake).
+if(TARGET hbeo_kernels_xnnpack)
+  target_compile_definitions(hbeo_test_main PUBLIC HBEO_TEST_HAVE_XNNPACK=1)
+endif()
 
 # One executable per *_test.cpp (test_<dir>_<stem>), so a unit's test builds
 # and fails on its own.
@@ -79,6 +84,7 @@ foreach(extra install symbols)  # installed-package consumer; symbol checks
     add_subdirectory(${extra})
   endif()
 endforeach()
+add_subdirectory(estimate)  # hbeo-estimate: file formats and command line
 
 # libFuzzer targets (clang): scripts/fuzz.
 if(HBEO_BUILD_FUZZ)

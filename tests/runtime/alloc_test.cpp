@@ -147,6 +147,10 @@ TEST_CASE("zero heap calls over 1000 estimates, reference backend") {
 }
 
 TEST_CASE("zero heap calls over 1000 estimates, XNNPACK backend") {
+#if defined(HBEO_TEST_HAVE_XNNPACK)
+  // The build has XNNPACK: the backend must be there, not skipped.
+  REQUIRE(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) != 0);
+#endif
   if (hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) == 0) {
     WARN("built without XNNPACK");
     return;

@@ -525,8 +525,13 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
   o.backend = hbeo::Backend::kXnnpack;
   hbeo::Estimator x;
   Status s = x.init(a.base, a.size, &model::kModel, o);
+#if defined(HBEO_TEST_HAVE_XNNPACK)
+  // The build has XNNPACK: the backend must be there, not skipped.
+  REQUIRE(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) != 0);
+#endif
   if (hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) == 0) {
     CHECK(s == Status::kBackendError);  // built without XNNPACK
+    WARN("built without XNNPACK: backend not tested");
     return;
   }
   REQUIRE(s == Status::kOk);
