@@ -456,11 +456,13 @@ Status Estimator::run(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
     Status s = step();
     if (!ok(s)) return s;
   }
-  return Status::kOk;
+  // The budget is spent; kOk only with a pose.
+  return result_.status == Status::kOk ? Status::kOk : result_.status;
 }
 
 Status Estimator::estimate(const View& view, const Budget& budget, uint64_t seed, Result* out) {
-  if (out == nullptr) return fail(Status::kInvalidArgument, "estimate: result pointer is null");
+  if (out == nullptr)
+    return fail_begin(Status::kInvalidArgument, "estimate: result pointer is null");
   Status s = begin(view, seed, budget.steps);
   if (ok(s)) s = run(budget.clock, budget.clock_ctx, budget.deadline_ns);
   *out = result_;

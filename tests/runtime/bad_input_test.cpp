@@ -640,12 +640,17 @@ TEST_CASE("bad input: every option on the bad views that pass", "[bad_input]") {
           const Status st = rig.est.estimate(v, hbeo::Budget{4}, 2, &r);
           INFO("view " << vi << " mode " << mode << " opt " << opt << " f " << c.f << " cx " << c.cx << " ortho " << c.ortho << ": "
                        << sname(st) << " " << rig.est.message());
-          CHECK((st == Status::kOk || st == Status::kInvalidArgument || st == Status::kBadModel));
+          CHECK((st == Status::kOk || st == Status::kInvalidArgument || st == Status::kBadModel ||
+                 st == Status::kNoCandidate));
           if (st == Status::kOk) {
             ++checked;
-            // kNoCandidate here is the bug of the [!shouldfail] case below.
-            CHECK((r.status == Status::kOk || r.status == Status::kNoCandidate));
+            CHECK(r.status == Status::kOk);
             require_pose_ok(r);
+          } else if (st == Status::kNoCandidate) {
+            // Steps ran, but no candidate could be scored or none gave a
+            // finite rotation: the result says it holds no pose.
+            CHECK(r.status == Status::kNoCandidate);
+            CHECK(r.steps_done > 0);
           } else {
             require_no_pose(r, st);
           }
@@ -667,7 +672,7 @@ TEST_CASE("bad input: every option on the bad views that pass", "[bad_input]") {
 //   1. pinhole fx = fy = 3e38, cx 40, cy 30, default options;
 //   2. pixel (35, 30) at 1e30 m, orthographic fx = fy = 100, any mode;
 //   3. pixel (35, 30) at 1e30 m, pinhole fx = fy = 525, Options::perspective.
-TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)", "[bad_input][!shouldfail]") {
+TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)", "[bad_input]") {
   Rig rig;
   hbeo::View v = rig.good.view();
   v.camera = k::Camera{3e38f, 3e38f, 40.0f, 30.0f, 0};
@@ -712,7 +717,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
 // the previous frame's pose with status kOk although the call for this frame
 // failed. A failed estimate() should leave result() without a pose, as a
 // failed begin() does.
-TEST_CASE("bad input: a failed estimate() with a null result leaves no stale pose", "[bad_input][!shouldfail]") {
+TEST_CASE("bad input: a failed estimate() with a null result leaves no stale pose", "[bad_input]") {
   Rig rig;
   rig.prime();
   const Status s = rig.est.estimate(rig.good.view(), hbeo::Budget{3}, 1, nullptr);

@@ -168,7 +168,8 @@ class Estimator {
   // Steps until the budget of begin() is spent or the caller's clock reaches
   // deadline_ns (checked before every step, the first included; then
   // kDeadline, and result() holds the best so far, or kNoCandidate if no
-  // step ran).
+  // step ran). kNoCandidate when the budget is spent and no candidate could
+  // be scored: kOk always comes with a pose.
   Status run(ClockFn clock = nullptr, void* clock_ctx = nullptr,
              uint64_t deadline_ns = 0);
   // Best so far; after begin(). Its status says whether it holds a pose:
