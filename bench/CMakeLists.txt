@@ -23,3 +23,15 @@ foreach(src IN LISTS _benches)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${stem}.cmake)
   endif()
 endforeach()
+
+# hbeo-time-bounds: per-step median / worst case and deadline overshoot under
+# load (docs/runtime.md, "Time bounds"); a plain program, not a benchmark
+# (scripts/bench runs bench_* only).
+if(TARGET hbeo_model_default)
+  find_package(Threads REQUIRED)
+  add_executable(hbeo-time-bounds time_bounds.cpp)
+  target_link_libraries(hbeo-time-bounds PRIVATE hbeo::runtime hbeo_model_default Threads::Threads)
+  target_include_directories(hbeo-time-bounds PRIVATE ${PROJECT_SOURCE_DIR}/firmware_demo)
+  target_compile_definitions(hbeo-time-bounds PRIVATE
+    HBEO_FRAMES_DIR="${PROJECT_SOURCE_DIR}/firmware_demo/frames")
+endif()

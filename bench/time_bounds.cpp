@@ -1,0 +1,251 @@
+// hbeo-time-bounds: how long one anytime step takes, and whether a deadline
+// is kept to within one step (docs/runtime.md, "Time bounds").
+//
+//   build/<dir>/bench/hbeo-time-bounds [--seeds N] [--estimates N] [--no-load]
+//
+// 1. Step times: the committed demo frames, each as its pinhole frame and as
+//    an orthographic view of the same pixels (fx = frame fx / object distance),
+//    for each configuration (posterior, + depth_residual, + mirror_tta,
+//    + perspective); every step() timed alone with CLOCK_MONOTONIC, at least
+//    10^4 steps per configuration (N = 100 per view and seed). begin() is
+//    timed too. Median, p99 and worst case are printed.
+// 2. Deadlines: at least 10^3 estimate() calls with a large step budget and a
+//    deadline on CLOCK_MONOTONIC 2..10 ms after the call, while a busy thread
+//    spins (background load); each call's overshoot (return time minus
+//    deadline) is compared with the worst step of its configuration from 1.
+// Single-threaded estimator; the load thread only burns CPU.
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "default_model.h"
+#include "frame.h"
+#include "hbeo/estimator.h"
+#include "hbeo/kernels/isa.h"
+
+namespace {
+
+namespace model = hbeo::models::default_model;
+
+uint64_t now_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return uint64_t(ts.tv_sec) * 1000000000ull + uint64_t(ts.tv_nsec);
+}
+uint64_t clock_fn(void*) { return now_ns(); }
+uint64_t thread_cpu_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return uint64_t(ts.tv_sec) * 1000000000ull + uint64_t(ts.tv_nsec);
+}
+void print_loadavg(const char* when) {
+  char buf[128] = {0};
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fgets(buf, sizeof buf, f) == nullptr) buf[0] = 0;
+    std::fclose(f);
+  }
+  std::printf("load average %s: %s", when, buf[0] ? buf : "?\n");
+}
+
+struct FrameData {
+  std::string name;
+  hbeo::demo::FrameHeader h{};
+  std::vector<uint16_t> depth;
+  std::vector<uint8_t> mask;
+};
+
+struct Config {
+  const char* name;
+  hbeo::Options opt;
+};
+
+struct Stats {
+  double median = 0, p99 = 0, worst = 0;
+  std::size_t n = 0;
+};
+
+Stats stats(std::vector<double> v) {
+  Stats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.median = v[v.size() / 2];
+  s.p99 = v[std::min(v.size() - 1, std::size_t(double(v.size()) * 0.99))];
+  s.worst = v.back();
+  return s;
+}
+
+alignas(64) uint8_t g_arena[model::kArenaBytes];
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int seeds = 13;        // 13 seeds x 8 views x 100 steps = 10 400 steps per configuration
+  int estimates = 250;   // per configuration: 4 x 250 = 1 000
+  bool load = true;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) seeds = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--estimates") == 0 && i + 1 < argc) estimates = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--no-load") == 0) load = false;
+    else {
+      std::fprintf(stderr, "usage: hbeo-time-bounds [--seeds N] [--estimates N] [--no-load]\n");
+      return 2;
+    }
+  }
+  if (seeds < 1 || estimates < 1) return 2;
+
+  const char* names[] = {"airplane_az120_el30", "car_az40_el20", "chair_az200_el25", "sofa_az300_el15"};
+  const std::size_t cap = std::size_t(hbeo::demo::kFrameMaxW) * hbeo::demo::kFrameMaxH;
+  std::vector<FrameData> frames;
+  for (const char* n : names) {
+    FrameData f;
+    f.name = n;
+    f.depth.assign(cap, 0);
+    f.mask.assign(cap, 0);
+    const std::string path = std::string(HBEO_FRAMES_DIR) + "/" + n + ".hbf";
+    if (!hbeo::demo::read_frame(path.c_str(), &f.h, f.depth.data(), f.mask.data(), cap)) {
+      std::fprintf(stderr, "hbeo-time-bounds: cannot read %s\n", path.c_str());
+      return 1;
+    }
+    frames.push_back(std::move(f));
+  }
+  // Views: each frame as recorded (pinhole) and orthographic.
+  struct ViewRef {
+    hbeo::View v;
+    bool ortho;
+  };
+  std::vector<ViewRef> views;
+  for (const FrameData& f : frames) {
+    hbeo::View v = hbeo::demo::frame_view(f.h, f.depth.data(), f.mask.data());
+    views.push_back({v, false});
+    const float z = f.h.t_gt[2] > 0.1f ? f.h.t_gt[2] : 1.0f;
+    v.camera = hbeo::kernels::Camera{f.h.fx / z, f.h.fy / z, 0.0f, 0.0f, 1};
+    views.push_back({v, true});
+  }
+
+  std::vector<Config> configs;
+  {
+    hbeo::Options o;
+    configs.push_back({"posterior", o});
+    o.depth_residual = true;
+    configs.push_back({"+depth_residual", o});
+    o = hbeo::Options();
+    o.mirror_tta = true;
+    configs.push_back({"+mirror_tta", o});
+    o = hbeo::Options();
+    o.perspective = true;
+    configs.push_back({"+perspective", o});
+  }
+
+  std::printf("hbeo-time-bounds: model '%s', kernels %s, reference backend, one estimator thread\n",
+              model::kModel.name, hbeo::kernels::isa_name(hbeo::kernels::isa_active()));
+  std::printf("\n1. step() and begin(): %d seeds x %zu views x 100 steps per configuration, no load\n\n",
+              seeds, views.size());
+  print_loadavg("before");
+  std::printf("\nwall clock (CLOCK_MONOTONIC; includes preemption) and, in brackets, the thread's CPU time\n\n");
+  std::printf("| configuration | views | steps | step median | step p99 | step worst | begin median | begin worst |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::vector<double> worst_step(configs.size(), 0.0), begin_med(configs.size(), 0.0);
+  hbeo::Estimator est;
+  for (std::size_t c = 0; c < configs.size(); ++c) {
+    if (!hbeo::ok(est.init(g_arena, sizeof g_arena, &model::kModel, configs[c].opt))) {
+      std::fprintf(stderr, "hbeo-time-bounds: init failed: %s\n", est.message());
+      return 1;
+    }
+    std::vector<double> step_all, begin_all, cpu_all;
+    for (int kind = 0; kind < 2; ++kind) {
+      std::vector<double> st, bt, ct;
+      for (int s = 0; s < seeds; ++s)
+        for (const ViewRef& vr : views) {
+          if (vr.ortho != (kind == 1)) continue;
+          uint64_t t0 = now_ns();
+          if (!hbeo::ok(est.begin(vr.v, uint64_t(s + 1), 100))) {
+            std::fprintf(stderr, "hbeo-time-bounds: begin failed: %s\n", est.message());
+            return 1;
+          }
+          bt.push_back(double(now_ns() - t0) * 1e-3);
+          for (int i = 0; i < 100; ++i) {
+            const uint64_t c0 = thread_cpu_ns();
+            t0 = now_ns();
+            const hbeo::Status r = est.step();
+            const uint64_t t1 = now_ns();
+            const uint64_t c1 = thread_cpu_ns();
+            if (!hbeo::ok(r)) return 1;
+            st.push_back(double(t1 - t0) * 1e-3);
+            ct.push_back(double(c1 - c0) * 1e-3);
+          }
+        }
+      const Stats a = stats(st), b = stats(bt), cc = stats(ct);
+      std::printf("| %s | %s | %zu | %.1f µs (%.1f) | %.1f µs (%.1f) | %.1f µs (%.1f) | %.0f µs | %.0f µs |\n",
+                  configs[c].name, kind ? "orthographic" : "pinhole", a.n, a.median, cc.median, a.p99, cc.p99,
+                  a.worst, cc.worst, b.median, b.worst);
+      step_all.insert(step_all.end(), st.begin(), st.end());
+      cpu_all.insert(cpu_all.end(), ct.begin(), ct.end());
+      begin_all.insert(begin_all.end(), bt.begin(), bt.end());
+    }
+    const Stats a = stats(step_all), b = stats(begin_all), cc = stats(cpu_all);
+    std::printf("| %s | both | %zu | %.1f µs (%.1f) | %.1f µs (%.1f) | **%.1f µs** (%.1f) | %.0f µs | %.0f µs |\n",
+                configs[c].name, a.n, a.median, cc.median, a.p99, cc.p99, a.worst, cc.worst, b.median, b.worst);
+    worst_step[c] = a.worst;
+    begin_med[c] = b.median;
+  }
+
+  std::atomic<bool> stop{false};
+  std::thread busy;
+  if (load)
+    busy = std::thread([&stop] {
+      volatile uint64_t x = 1;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 6364136223846793005ull + 1442695040888963407ull;
+    });
+  std::printf("\n2. estimate() with a deadline 2..10 ms after the call (budget 10^6 steps), %d estimates per "
+              "configuration, %s\n\n",
+              estimates, load ? "a busy thread spinning beside it" : "no load");
+  std::printf("| configuration | estimates | overshoot median | overshoot p99 | overshoot max | worst step (1.) | within deadline + worst step |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  int total = 0, total_within = 0;
+  uint64_t lcg = 12345;
+  for (std::size_t c = 0; c < configs.size(); ++c) {
+    if (!hbeo::ok(est.init(g_arena, sizeof g_arena, &model::kModel, configs[c].opt))) return 1;
+    std::vector<double> over;
+    int within = 0;
+    for (int i = 0; i < estimates; ++i) {
+      lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+      const uint64_t delay_ns = 2000000ull + (lcg >> 33) % 8000000ull;  // 2..10 ms
+      const ViewRef& vr = views[std::size_t(i) % views.size()];
+      hbeo::Budget b;
+      b.steps = 1000000;
+      b.clock = clock_fn;
+      const uint64_t t0 = now_ns();
+      b.deadline_ns = t0 + delay_ns;
+      hbeo::Result r;
+      const hbeo::Status s = est.estimate(vr.v, b, uint64_t(i + 1), &r);
+      const uint64_t t1 = now_ns();
+      if (s != hbeo::Status::kDeadline) {
+        std::fprintf(stderr, "hbeo-time-bounds: estimate returned %s (%s)\n", hbeo::status_message(s),
+                     est.message());
+        return 1;
+      }
+      const double o = (double(t1) - double(b.deadline_ns)) * 1e-3;
+      over.push_back(o);
+      within += o <= worst_step[c];
+    }
+    const Stats a = stats(over);
+    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d / %zu |\n", configs[c].name, a.n, a.median,
+                a.p99, a.worst, worst_step[c], within, a.n);
+    total += int(a.n);
+    total_within += within;
+  }
+  stop = true;
+  if (busy.joinable()) busy.join();
+  std::printf("\n%d / %d estimates returned within deadline + the worst step of their configuration\n",
+              total_within, total);
+  print_loadavg("after");
+  return total_within == total ? 0 : 3;
+}
