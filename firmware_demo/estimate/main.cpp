@@ -405,7 +405,7 @@ int main(int argc, char** argv) {
   std::string model_label = std::string(model::kModel.name) + " (built in)";
   if (!model_path.empty()) {
     hbeo::codegen::WeightsFile wf;
-    if (!hbeo::codegen::read_weights(model_path, &wf, &err)) return fail(model_path + ": " + err);
+    if (!hbeo::codegen::read_weights(model_path, &wf, &err)) return fail(err);
     loaded = std::make_unique<hbeo::codegen::LoadedModel>();
     if (!hbeo::codegen::load_model(wf, "file", loaded.get(), &err)) return fail(model_path + ": " + err);
     desc = &loaded->desc;
@@ -423,6 +423,11 @@ int main(int argc, char** argv) {
   else if (mode_arg == "point") opt.mode = hbeo::Mode::kPointEstimate;
   else if (mode_arg == "uniform") opt.mode = hbeo::Mode::kUniformSdf;
   opt.top_k = int(top_k);
+  // The uniform baseline draws no mixture, so it has nothing to mirror.
+  if (opt.mode == hbeo::Mode::kUniformSdf && opt.mirror_tta) {
+    opt.mirror_tta = false;
+    preset += " (no mirroring in uniform mode)";
+  }
 
   static hbeo::Estimator e;
   hbeo::Status s = e.init(arena, arena_size, desc, opt);
@@ -435,8 +440,12 @@ int main(int argc, char** argv) {
             deadline_ms > 0 ? t0 + uint64_t(deadline_ms * 1e6) : 0);
   const uint64_t t2 = now_ns();
   const hbeo::Result& r = e.result();
-  if (r.status != hbeo::Status::kOk && r.status != hbeo::Status::kDeadline)
+  if (r.status != hbeo::Status::kOk && r.status != hbeo::Status::kDeadline) {
+    if (deadline_ms > 0 && r.steps_done == 0)
+      return fail(fmt("no pose: --deadline-ms %g ran out before the first step (the network alone took %.1f ms)",
+                      deadline_ms, (t1 - t0) * 1e-6));
     return fail(fmt("no pose: %s (%s)", hbeo::status_message(r.status), e.message()));
+  }
   const double ms_begin = (t1 - t0) * 1e-6, ms_total = (t2 - t0) * 1e-6;
 
   // --- report
@@ -478,7 +487,7 @@ int main(int argc, char** argv) {
   } else {
     std::printf("hbeo-estimate: model %s, preset %s, mode %s, budget %lld, seed %lld\n", model_label.c_str(),
                 preset.c_str(), mode_name(opt.mode), budget, seed);
-    std::printf("input    %s (%s %dx%d), object %d px in x %d..%d y %d..%d, depth %.3f m (mean %.3f m)\n",
+    std::printf("input    %s (%s %dx%d), object %d px in x %d..%d y %d..%d, nearest %.3f m, mean %.3f m\n",
                 depth_path.c_str(), dm.format.c_str(), full_w, full_h, ai.mask_pixels, ai.bbox[0] + off_x,
                 ai.bbox[2] + off_x, ai.bbox[1] + off_y, ai.bbox[3] + off_y, ai.d_min, ai.d_mean);
     if (dropped) std::printf("         %zu mask pixels without valid depth left out\n", dropped);
