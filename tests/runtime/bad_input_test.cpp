@@ -659,12 +659,10 @@ TEST_CASE("bad input: every option on the bad views that pass", "[bad_input]") {
   CHECK(checked > 100);
 }
 
-// ---- Rows that show a bug: written as they should behave, marked
-// [!shouldfail] until the runtime is fixed (listed in docs/runtime.md "Bad
-// input"). Catch2 reports these as passed while they fail and as failed once
-// they pass: drop the tag with the fix.
+// ---- Rows that once showed a bug (estimate() returned kOk without a pose;
+// a null result pointer left the last pose in result()), kept as regressions.
 
-// BUG: estimate() and run() return kOk while the result's status is
+// Was a bug: estimate() and run() returned kOk while the result's status was
 // kNoCandidate (no scored candidate; map pose all zeros). A controller that
 // checks the returned status (the firmware demo does) uses that pose. A kOk
 // return should mean a pose. Inputs (the 80x60 synthetic rectangle view,
@@ -681,7 +679,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
   const Status s = rig.est.estimate(v, hbeo::Budget{3}, 1, &r);
   INFO("returned " << sname(s) << ", result " << sname(r.status) << ", n_top " << r.n_top << " ("
                    << rig.est.message() << ")");
-  table_row("fx = fy = 3e38 (pinhole) **bug**", s, rig.est.result(), rig.est.message());
+  table_row("fx = fy = 3e38 (pinhole)", s, rig.est.result(), rig.est.message());
   CHECK((s != Status::kOk || r.status == Status::kOk));
   require_pose_ok(r);
   // The same through begin() + run().
@@ -701,7 +699,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
     INFO("1e30 pixel, orthographic, mode " << mode << ": returned " << sname(so) << ", result "
                                            << sname(r.status));
     CHECK((so != Status::kOk || r.status == Status::kOk));
-    if (mode == 0) table_row("one pixel 1e30 m, orthographic fx = 100 **bug**", so, r, ro.est.message());
+    if (mode == 0) table_row("one pixel 1e30 m, orthographic fx = 100", so, r, ro.est.message());
   }
   hbeo::Options op;
   op.perspective = true;
@@ -709,7 +707,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
   const Status sp = rp.est.estimate(huge.view(), hbeo::Budget{3}, 2, &r);
   INFO("1e30 pixel, pinhole, perspective: returned " << sname(sp) << ", result " << sname(r.status));
   CHECK((sp != Status::kOk || r.status == Status::kOk));
-  table_row("one pixel 1e30 m, pinhole, Options::perspective **bug**", sp, r, rp.est.message());
+  table_row("one pixel 1e30 m, pinhole, Options::perspective", sp, r, rp.est.message());
 }
 
 // BUG (stale pose): estimate(view, budget, seed, nullptr) returns
@@ -721,7 +719,7 @@ TEST_CASE("bad input: a failed estimate() with a null result leaves no stale pos
   Rig rig;
   rig.prime();
   const Status s = rig.est.estimate(rig.good.view(), hbeo::Budget{3}, 1, nullptr);
-  table_row("result pointer null (estimate) **bug: result() keeps the last pose**", s, rig.est.result(),
+  table_row("result pointer null (estimate)", s, rig.est.result(),
             rig.est.message());
   CHECK(s == Status::kInvalidArgument);
   CHECK(std::strlen(rig.est.message()) > 5);
