@@ -196,8 +196,9 @@ TEST_CASE("table output, every mode, --picture") {
     CHECK(png.compare(0, 4, "\x89PNG") == 0);
     std::remove(pic.c_str());
   }
-  // A deadline keeps the result so far.
-  const Run r = run(base + " --budget 1000000 --deadline-ms 200 --json");
+  // A deadline keeps the result so far (1.5 s: well past the network on a
+  // sanitizer build, far short of a million steps).
+  const Run r = run(base + " --budget 1000000 --deadline-ms 1500 --json");
   REQUIRE(r.rc == 0);
   CHECK(json_string(r.out, "status") == "deadline");
 }
