@@ -17,6 +17,8 @@ add_library(hbeo_training_learn STATIC
   subspace.cpp
   net.cpp
   fit.cpp
+  fit_state.cpp
+  fit_epoch.cpp
   mirror.cpp
   hbw.cpp)
 target_include_directories(hbeo_training_learn PUBLIC
