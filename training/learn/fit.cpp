@@ -178,7 +178,8 @@ std::string warm_start(const data::Dataset& ds, const FitOptions& opt, const Net
   return "";
 }
 
-// Where a run starts: epoch, wall time and history of the runs before it.
+// Where a run stands: its first epoch and the wall time of the runs before
+// it (resume), the history of every epoch so far.
 struct Progress {
   int start_epoch = 0;
   double wall_before = 0;
@@ -216,15 +217,54 @@ EpochStats validate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub, 
   return s;
 }
 
-// The training means of an epoch's sums, and its rates over `images` views.
-void add_training_figures(const EpochSums& sums, size_t images, double train_s, double train_cpu,
-                          EpochStats* s) {
-  s->loss = sums.loss / std::max(sums.batches, 1L);
-  s->pose = sums.pose / std::max(sums.batches, 1L);
-  s->shape = sums.shape / std::max(sums.batches, 1L);
-  s->cls = sums.cls / std::max(sums.batches, 1L);
-  s->img_per_s = double(images) / train_s;
-  s->img_per_cpu_s = double(images) / std::max(train_cpu, 1e-9);
+// Training throughput over a run's epochs (FitResult's rates).
+struct Throughput {
+  double images = 0, train_s = 0, train_cpu = 0;
+};
+
+// One epoch: the training pass over the epoch's order, validation, the
+// epoch's figures (training means and rates).
+EpochStats run_epoch(Trainer& tr, const Subspace& sub, const ViewSets& views, const std::vector<float>& vmean,
+                     const std::vector<float>& vstd, size_t per_epoch, int epoch, Throughput* tp) {
+  const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
+  const std::vector<int> order = epoch_order(views.pool, tr.opt.seed, epoch, per_epoch);
+  set_epoch_lr(tr.opt, epoch, tr.adam);
+  const EpochSums sums = train_epoch(tr, order, epoch, t0);
+  const double train_s = seconds_since(t0);
+  const double train_cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+  EpochStats s = validate(tr.net, tr.ds, sub, views, vmean, vstd);
+  s.epoch = epoch + 1;
+  s.loss = sums.loss / std::max(sums.batches, 1L);
+  s.pose = sums.pose / std::max(sums.batches, 1L);
+  s.shape = sums.shape / std::max(sums.batches, 1L);
+  s.cls = sums.cls / std::max(sums.batches, 1L);
+  s.img_per_s = double(order.size()) / train_s;
+  s.img_per_cpu_s = double(order.size()) / std::max(train_cpu, 1e-9);
+  s.seconds = seconds_since(t0);
+  tp->images += double(order.size());
+  tp->train_s += train_s;
+  tp->train_cpu += train_cpu;
+  return s;
+}
+
+// The checkpoint after epochs_done epochs: weights, optimiser, state.txt.
+bool checkpoint(const std::string& dir, const Trainer& tr, const InitFrom& init, const Progress& progress,
+                int epochs_done, Clock::time_point t_start) {
+  save_checkpoint(dir, tr.net, tr.adam, tr.targets.mean, tr.targets.std);
+  const double wall = progress.wall_before + seconds_since(t_start);
+  return write_state(dir + "/state.txt",
+                     run_state(tr.ds, tr.opt, tr.cfg, init, progress.history, epochs_done, wall));
+}
+
+void print_start(const FitOptions& opt, const NetConfig& cfg, const ViewSets& views, size_t per_epoch) {
+  std::fprintf(stderr,
+               "fit: head %s, %zu train views (pool %zu, %zu per epoch), %zu val views (%zu real), "
+               "%d classes, d=%d\n"
+               "fit: network %lld MACs, %lld parameters (BatchNorm folded), %d thread(s)\n",
+               head_name(opt.head), views.train.size(), views.pool.size(), per_epoch, views.val.size(),
+               views.val_real.size(), cfg.num_classes, cfg.shape_dim,
+               (long long)cfg.macs(), (long long)cfg.params(), opt.threads);
 }
 
 void print_epoch(const EpochStats& s) {
@@ -268,7 +308,6 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     why = resume(dir, opt, cfg, net, adam, &targets, &progress);
     if (!why.empty()) return fail(why);
   }
-  std::vector<EpochStats>& history = progress.history;
   const std::vector<float> vmean = to_vec(targets.mean), vstd = to_vec(targets.std);
   const torch::Tensor& tstd = targets.std;
   Trainer tr{ds, opt, cfg, net, adam, targets,
@@ -276,40 +315,16 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
 
   const size_t per_epoch = opt.views_per_epoch > 0 ? std::min<size_t>(opt.views_per_epoch, views.pool.size())
                                                    : views.pool.size();
-  if (opt.verbose)
-    std::fprintf(stderr,
-                 "fit: head %s, %zu train views (pool %zu, %zu per epoch), %zu val views (%zu real), "
-                 "%d classes, d=%d\n"
-                 "fit: network %lld MACs, %lld parameters (BatchNorm folded), %d thread(s)\n",
-                 head_name(opt.head), views.train.size(), views.pool.size(), per_epoch, views.val.size(),
-                 views.val_real.size(), cfg.num_classes, sub.dim,
-                 (long long)cfg.macs(), (long long)cfg.params(), opt.threads);
+  if (opt.verbose) print_start(opt, cfg, views, per_epoch);
   net->train();
   bool budget_stop = false;
-  double imgs_total = 0, train_s_total = 0, train_cpu_total = 0;
+  Throughput tp;
   int epoch = progress.start_epoch;
   for (; epoch < opt.epochs; ++epoch) {
-    const auto t0 = Clock::now();
-    const std::clock_t c0 = std::clock();
-    const std::vector<int> order = epoch_order(views.pool, opt.seed, epoch, per_epoch);
-    set_epoch_lr(opt, epoch, adam);
-    const EpochSums sums = train_epoch(tr, order, epoch, t0);
-    const double train_s = seconds_since(t0);
-    const double train_cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-    EpochStats s = validate(net, ds, sub, views, vmean, vstd);
-    s.epoch = epoch + 1;
-    add_training_figures(sums, order.size(), train_s, train_cpu, &s);
-    train_cpu_total += train_cpu;
-    s.seconds = seconds_since(t0);
-    imgs_total += double(order.size());
-    train_s_total += train_s;
-    history.push_back(s);
+    const EpochStats s = run_epoch(tr, sub, views, vmean, vstd, per_epoch, epoch, &tp);
+    progress.history.push_back(s);
     if (opt.verbose) print_epoch(s);
-
-    save_checkpoint(dir, net, adam, targets.mean, targets.std);
-    const double wall = progress.wall_before + seconds_since(t_start);
-    if (!write_state(dir + "/state.txt", run_state(ds, opt, cfg, init, history, epoch + 1, wall)))
-      return fail(dir + "/state.txt: cannot write");
+    if (!checkpoint(dir, tr, init, progress, epoch + 1, t_start)) return fail(dir + "/state.txt: cannot write");
     // Stop after this checkpoint when another epoch would overrun the budget.
     if (opt.minutes > 0 && epoch + 1 < opt.epochs &&
         seconds_since(t_start) + s.seconds > opt.minutes * 60) {
@@ -320,12 +335,12 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
     }
   }
   if (result) {
-    result->history = history;
+    result->history = progress.history;
     result->epochs_done = epoch;
     result->stopped_by_budget = budget_stop;
     result->wall_s = progress.wall_before + seconds_since(t_start);
-    result->img_per_s = train_s_total > 0 ? imgs_total / train_s_total : 0;
-    result->img_per_cpu_s = train_cpu_total > 0 ? imgs_total / train_cpu_total : 0;
+    result->img_per_s = tp.train_s > 0 ? tp.images / tp.train_s : 0;
+    result->img_per_cpu_s = tp.train_cpu > 0 ? tp.images / tp.train_cpu : 0;
   }
   return true;
 }
