@@ -180,7 +180,7 @@ bool setup() {
       !hbeo::codegen::load_model(wf, "peers", g.lm.get(), &err))
     return fail(path + ": " + err);
   hbeo::learn::HbwFile hf;
-  if (!hbeo::learn::read_hbw(path, &hf, &err) || !g.torch_net.load(hf, &err))
+  if (!hbeo::codegen::read_weights(path, &hf, &err) || !g.torch_net.load(hf, &err))
     return fail(path + ": " + err);
   const hbeo::ModelDesc& m = g.lm->desc;
   g.head_n = hbeo::model_head_outputs(m);
@@ -231,8 +231,11 @@ bool setup() {
     g.xnn_act1.assign(amax, 0.f);
     g.xnn_head.assign(g.head_n, 0.f);
     std::size_t used = 0;
-    if (hbeo::detail::xnn_net_init(xm, xb, m, g.crop.data(), g.xnn_act0.data(), g.xnn_act1.data(),
-                                   g.xnn_head.data(), &g.xnn, &used) != Status::kOk ||
+    // Ping-pong layer outputs, the last one into the head.
+    float* outs[hbeo::kMaxLayers];
+    for (int i = 0; i < m.n_layers; ++i)
+      outs[i] = i + 1 == m.n_layers ? g.xnn_head.data() : (i % 2 ? g.xnn_act1 : g.xnn_act0).data();
+    if (hbeo::detail::xnn_net_init(xm, xb, m, g.crop.data(), outs, &g.xnn, &used) != Status::kOk ||
         hbeo::detail::xnn_net_run(g.xnn) != Status::kOk)
       return fail("XNNPACK network init/run failed");
 #endif

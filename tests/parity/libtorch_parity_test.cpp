@@ -59,7 +59,7 @@ const Models& models() {
       FAIL("runtime model " << path << ": " << err);
     }
     hbeo::learn::HbwFile hf;
-    if (!hbeo::learn::read_hbw(path, &hf, &err) || !out->torch_net.load(hf, &err))
+    if (!hbeo::codegen::read_weights(path, &hf, &err) || !out->torch_net.load(hf, &err))
       FAIL("libtorch model " << path << ": " << err);
     out->head_n = hbeo::model_head_outputs(out->lm->desc);
     return out;

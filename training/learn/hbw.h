@@ -22,12 +22,6 @@ namespace hbeo::learn {
 // The trainer's name for the one in-memory weights file.
 using HbwFile = codegen::WeightsFile;
 
-// codegen::read_weights under the name the parity test and the peers bench
-// use; no reader of its own.
-inline bool read_hbw(const std::string& path, HbwFile* f, std::string* error) {
-  return codegen::read_weights(path, f, error);
-}
-
 struct ExportInfo {
   std::vector<std::string> classes;
   float adapter_margin = 0.1f, adapter_background = -1.0f;
