@@ -3,29 +3,72 @@
 
 Walks every path from the estimator's public entry points; a function's cost
 is its own frame plus its deepest callee. Calls out of the analysed objects
-(libc such as memcpy) count as 0 and are listed; recursion, dynamic frames and
-indirect calls are reported, since the bound does not cover them.
+(libc such as memcpy) count as 0 and are listed.
+
+Indirect calls (GCC writes them as edges to "Indirect Call Placeholder") are
+resolved with INDIRECT below: for each function that calls through a function
+pointer, the set of functions that pointer can hold (matched by name or type
+in the analysed code), or, for a pointer the caller supplies (ClockFn), a
+stated stack budget for the caller's function. The deepest target is added
+like a direct callee. An indirect call in a reachable function that no entry
+covers, an entry that matches no function, recursion and unbounded dynamic
+frames (alloca, VLA) all fail the check, since the bound would not hold.
 """
 import argparse
 import os
 import re
 import sys
 
+# Default bound: the measured worst case (5 104 bytes on x86-64, 5 168 on aarch64,
+# GCC 12, Release, 2026-12-18, indirect calls included) plus at least 2 KiB,
+# rounded up to a whole KiB. docs/runtime.md, "Memory layout".
+DEFAULT_LIMIT = 8192
+
+# The caller's deadline clock (Budget::clock / Estimator::run's ClockFn,
+# estimator.h) is not in the analysed code; it may use this much stack
+# (docs/runtime.md, "Memory layout").
+CLOCK_BUDGET = 512
+
 NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
-EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"(?: label: "([^"]*)")?')
 SIZE = re.compile(r'\\n(\d+) bytes \((static|dynamic[^)]*)\)')
+INDIRECT_TITLE = "__indirect_call"
+
+# Indirect call sites: (what, calling function, targets). The calling function
+# is a regex over its demangled name; targets are a regex over the demangled
+# names of the analysed functions (the caller itself excluded), or an int: a
+# stack budget in bytes for a function outside the analysed code.
+INDIRECT = [
+    ("ClockFn: the caller's deadline clock",
+     r"^hbeo::Status hbeo::Estimator::run\(", "clock"),
+    ("TermFn: verifier terms (pipeline.h), every function of that type",
+     r"^void hbeo::verify\(",
+     r"\w+\(const (hbeo::)?ScoreTerm&, const (hbeo::)?ScoreInput&, (hbeo::)?Candidate\*\)$"),
+    ("DrawFn: proposal draws (pipeline.h), every function of that type",
+     r"^void hbeo::propose\(",
+     r"\w+\(const (hbeo::)?ProposalContext&, int, float\*\)$"),
+    ("kernel table: conv2d_f32 variants",
+     r"^void hbeo::kernels::conv2d_f32\(", r"hbeo::kernels::conv2d_f32(_ref|__\w+)\("),
+    ("kernel table: fc_f32 variants",
+     r"^void hbeo::kernels::fc_f32\(", r"hbeo::kernels::fc_f32(_ref|__\w+)\("),
+    ("kernel table: decode_s8_f32 variants",
+     r"^void hbeo::kernels::decode_s8_f32\(", r"hbeo::kernels::decode_s8_f32(_ref|__\w+)\("),
+    ("kernel table: sdf_f32_u8 variants",
+     r"^hbeo::Status hbeo::kernels::sdf_f32_u8\(", r"hbeo::kernels::sdf_f32_u8(_ref|__\w+)\("),
+    ("kernel table: sdf error_frobenius variants",
+     r"^float hbeo::kernels::sdf_error_frobenius\(",
+     r"hbeo::kernels::sdf_detail::error_frobenius(_ref|__\w+)\("),
+    ("ISA rows: cpu_has probes (dispatch.cpp)",
+     r"hbeo::kernels::(\{anonymous\}::active\(|isa_available\(|isa_force\()",
+     r"hbeo::kernels::\{anonymous\}::cpu_\w+\(\)$"),
+]
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("dirs", nargs="+")
-    ap.add_argument("--limit", type=int, default=65536)
-    ap.add_argument("--roots", default=r"hbeo::Estimator::(init|begin|step|run|estimate)\(")
-    a = ap.parse_args()
-    size, label, dynamic, edges = {}, {}, set(), {}
-    for d in a.dirs:
+def load(dirs):
+    size, label, dynamic, edges, sites = {}, {}, set(), {}, {}
+    for d in dirs:
         for root, _, files in os.walk(d):
-            for f in files:
+            for f in sorted(files):
                 if not f.endswith(".ci"):
                     continue
                 for line in open(os.path.join(root, f), encoding="utf-8", errors="replace"):
@@ -35,6 +78,7 @@ def main():
                         s = SIZE.search(lab)
                         label.setdefault(title, lab.split("\\n")[0])
                         if s:
+                            label[title] = lab.split("\\n")[0]
                             size[title] = max(size.get(title, 0), int(s.group(1)))
                             # "dynamic,bounded" (stack realignment) is covered by
                             # the stated size; plain "dynamic" (alloca, VLA) is not.
@@ -43,47 +87,108 @@ def main():
                         continue
                     m = EDGE.search(line)
                     if m:
-                        edges.setdefault(m.group(1), set()).add(m.group(2))
+                        src, dst, where = m.group(1), m.group(2), m.group(3) or "?"
+                        if dst == INDIRECT_TITLE:
+                            sites.setdefault(src, set()).add(where)
+                        else:
+                            edges.setdefault(src, set()).add(dst)
+    return size, label, dynamic, edges, sites
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("--limit", type=int, default=DEFAULT_LIMIT)
+    ap.add_argument("--clock-budget", type=int, default=CLOCK_BUDGET,
+                    help="stack bytes allowed to the caller's ClockFn")
+    ap.add_argument("--roots", default=r"hbeo::Estimator::(init|begin|step|run|estimate)\(")
+    a = ap.parse_args()
+    size, label, dynamic, edges, sites = load(a.dirs)
     roots = [t for t in size if re.search(a.roots, label.get(t, ""))]
     if not roots:
         print("stack_usage: no entry points found (was -fcallgraph-info=su used?)")
         return 2
-    memo, external, recursion = {}, set(), set()
+
+    # Resolve each indirect call site to its possible targets.
+    problems = []
+    resolved = {}  # caller title -> [(what, target title)]
+    used = set()
+    for src in sites:
+        name = label.get(src, src)
+        hits = [(i, e) for i, e in enumerate(INDIRECT) if re.search(e[1], name)]
+        if not hits:
+            continue  # reported below if reachable
+        for i, (what, _, targets) in hits:
+            used.add(i)
+            if targets == "clock":
+                pseudo = f"<{what}: budget {a.clock_budget} bytes>"
+                size[pseudo], label[pseudo] = a.clock_budget, pseudo
+                resolved.setdefault(src, []).append((what, pseudo))
+                continue
+            found = [t for t in size if t != src and re.search(targets, label.get(t, ""))]
+            if not found:
+                problems.append(f"indirect-call table entry '{what}' matches no function "
+                                f"(called from {name}); update INDIRECT in {sys.argv[0]}")
+            for t in found:
+                resolved.setdefault(src, []).append((what, t))
+
+    memo, external, recursion, unresolved = {}, set(), set(), set()
 
     def depth(t, stack):
         if t in memo:
             return memo[t]
         if t in stack:
             recursion.add(label.get(t, t))
-            return 0, [t]
+            return 0, [(t, None)]
         if t not in size:
             external.add(label.get(t, t))
-            return 0, [t]
+            return 0, [(t, None)]
+        if t in sites and t not in resolved:
+            unresolved.add(f"{label.get(t, t)} at {', '.join(sorted(sites[t]))}")
         stack.add(t)
         best, path = 0, []
-        for c in sorted(edges.get(t, ())):
+        callees = [(c, None) for c in sorted(edges.get(t, ()))]
+        callees += sorted((c, what) for what, c in resolved.get(t, ()))
+        for c, via in callees:
             dd, pp = depth(c, stack)
             if dd > best:
-                best, path = dd, pp
+                best, path = dd, [(pp[0][0], via)] + pp[1:]
         stack.discard(t)
-        memo[t] = (size[t] + best, [t] + path)
+        memo[t] = (size[t] + best, [(t, None)] + path)
         return memo[t]
 
-    worst = 0
+    def show(p):
+        for t, via in p:
+            note = f"   [indirect: {via}]" if via else ""
+            print(f"           {size.get(t, 0):6d}  {label.get(t, t)}{note}")
+
+    worst, worst_root, worst_path = 0, None, []
     for r in sorted(roots, key=lambda t: label[t]):
         d, p = depth(r, set())
-        worst = max(worst, d)
+        if d > worst:
+            worst, worst_root, worst_path = d, r, p
         print(f"{d:8d} bytes  {label[r]}")
-        for t in p:
-            print(f"           {size.get(t, 0):6d}  {label.get(t, t)}")
+        show(p)
     if external:
         print("calls outside the analysed code (counted as 0):", ", ".join(sorted(external)[:20]))
+    print("indirect calls counted:")
+    for src in sorted(resolved, key=lambda s: label.get(s, s)):
+        for what in sorted({w for w, _ in resolved[src]}):
+            n = sum(1 for w, _ in resolved[src] if w == what)
+            print(f"  {label.get(src, src)}: {what} ({n} target{'s' if n != 1 else ''})")
     if dynamic:
-        print("unbounded dynamic frames:", ", ".join(sorted(label[t] for t in dynamic)))
+        problems.append("unbounded dynamic frames: " + ", ".join(sorted(label[t] for t in dynamic)))
     if recursion:
-        print("recursion:", ", ".join(sorted(recursion)))
-    print(f"worst case: {worst} bytes (limit {a.limit})")
-    return 0 if worst <= a.limit and not dynamic and not recursion else 1
+        problems.append("recursion: " + ", ".join(sorted(recursion)))
+    if unresolved:
+        problems.append("indirect calls with no entry in INDIRECT (not bounded): " + "; ".join(sorted(unresolved)))
+    for p in problems:
+        print("stack_usage: " + p)
+    print(f"worst path ({worst} bytes, from {label.get(worst_root, worst_root)}):")
+    show(worst_path)
+    verdict = "ok" if worst <= a.limit and not problems else "FAIL"
+    print(f"worst case: {worst} bytes (limit {a.limit}, clock budget {a.clock_budget}): {verdict}")
+    return 0 if verdict == "ok" else 1
 
 
 if __name__ == "__main__":
