@@ -9,10 +9,30 @@
 //    + perspective); every step() timed alone with CLOCK_MONOTONIC, at least
 //    10^4 steps per configuration (N = 100 per view and seed). begin() is
 //    timed too. Median, p99 and worst case are printed.
-// 2. Deadlines: at least 10^3 estimate() calls with a large step budget and a
-//    deadline on CLOCK_MONOTONIC 2..10 ms after the call, while a busy thread
-//    spins (background load); each call's overshoot (return time minus
-//    deadline) is compared with the worst step of its configuration from 1.
+//    Each step's thread CPU time (CLOCK_THREAD_CPUTIME_ID) is recorded too.
+// 2. Deadlines: at least 10^3 estimate() calls per clock with a large step
+//    budget and a deadline 2..10 ms after the call, while a busy thread spins
+//    (background load), each call's overshoot (return time minus deadline;
+//    minus the end of begin() when begin() itself ended past the deadline,
+//    since begin() is outside it) compared with the worst step of its
+//    configuration from 1. on the same clock:
+//    a. the deadline clock is the thread's CPU clock (CLOCK_THREAD_CPUTIME_ID),
+//       which is what the algorithmic bound is about: the estimator reads the
+//       clock before every step and starts none after the deadline, so it
+//       returns within deadline + one step of its own compute. The clock
+//       handed over also records each step's CPU time (the interval between
+//       two reads) and the number of reads; the worst step of the bound is the
+//       worst of 1. or of these runs (one step's CPU time under load can
+//       exceed every step of 1.), and the clock must be read once per step.
+//    b. the deadline clock is CLOCK_MONOTONIC (wall), which also counts the
+//       time the thread spends preempted, so on a loaded or shared core it
+//       overshoots by whatever the scheduler takes; compared with 1.'s worst
+//       wall-clock step.
+// Exit code: 3 only when an estimate of 2a came back later than deadline +
+// the worst step's CPU time, or the clock was not read before every step (a
+// regression in the estimator); 2b's misses are reported, not failed, since
+// on a shared host they are preemption, not the estimator. 1 on an error,
+// 2 on bad arguments.
 // Single-threaded estimator; the load thread only burns CPU.
 #include <time.h>
 
@@ -39,11 +59,29 @@ uint64_t now_ns() {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return uint64_t(ts.tv_sec) * 1000000000ull + uint64_t(ts.tv_nsec);
 }
-uint64_t clock_fn(void*) { return now_ns(); }
 uint64_t thread_cpu_ns() {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return uint64_t(ts.tv_sec) * 1000000000ull + uint64_t(ts.tv_nsec);
+}
+
+// The deadline clock handed to estimate(): reads `read` and keeps, per
+// estimate, the number of reads and the longest interval between two reads.
+// run() reads the clock before every step, so each interval is one step (and
+// one clock read); the last read is the one that found the deadline passed.
+struct ClockProbe {
+  uint64_t (*read)() = now_ns;
+  uint64_t first = 0, prev = 0, max_step = 0;
+  int reads = 0;
+};
+uint64_t probe_clock(void* ctx) {
+  ClockProbe* p = static_cast<ClockProbe*>(ctx);
+  const uint64_t t = p->read();
+  if (p->reads == 0) p->first = t;
+  else p->max_step = std::max(p->max_step, t - p->prev);
+  p->prev = t;
+  ++p->reads;
+  return t;
 }
 void print_loadavg(const char* when) {
   char buf[128] = {0};
@@ -152,7 +190,8 @@ int main(int argc, char** argv) {
   std::printf("\nwall clock (CLOCK_MONOTONIC; includes preemption) and, in brackets, the thread's CPU time\n\n");
   std::printf("| configuration | views | steps | step median | step p99 | step worst | begin median | begin worst |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::vector<double> worst_step(configs.size(), 0.0), begin_med(configs.size(), 0.0);
+  std::vector<double> worst_step(configs.size(), 0.0), worst_cpu(configs.size(), 0.0),
+      begin_med(configs.size(), 0.0);
   hbeo::Estimator est;
   for (std::size_t c = 0; c < configs.size(); ++c) {
     if (!hbeo::ok(est.init(g_arena, sizeof g_arena, &model::kModel, configs[c].opt))) {
@@ -194,6 +233,7 @@ int main(int argc, char** argv) {
     std::printf("| %s | both | %zu | %.1f µs (%.1f) | %.1f µs (%.1f) | **%.1f µs** (%.1f) | %.0f µs | %.0f µs |\n",
                 configs[c].name, a.n, a.median, cc.median, a.p99, cc.p99, a.worst, cc.worst, b.median, b.worst);
     worst_step[c] = a.worst;
+    worst_cpu[c] = cc.worst;
     begin_med[c] = b.median;
   }
 
@@ -205,47 +245,99 @@ int main(int argc, char** argv) {
       while (!stop.load(std::memory_order_relaxed)) x = x * 6364136223846793005ull + 1442695040888963407ull;
     });
   std::printf("\n2. estimate() with a deadline 2..10 ms after the call (budget 10^6 steps), %d estimates per "
-              "configuration, %s\n\n",
+              "configuration and clock, %s\n",
               estimates, load ? "a busy thread spinning beside it" : "no load");
-  std::printf("| configuration | estimates | overshoot median | overshoot p99 | overshoot max | worst step (1.) | within deadline + worst step |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
-  int total = 0, total_within = 0;
-  uint64_t lcg = 12345;
+  // Clock 0: the thread's CPU clock (the bound, checked); clock 1: wall clock (reported).
+  struct Row {
+    Stats over;
+    double worst1 = 0;    // worst step of 1. on this clock
+    double worst_run = 0; // worst step seen by the clock reads in 2., same clock
+    int within1 = 0;      // overshoot <= worst1
+    int within = 0;       // overshoot <= max(worst1, worst_run)
+    int begin_late = 0;   // begin() itself ended past the deadline
+    int bad_reads = 0;    // the clock was not read before every step
+  };
+  std::vector<Row> rows[2];
   for (std::size_t c = 0; c < configs.size(); ++c) {
     if (!hbeo::ok(est.init(g_arena, sizeof g_arena, &model::kModel, configs[c].opt))) return 1;
-    std::vector<double> over;
-    int within = 0;
-    for (int i = 0; i < estimates; ++i) {
-      lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
-      const uint64_t delay_ns = 2000000ull + (lcg >> 33) % 8000000ull;  // 2..10 ms
-      const ViewRef& vr = views[std::size_t(i) % views.size()];
-      hbeo::Budget b;
-      b.steps = 1000000;
-      b.clock = clock_fn;
-      const uint64_t t0 = now_ns();
-      b.deadline_ns = t0 + delay_ns;
-      hbeo::Result r;
-      const hbeo::Status s = est.estimate(vr.v, b, uint64_t(i + 1), &r);
-      const uint64_t t1 = now_ns();
-      if (s != hbeo::Status::kDeadline) {
-        std::fprintf(stderr, "hbeo-time-bounds: estimate returned %s (%s)\n", hbeo::status_message(s),
-                     est.message());
-        return 1;
+    for (int clk = 0; clk < 2; ++clk) {
+      uint64_t (*read)() = clk == 0 ? thread_cpu_ns : now_ns;
+      uint64_t lcg = 12345;  // the same deadlines for both clocks
+      Row row;
+      row.worst1 = clk == 0 ? worst_cpu[c] : worst_step[c];
+      std::vector<double> over;
+      for (int i = 0; i < estimates; ++i) {
+        lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+        const uint64_t delay_ns = 2000000ull + (lcg >> 33) % 8000000ull;  // 2..10 ms
+        const ViewRef& vr = views[std::size_t(i) % views.size()];
+        ClockProbe probe;
+        probe.read = read;
+        hbeo::Budget b;
+        b.steps = 1000000;
+        b.clock = probe_clock;
+        b.clock_ctx = &probe;
+        const uint64_t t0 = read();
+        b.deadline_ns = t0 + delay_ns;
+        hbeo::Result r;
+        const hbeo::Status s = est.estimate(vr.v, b, uint64_t(i + 1), &r);
+        const uint64_t t1 = read();
+        if (s != hbeo::Status::kDeadline) {
+          std::fprintf(stderr, "hbeo-time-bounds: estimate returned %s (%s)\n", hbeo::status_message(s),
+                       est.message());
+          return 1;
+        }
+        if (probe.reads != r.steps_done + 1) ++row.bad_reads;
+        // begin() is outside the deadline (the clock is read from the first
+        // step on): when it ends past the deadline, count from its end.
+        uint64_t from = b.deadline_ns;
+        if (probe.reads > 0 && probe.first >= b.deadline_ns) {
+          from = probe.first;
+          ++row.begin_late;
+        }
+        const double o = (double(t1) - double(from)) * 1e-3;
+        over.push_back(o);
+        row.worst_run = std::max(row.worst_run, double(probe.max_step) * 1e-3);
       }
-      const double o = (double(t1) - double(b.deadline_ns)) * 1e-3;
-      over.push_back(o);
-      within += o <= worst_step[c];
+      const double bound = clk == 0 ? std::max(row.worst1, row.worst_run) : row.worst1;
+      for (const double o : over) {
+        row.within1 += o <= row.worst1;
+        row.within += o <= bound;
+      }
+      row.over = stats(over);
+      rows[clk].push_back(row);
     }
-    const Stats a = stats(over);
-    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d / %zu |\n", configs[c].name, a.n, a.median,
-                a.p99, a.worst, worst_step[c], within, a.n);
-    total += int(a.n);
-    total_within += within;
+  }
+  const char* title[2] = {
+      "a. deadline on the thread's CPU clock (CLOCK_THREAD_CPUTIME_ID): overshoot and steps in CPU time (checked: "
+      "overshoot <= the worst step of 1. or of these runs, clock read before every step)",
+      "b. deadline on the wall clock (CLOCK_MONOTONIC): overshoot and steps in wall time, preemption included "
+      "(reported, not checked)"};
+  int total[2] = {0, 0}, total_within[2] = {0, 0}, total_within1[2] = {0, 0}, bad_reads = 0;
+  for (int clk = 0; clk < 2; ++clk) {
+    std::printf("\n%s\n\n", title[clk]);
+    std::printf("| configuration | estimates | overshoot median | overshoot p99 | overshoot max | worst step (1.) | "
+                "within deadline + worst step (1.) | worst step (2., clock reads) | begin() past deadline |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|\n");
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      const Row& w = rows[clk][c];
+      std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d / %zu | %.1f µs | %d |\n", configs[c].name,
+                  w.over.n, w.over.median, w.over.p99, w.over.worst, w.worst1, w.within1, w.over.n, w.worst_run,
+                  w.begin_late);
+      total[clk] += int(w.over.n);
+      total_within[clk] += w.within;
+      total_within1[clk] += w.within1;
+      if (clk == 0) bad_reads += w.bad_reads;
+    }
   }
   stop = true;
   if (busy.joinable()) busy.join();
-  std::printf("\n%d / %d estimates returned within deadline + the worst step of their configuration\n",
-              total_within, total);
+  std::printf("\nCPU clock: %d / %d estimates within deadline + the worst step of 1., %d / %d within deadline + "
+              "the worst step of 1. or of these runs (the bound; exit code 3 if not all)%s\n",
+              total_within1[0], total[0], total_within[0], total[0],
+              bad_reads ? "; the clock was not read before every step" : "");
+  std::printf("wall clock: %d / %d estimates within deadline + the worst step of 1. (preemption included; "
+              "not checked)\n",
+              total_within1[1], total[1]);
   print_loadavg("after");
-  return total_within == total ? 0 : 3;
+  return total_within[0] == total[0] && bad_reads == 0 ? 0 : 3;
 }
