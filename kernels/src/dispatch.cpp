@@ -15,6 +15,7 @@
 #include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/sdf.h"
+#include "raycast/raycast_internal.h"
 #include "sdf/sdf_internal.h"
 
 namespace hbeo::kernels {
@@ -30,6 +31,7 @@ struct KernelTable {
                         const float*, float*);
   Status (*sdf_f32_u8)(const uint8_t*, int, int, float*, void*, std::size_t);
   float (*sdf_error_frobenius)(const float*, const float*, int);
+  raycast_detail::OrthoSpanFn raycast_ortho_span;
 };
 
 void fill_missing(KernelTable& t, const KernelTable& from) {
@@ -38,6 +40,7 @@ void fill_missing(KernelTable& t, const KernelTable& from) {
   if (t.decode_s8_f32 == nullptr) t.decode_s8_f32 = from.decode_s8_f32;
   if (t.sdf_f32_u8 == nullptr) t.sdf_f32_u8 = from.sdf_f32_u8;
   if (t.sdf_error_frobenius == nullptr) t.sdf_error_frobenius = from.sdf_error_frobenius;
+  if (t.raycast_ortho_span == nullptr) t.raycast_ortho_span = from.raycast_ortho_span;
 }
 
 bool cpu_baseline() { return true; }  // the architecture's baseline ISA
@@ -60,19 +63,19 @@ constexpr IsaRow kRows[] = {
 #if defined(HBEO_ARCH_X86)
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
-      sdf_detail::error_frobenius__avx2}},
+      sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2}},
     {Isa::kSse2, cpu_baseline,  // x86-64's baseline
      {conv2d_f32__sse2, fc_f32__sse2, decode_s8_f32__sse2, sdf_f32_u8__sse2,
-      sdf_detail::error_frobenius__sse2}},
+      sdf_detail::error_frobenius__sse2, nullptr}},
 #endif
 #if defined(HBEO_ARCH_ARM)
     {Isa::kNeon, cpu_baseline,  // aarch64's baseline
      {conv2d_f32__neon, fc_f32__neon, decode_s8_f32__neon, sdf_f32_u8__neon,
-      sdf_detail::error_frobenius__neon}},
+      sdf_detail::error_frobenius__neon, nullptr}},
 #endif
     {Isa::kScalar, cpu_baseline,
      {conv2d_f32_ref, fc_f32_ref, decode_s8_f32_ref, sdf_f32_u8_ref,
-      sdf_detail::error_frobenius_ref}},
+      sdf_detail::error_frobenius_ref, raycast_detail::ortho_span_scalar}},
 };
 constexpr int kNumRows = int(sizeof(kRows) / sizeof(kRows[0]));
 
@@ -162,6 +165,12 @@ Status sdf_f32_u8(const uint8_t* mask, int w, int h, float* out, void* scratch,
 
 float sdf_error_frobenius(const float* a, const float* b, int n) {
   return active().kernels.sdf_error_frobenius(a, b, n);
+}
+
+void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
+                        const float* o0, const float* o1, const float* o2, int n,
+                        uint8_t* sil, float* depth) {
+  active().kernels.raycast_ortho_span(T, D, o0, o1, o2, n, sil, depth);
 }
 
 }  // namespace hbeo::kernels

@@ -325,6 +325,72 @@ TEST_CASE("raycast_pinhole matches the brute-force reference", "[raycast]") {
   REQUIRE(st.depth_ties * 1000 <= st.hits);
 }
 
+// The dispatched paths against today's scalar walker, which they must equal
+// bit for bit: every ISA, with and without depth, over random grids (odd and
+// even g, all kinds), rotations (axis-aligned ones too), crop sizes with
+// every tail length of an 8-ray packet, and margins; the fitted perspective
+// render (ortho pass, pass-1 box, pass 2) against its three-pass form.
+TEST_CASE("raycast: every variant equals the scalar walker bit for bit", "[raycast]") {
+  std::mt19937 rng(777);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int grids[] = {4, 8, 12, 16, 20, 24, 28, 32, 32, 32, 36, 48, 64};
+  static VoxelGrid grid;
+  std::vector<uint8_t> sil_s, sil_v;
+  std::vector<float> dep_s, dep_v;
+  long pixels = 0, hits = 0, persp = 0;
+  for (int it = 0; it < 1500; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    const int size = it % 3 == 0 ? 64 : 1 + static_cast<int>(rng() % 90);
+    const float margin = (rng() % 4) * 0.07f;
+    auto occ = random_grid(rng, g);
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    if (it % 10 == 0) {
+      const float P[3][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 1, 1, 0, 0, 0, 1, 0}, {0, -1, 0, 0, 0, -1, 1, 0, 0}};
+      std::memcpy(R, P[rng() % 3], sizeof(R));
+    }
+    const int np = size * size;
+    sil_s.assign(np, 7); dep_s.assign(np, -7.f);
+    OrthoFit fit_s{}, fit_v{};
+    const Status ss = raycast_ortho_fitted_scalar(grid, R, size, margin, dep_s.data(), sil_s.data(), &fit_s);
+    pixels += np;
+    for (int i = 0; i < np; ++i) hits += sil_s[i];
+    const PinholeCrop pc{0.5f + 2.5f * U(rng), 0.f, 0.2f + 1.8f * U(rng)};
+    const PinholeCrop crop{pc.d_min, pc.d_min + 0.5f * U(rng), pc.metric_width};
+    std::vector<uint8_t> psil_s(np, 7), psil_v;
+    std::vector<float> pdep_s(np, -7.f), pdep_v;
+    OrthoFit pfit_s{}, pfit_v{};
+    const Status ps = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, pdep_s.data(),
+                                                    psil_s.data(), &pfit_s);
+    persp += ps == Status::kOk;
+    for (Isa isa : isas()) {
+      INFO("isa " << isa_name(isa) << " g " << g << " size " << size << " it " << it);
+      REQUIRE(isa_force(isa));
+      // The same fill as the scalar run's: an error must leave the same bytes.
+      sil_v.assign(np, 7); dep_v.assign(np, -7.f);
+      fit_v = OrthoFit{};
+      REQUIRE(raycast_ortho_fitted(grid, R, size, margin, dep_v.data(), sil_v.data(), &fit_v) == ss);
+      REQUIRE(std::memcmp(&fit_v, &fit_s, sizeof(fit_v)) == 0);
+      REQUIRE(std::memcmp(sil_v.data(), sil_s.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep_s.data(), np * sizeof(float)) == 0);
+      sil_v.assign(np, 7);
+      REQUIRE(raycast_ortho_fitted(grid, R, size, margin, nullptr, sil_v.data(), nullptr) == ss);
+      REQUIRE(std::memcmp(sil_v.data(), sil_s.data(), np) == 0);
+      psil_v.assign(np, 7); pdep_v.assign(np, -7.f);
+      pfit_v = OrthoFit{};
+      REQUIRE(raycast_pinhole_fitted(grid, R, size, margin, crop, pdep_v.data(), psil_v.data(), &pfit_v) == ps);
+      REQUIRE(std::memcmp(&pfit_v, &pfit_s, sizeof(pfit_v)) == 0);
+      REQUIRE(std::memcmp(psil_v.data(), psil_s.data(), np) == 0);
+      REQUIRE(std::memcmp(pdep_v.data(), pdep_s.data(), np * sizeof(float)) == 0);
+    }
+    isa_force(isas().back());
+  }
+  WARN("variants: " << pixels << " pixels, " << hits << " hits, " << persp << " perspective renders");
+  REQUIRE(hits * 10 > pixels);
+  REQUIRE(persp > 1000);
+}
+
 TEST_CASE("raycast: error codes", "[raycast]") {
   static VoxelGrid grid;
   std::vector<uint8_t> occ(32 * 32 * 32, 0);

@@ -7,172 +7,14 @@
 #include <cstring>
 
 #include "hbeo/kernels/raycast.h"
-#include "raycast_common.h"
+#include "raycast_internal.h"
 
 namespace hbeo::kernels {
 namespace {
 
 using namespace raycast_detail;
 
-constexpr float kInf = 3.0e38f;
 constexpr float kMaxMargin = 16.0f;  // keeps every crop coordinate bounded
-
-inline uint64_t bit_range(int lo, int hi) {  // bits lo..hi, 0 <= lo <= hi <= 63
-  return (~uint64_t{0} >> (63 - hi)) & (~uint64_t{0} << lo);
-}
-
-// clamp(floor(x), lo, hi) for integer-valued lo <= hi >= 0, branch-free: the
-// clamp is done in float first (NaN -> lo), so the truncation is a floor and
-// never overflows.
-inline int cell_index(float x, float lo, float hi) {
-  return static_cast<int>(minf(hi, maxf(lo, x)));
-}
-
-// Occupied bounding box in voxel indices (inclusive); false when empty.
-struct Box {
-  int lo[3], hi[3];
-};
-
-bool occupied_box(const VoxelGrid& grid, Box* b) {
-  const int g = grid.g;
-  uint64_t any = 0;
-  int ylo = g, yhi = -1, zlo = g, zhi = -1;
-  for (int z = 0; z < g; ++z) {
-    for (int y = 0; y < g; ++y) {
-      const uint64_t r = grid.rows[z * g + y];
-      if (!r) continue;
-      any |= r;
-      if (y < ylo) ylo = y;
-      if (y > yhi) yhi = y;
-      if (z < zlo) zlo = z;
-      if (z > zhi) zhi = z;
-    }
-  }
-  if (!any) return false;
-  b->lo[0] = __builtin_ctzll(any);
-  b->hi[0] = 63 - __builtin_clzll(any);
-  b->lo[1] = ylo; b->hi[1] = yhi;
-  b->lo[2] = zlo; b->hi[2] = zhi;
-  return true;
-}
-
-// Per-render constants of the walk.
-struct Tracer {
-  const uint64_t* rows;
-  const uint64_t* bricks;
-  int g, gb;
-  Box box;
-  float lo[3], hi[3];  // box faces, voxel coordinates
-  float cell_hi[3];    // last cell index per axis, as float
-};
-
-void tracer_init(const VoxelGrid& grid, Tracer* T) {
-  T->rows = grid.rows;
-  T->bricks = grid.brick_rows;
-  T->g = grid.g;
-  T->gb = grid.g / kBrick;
-  for (int a = 0; a < 3; ++a) {
-    T->lo[a] = static_cast<float>(T->box.lo[a]);
-    T->hi[a] = static_cast<float>(T->box.hi[a] + 1);
-    T->cell_hi[a] = static_cast<float>(T->box.hi[a]);
-  }
-}
-
-// Ray direction constants, computed once per render for parallel rays.
-struct RayDir {
-  float d[3], inv[3];  // inv = 1/d, 0 where d == 0 (then unused)
-  int sy, sz, ey, ez;  // step and "next boundary is the upper face" per axis
-  bool any_zero;       // some d == 0: the slab test needs its special case
-};
-
-inline void make_dir(const float d[3], RayDir* r) {
-  for (int a = 0; a < 3; ++a) {
-    r->d[a] = d[a];
-    r->inv[a] = d[a] == 0.0f ? 0.0f : 1.0f / d[a];
-  }
-  r->sy = d[1] > 0.0f ? 1 : -1;
-  r->sz = d[2] > 0.0f ? 1 : -1;
-  r->ey = d[1] > 0.0f ? 1 : 0;
-  r->ez = d[2] > 0.0f ? 1 : 0;
-  r->any_zero = d[0] == 0.0f || d[1] == 0.0f || d[2] == 0.0f;
-}
-
-// Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
-// Returns true on a hit and the entry parameter of the first occupied voxel.
-__attribute__((always_inline)) inline bool trace(const Tracer& T, const float o[3],
-                                                const RayDir& D, float tlo,
-           float* t_hit) {
-  const float* d = D.d;
-  const float* inv = D.inv;
-  float thi = kInf;
-  // Clip to the occupied box (slab test); axes with d == 0 must start inside.
-  if (D.any_zero) {
-    for (int a = 0; a < 3; ++a) {
-      if (d[a] == 0.0f) {
-        if (o[a] < T.lo[a] || o[a] > T.hi[a]) return false;
-        continue;
-      }
-      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
-      tlo = maxf(tlo, minf(t1, t2));
-      thi = minf(thi, maxf(t1, t2));
-    }
-  } else {
-#pragma GCC unroll 3
-    for (int a = 0; a < 3; ++a) {
-      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
-      tlo = maxf(tlo, minf(t1, t2));
-      thi = minf(thi, maxf(t1, t2));
-    }
-  }
-  if (!(tlo <= thi)) return false;
-
-  const int g = T.g;
-  int iy = cell_index(o[1] + tlo * d[1], T.lo[1], T.cell_hi[1]);
-  int iz = cell_index(o[2] + tlo * d[2], T.lo[2], T.cell_hi[2]);
-  const int sy = D.sy, sz = D.sz, ey = D.ey, ez = D.ez;
-  // Only called for an axis that steps, i.e. d != 0 there.
-  auto next_y = [&](int y) { return (static_cast<float>(y + ey) - o[1]) * inv[1]; };
-  auto next_z = [&](int z) { return (static_cast<float>(z + ez) - o[2]) * inv[2]; };
-  float tmy = d[1] == 0.0f ? kInf : next_y(iy);
-  float tmz = d[2] == 0.0f ? kInf : next_z(iz);
-  float ta = tlo;
-  const float xlo = T.lo[0], xhi = T.cell_hi[0];
-  for (;;) {
-    const float tb = minf(minf(tmy, tmz), thi);
-    const uint64_t row = T.rows[iz * g + iy];
-    if (row) {
-      const float xa = o[0] + ta * d[0];
-      const float xb = o[0] + tb * d[0];
-      const int ia = cell_index(minf(xa, xb), xlo, xhi);
-      const int ib = cell_index(maxf(xa, xb), xlo, xhi);
-      const uint64_t m = row & bit_range(ia, ib);
-      if (m) {
-        float t = ta;
-        if (d[0] > 0.0f) {
-          const int x = __builtin_ctzll(m);
-          if (x > ia) t = maxf(ta, (static_cast<float>(x) - o[0]) * inv[0]);
-        } else if (d[0] < 0.0f) {
-          const int x = 63 - __builtin_clzll(m);
-          if (x < ib) t = maxf(ta, (static_cast<float>(x + 1) - o[0]) * inv[0]);
-        }
-        *t_hit = t;
-        return true;
-      }
-    }
-    if (tb >= thi) return false;
-    if (tmy < tmz) {
-      iy += sy;
-      if (iy < T.box.lo[1] || iy > T.box.hi[1]) return false;
-      ta = tmy;
-      tmy = next_y(iy);
-    } else {
-      iz += sz;
-      if (iz < T.box.lo[2] || iz > T.box.hi[2]) return false;
-      ta = tmz;
-      tmz = next_z(iz);
-    }
-  }
-}
 
 void clear_grid(VoxelGrid* out, int g) {
   out->g = g;
@@ -225,9 +67,28 @@ Status voxel_grid_build_f32(const float* values, int g, float threshold,
   return Status::kOk;
 }
 
-Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
-                            float margin, float* depth, uint8_t* silhouette,
-                            OrthoFit* fit) {
+namespace raycast_detail {
+
+void ortho_span_scalar(const Tracer& T, const RayDir& D, const float* o0,
+                       const float* o1, const float* o2, int n, uint8_t* sil,
+                       float* depth) {
+  for (int i = 0; i < n; ++i) {
+    const float o[3] = {o0[i], o1[i], o2[i]};
+    float t = 0.0f;
+    const bool hit = trace(T, o, D, -kInf, &t);
+    sil[i] = hit ? 1 : 0;
+    if (depth) depth[i] = hit ? t : 0.0f;
+  }
+}
+
+}  // namespace raycast_detail
+
+namespace {
+
+// raycast_ortho_fitted with the span kernel given: the setup (box, fit, the
+// rays' origins) is one code for every variant, so only the walk differs.
+Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float margin,
+                    float* depth, uint8_t* silhouette, OrthoFit* fit, OrthoSpanFn span) {
   if (!R || !silhouette || !grid_valid(grid)) return Status::kInvalidArgument;
   if (size <= 0 || !finitef(margin) || margin < 0.0f || margin > kMaxMargin ||
       !rotation_finite(R))
@@ -284,6 +145,7 @@ Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
   std::memset(silhouette, 0, static_cast<size_t>(size) * size);
   if (depth)
     for (int i = 0; i < size * size; ++i) depth[i] = 0.0f;
+  alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
   for (int v = 0; v < size; ++v) {
     const float y = crop_coord(f, 1, v, size);
     if (!(y >= by0 && y <= by1)) continue;
@@ -291,45 +153,62 @@ Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
     uint8_t* srow = silhouette + static_cast<size_t>(v) * size;
     float* drow = depth ? depth + static_cast<size_t>(v) * size : nullptr;
     for (int u = u_lo; u <= u_hi; ++u) {
-      const float o[3] = {(ux[u][0] + vy[0] + 0.5f) * gf,
-                          (ux[u][1] + vy[1] + 0.5f) * gf,
-                          (ux[u][2] + vy[2] + 0.5f) * gf};
-      float t = 0.0f;
-      const bool hit = trace(T, o, D, -kInf, &t);
-      srow[u] = hit ? 1 : 0;
-      if (drow) drow[u] = hit ? t : 0.0f;
+      o0[u] = (ux[u][0] + vy[0] + 0.5f) * gf;
+      o1[u] = (ux[u][1] + vy[1] + 0.5f) * gf;
+      o2[u] = (ux[u][2] + vy[2] + 0.5f) * gf;
     }
+    if (u_lo <= u_hi)
+      span(T, D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1, srow + u_lo,
+           drow ? drow + u_lo : nullptr);
   }
   return Status::kOk;
 }
 
-Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
-                       const float t[3], float scale, const Intrinsics& K,
-                       int width, int height, float* depth,
-                       uint8_t* silhouette) {
-  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
-  if (args != Status::kOk) return args;
+}  // namespace
+
+Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
+                            float margin, float* depth, uint8_t* silhouette,
+                            OrthoFit* fit) {
+  return ortho_fitted(grid, R, size, margin, depth, silhouette, fit, raycast_ortho_span);
+}
+
+Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
+                                   float margin, float* depth, uint8_t* silhouette,
+                                   OrthoFit* fit) {
+  return ortho_fitted(grid, R, size, margin, depth, silhouette, fit, ortho_span_scalar);
+}
+
+namespace {
+
+// Per-render constants of a pinhole render: the walker's, the camera centre
+// in voxel coordinates, the pixel range that can hit, and each column's a.
+struct PinholeSetup {
   Tracer T;
-  const bool any = occupied_box(grid, &T.box);
-  if (any) tracer_init(grid, &T);
-  const size_t n = static_cast<size_t>(width) * height;
-  if (!any) {  // an empty grid renders as an empty image, not an error
-    std::memset(silhouette, 0, n);
-    if (depth)
-      for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
-    return Status::kOk;
-  }
+  const float* R;
+  float o[3];
+  float is, gf, b_cy, b_fy;
+  int u0, u1, v0, v1;
+  float col_a[kRaycastMaxDim];
+};
+
+// False for an empty grid (nothing to trace).
+bool pinhole_setup(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
+                   const Intrinsics& K, int width, int height, PinholeSetup* S) {
+  Tracer& T = S->T;
+  if (!occupied_box(grid, &T.box)) return false;
+  tracer_init(grid, &T);
+  S->R = R;
   const float gf = static_cast<float>(grid.g);
   const float is = 1.0f / scale;
+  S->gf = gf;
+  S->is = is;
+  S->b_cy = K.cy;
+  S->b_fy = K.fy;
   // p_obj(l) = R^T (l (a, b, 1) - t) / scale; the parameter l is z_cam.
-  float o[3];
   for (int a = 0; a < 3; ++a) {
     const float rt = R[a] * t[0] + R[3 + a] * t[1] + R[6 + a] * t[2];
-    o[a] = (-rt * is + 0.5f) * gf;
+    S->o[a] = (-rt * is + 0.5f) * gf;
   }
-  std::memset(silhouette, 0, n);
-  if (depth)
-    for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
   // Only pixels inside the projection of the occupied box (one pixel of
   // slack) can hit; when a corner is not in front of the camera, trace all.
   int u0 = 0, u1 = width - 1, v0 = 0, v1 = height - 1;
@@ -364,21 +243,49 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
       if (v1 > height - 1) v1 = height - 1;
     }
   }
-  float col_a[kRaycastMaxDim];
-  for (int u = u0; u <= u1; ++u) col_a[u] = (static_cast<float>(u) + 0.5f - K.cx) / K.fx;
-  for (int v = v0; v <= v1; ++v) {
-    const float b = (static_cast<float>(v) + 0.5f - K.cy) / K.fy;
+  S->u0 = u0; S->u1 = u1; S->v0 = v0; S->v1 = v1;
+  for (int u = u0; u <= u1; ++u) S->col_a[u] = (static_cast<float>(u) + 0.5f - K.cx) / K.fx;
+  return true;
+}
+
+inline float pinhole_row_b(const PinholeSetup& S, int v) {
+  return (static_cast<float>(v) + 0.5f - S.b_cy) / S.b_fy;
+}
+
+// The ray of pixel (u, v), b = pinhole_row_b(v): hit and its z_cam.
+inline bool pinhole_ray(const PinholeSetup& S, int u, float b, float* th) {
+  const float* R = S.R;
+  const float a = S.col_a[u];
+  float d[3];
+  for (int k = 0; k < 3; ++k)
+    d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * S.is * S.gf;
+  RayDir D;
+  make_dir(d, &D);
+  return trace(S.T, S.o, D, 0.0f, th);
+}
+
+}  // namespace
+
+Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
+                       const float t[3], float scale, const Intrinsics& K,
+                       int width, int height, float* depth,
+                       uint8_t* silhouette) {
+  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
+  if (args != Status::kOk) return args;
+  const size_t n = static_cast<size_t>(width) * height;
+  std::memset(silhouette, 0, n);
+  if (depth)
+    for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
+  PinholeSetup S;
+  // An empty grid renders as an empty image, not an error.
+  if (!pinhole_setup(grid, R, t, scale, K, width, height, &S)) return Status::kOk;
+  for (int v = S.v0; v <= S.v1; ++v) {
+    const float b = pinhole_row_b(S, v);
     uint8_t* srow = silhouette + static_cast<size_t>(v) * width;
     float* drow = depth ? depth + static_cast<size_t>(v) * width : nullptr;
-    for (int u = u0; u <= u1; ++u) {
-      const float a = col_a[u];
-      float d[3];
-      for (int k = 0; k < 3; ++k)
-        d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * is * gf;
-      RayDir D;
-      make_dir(d, &D);
+    for (int u = S.u0; u <= S.u1; ++u) {
       float th = 0.0f;
-      if (trace(T, o, D, 0.0f, &th)) {
+      if (pinhole_ray(S, u, b, &th)) {
         srow[u] = 1;
         if (drow) drow[u] = th;
       }
@@ -386,5 +293,64 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
   }
   return Status::kOk;
 }
+
+namespace raycast_detail {
+
+// The bounding box of raycast_pinhole's silhouette, tracing only what
+// decides it: rows from the top and from the bottom until one hits, then in
+// every row between only the columns left of and right of the box so far.
+Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const float t[3],
+                              float scale, const Intrinsics& K, int width, int height,
+                              int box[4]) {
+  static uint8_t dummy;
+  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, &dummy);
+  if (args != Status::kOk) return args;
+  int x0 = width, x1 = -1, y0 = height, y1 = -1;
+  box[0] = x0; box[1] = y0; box[2] = x1; box[3] = y1;
+  PinholeSetup S;
+  if (!pinhole_setup(grid, R, t, scale, K, width, height, &S)) return Status::kOk;
+  float th;
+  // Leftmost hit of the row of b in [a, e], or e + 1.
+  auto first_hit = [&](float b, int a, int e) {
+    for (int u = a; u <= e; ++u)
+      if (pinhole_ray(S, u, b, &th)) return u;
+    return e + 1;
+  };
+  auto last_hit = [&](float b, int a, int e) {  // rightmost, or a - 1
+    for (int u = e; u >= a; --u)
+      if (pinhole_ray(S, u, b, &th)) return u;
+    return a - 1;
+  };
+  // A row that holds a hit: its leftmost and rightmost widen the box.
+  auto whole_row = [&](int v) {
+    const float b = pinhole_row_b(S, v);
+    const int l = first_hit(b, S.u0, S.u1);
+    if (l > S.u1) return false;
+    const int r = last_hit(b, l, S.u1);
+    x0 = l < x0 ? l : x0;
+    x1 = r > x1 ? r : x1;
+    return true;
+  };
+  for (int v = S.v0; v <= S.v1 && y0 == height; ++v)
+    if (whole_row(v)) y0 = v;
+  if (y0 == height) return Status::kOk;  // no hit
+  y1 = y0;
+  for (int v = S.v1; v > y0; --v)
+    if (whole_row(v)) {
+      y1 = v;
+      break;
+    }
+  for (int v = y0 + 1; v < y1; ++v) {
+    const float b = pinhole_row_b(S, v);
+    const int l = first_hit(b, S.u0, x0 - 1);
+    if (l < x0) x0 = l;
+    const int r = last_hit(b, x1 + 1, S.u1);
+    if (r > x1) x1 = r;
+  }
+  box[0] = x0; box[1] = y0; box[2] = x1; box[3] = y1;
+  return Status::kOk;
+}
+
+}  // namespace raycast_detail
 
 }  // namespace hbeo::kernels

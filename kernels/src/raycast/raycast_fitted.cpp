@@ -1,9 +1,12 @@
 // raycast_pinhole_fitted: the perspective counterpart of raycast_ortho_fitted
-// (raycast.h (c)). Scalar float ops in a fixed order, no FMA.
+// (raycast.h (c)), and today's three-pass form of it (_scalar), its
+// reference. Scalar float ops in a fixed order, no FMA.
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "hbeo/kernels/raycast.h"
+#include "raycast_internal.h"
 
 namespace hbeo::kernels {
 
@@ -13,6 +16,9 @@ bool positive_finite(float x) { return x > 0.0f && x < __builtin_inff(); }
 
 }  // namespace
 
+// Same bits as raycast_pinhole_fitted_scalar, for less work: the ortho pass
+// through the dispatched span kernel, and pass 1 reduced to the silhouette's
+// bounding box (all it decides), so only pass 2 renders every pixel.
 Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
                               float margin, const PinholeCrop& crop, float* depth,
                               uint8_t* silhouette, OrthoFit* fit) {
@@ -21,6 +27,49 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
       !positive_finite(crop.metric_width))
     return Status::kInvalidArgument;
   Status s = raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
+  if (s != Status::kOk) return s;
+  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
+  float z_near = __builtin_inff();
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
+  if (!(z_near < __builtin_inff()) || !positive_finite(fit->side)) return Status::kEmptyMask;
+  const float units_per_m = fit->side / crop.metric_width;
+  const float t[3] = {-fit->center[0], -fit->center[1], crop.d_min * units_per_m - z_near};
+  const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
+  const float c = 0.5f * static_cast<float>(size);
+  Intrinsics K{f, f, c, c};
+  // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
+  int box[4];
+  s = raycast_detail::pinhole_silhouette_box(grid, R, t, 1.0f, K, size, size, box);
+  if (s != Status::kOk) return s;
+  const int x0 = box[0], y0 = box[1], x1 = box[2], y1 = box[3];
+  if (x1 < 0) {  // the scalar path's buffers hold pass 1's empty render here
+    std::memset(silhouette, 0, px);
+    for (size_t p = 0; p < px; ++p) depth[p] = 0.0f;
+    return Status::kEmptyMask;
+  }
+  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+  const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
+  const float g = static_cast<float>(size) / side;
+  const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
+  const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
+  K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+  // Pass 2: the same view scaled and shifted onto the crop.
+  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+  if (s != Status::kOk) return s;
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0) return Status::kOk;
+  return Status::kEmptyMask;
+}
+
+Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
+                                     float margin, const PinholeCrop& crop, float* depth,
+                                     uint8_t* silhouette, OrthoFit* fit) {
+  if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
+  if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
+      !positive_finite(crop.metric_width))
+    return Status::kInvalidArgument;
+  Status s = raycast_ortho_fitted_scalar(grid, R, size, margin, depth, silhouette, fit);
   if (s != Status::kOk) return s;
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
   float z_near = __builtin_inff();

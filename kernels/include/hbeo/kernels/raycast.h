@@ -104,6 +104,17 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
                               float margin, const PinholeCrop& crop, float* depth,
                               uint8_t* silhouette, OrthoFit* fit);
 
+// Today's scalar walker, kept as the reference of the dispatched paths above
+// (every ISA variant gives its bits exactly) and as their benchmark baseline:
+// the same setup, then trace() per ray; the fitted perspective render with
+// all three full passes.
+Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
+                                   float margin, float* depth, uint8_t* silhouette,
+                                   OrthoFit* fit);
+Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
+                                     float margin, const PinholeCrop& crop, float* depth,
+                                     uint8_t* silhouette, OrthoFit* fit);
+
 // Brute-force references for tests: the fitted box from every occupied voxel,
 // and a ray/box slab test of every occupied voxel against each pixel its
 // projection may cover. They use a static scratch image: not reentrant.

@@ -1,0 +1,202 @@
+// The raycaster's walker (raycast.h), shared by the scalar path and its ISA
+// variants (raycast__<isa>.cpp): the occupied box, the per-render constants,
+// the scalar trace of one ray, and the span kernel that the dispatch table
+// picks. Every variant of the span kernel must give the bits of
+// ortho_span_scalar.
+#pragma once
+#include <cstdint>
+
+#include "hbeo/kernels/raycast.h"
+#include "raycast_common.h"
+
+namespace hbeo::kernels::raycast_detail {
+
+constexpr float kInf = 3.0e38f;
+
+inline uint64_t bit_range(int lo, int hi) {  // bits lo..hi, 0 <= lo <= hi <= 63
+  return (~uint64_t{0} >> (63 - hi)) & (~uint64_t{0} << lo);
+}
+
+// clamp(floor(x), lo, hi) for integer-valued lo <= hi >= 0, branch-free: the
+// clamp is done in float first (NaN -> lo), so the truncation is a floor and
+// never overflows.
+inline int cell_index(float x, float lo, float hi) {
+  return static_cast<int>(minf(hi, maxf(lo, x)));
+}
+
+// Occupied bounding box in voxel indices (inclusive); false when empty.
+struct Box {
+  int lo[3], hi[3];
+};
+
+inline bool occupied_box(const VoxelGrid& grid, Box* b) {
+  const int g = grid.g;
+  uint64_t any = 0;
+  int ylo = g, yhi = -1, zlo = g, zhi = -1;
+  for (int z = 0; z < g; ++z) {
+    for (int y = 0; y < g; ++y) {
+      const uint64_t r = grid.rows[z * g + y];
+      if (!r) continue;
+      any |= r;
+      if (y < ylo) ylo = y;
+      if (y > yhi) yhi = y;
+      if (z < zlo) zlo = z;
+      if (z > zhi) zhi = z;
+    }
+  }
+  if (!any) return false;
+  b->lo[0] = __builtin_ctzll(any);
+  b->hi[0] = 63 - __builtin_clzll(any);
+  b->lo[1] = ylo; b->hi[1] = yhi;
+  b->lo[2] = zlo; b->hi[2] = zhi;
+  return true;
+}
+
+// Per-render constants of the walk.
+struct Tracer {
+  const uint64_t* rows;
+  const uint64_t* bricks;
+  int g, gb;
+  Box box;
+  float lo[3], hi[3];  // box faces, voxel coordinates
+  float cell_hi[3];    // last cell index per axis, as float
+};
+
+inline void tracer_init(const VoxelGrid& grid, Tracer* T) {
+  T->rows = grid.rows;
+  T->bricks = grid.brick_rows;
+  T->g = grid.g;
+  T->gb = grid.g / kBrick;
+  for (int a = 0; a < 3; ++a) {
+    T->lo[a] = static_cast<float>(T->box.lo[a]);
+    T->hi[a] = static_cast<float>(T->box.hi[a] + 1);
+    T->cell_hi[a] = static_cast<float>(T->box.hi[a]);
+  }
+}
+
+// Ray direction constants, computed once per render for parallel rays.
+struct RayDir {
+  float d[3], inv[3];  // inv = 1/d, 0 where d == 0 (then unused)
+  int sy, sz, ey, ez;  // step and "next boundary is the upper face" per axis
+  bool any_zero;       // some d == 0: the slab test needs its special case
+};
+
+inline void make_dir(const float d[3], RayDir* r) {
+  for (int a = 0; a < 3; ++a) {
+    r->d[a] = d[a];
+    r->inv[a] = d[a] == 0.0f ? 0.0f : 1.0f / d[a];
+  }
+  r->sy = d[1] > 0.0f ? 1 : -1;
+  r->sz = d[2] > 0.0f ? 1 : -1;
+  r->ey = d[1] > 0.0f ? 1 : 0;
+  r->ez = d[2] > 0.0f ? 1 : 0;
+  r->any_zero = d[0] == 0.0f || d[1] == 0.0f || d[2] == 0.0f;
+}
+
+// Traces p(t) = o + t d (voxel coordinates) over t in [tlo, +inf).
+// Returns true on a hit and the entry parameter of the first occupied voxel.
+__attribute__((always_inline)) inline bool trace(const Tracer& T, const float o[3],
+                                                const RayDir& D, float tlo,
+           float* t_hit) {
+  const float* d = D.d;
+  const float* inv = D.inv;
+  float thi = kInf;
+  // Clip to the occupied box (slab test); axes with d == 0 must start inside.
+  if (D.any_zero) {
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0.0f) {
+        if (o[a] < T.lo[a] || o[a] > T.hi[a]) return false;
+        continue;
+      }
+      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
+      tlo = maxf(tlo, minf(t1, t2));
+      thi = minf(thi, maxf(t1, t2));
+    }
+  } else {
+#pragma GCC unroll 3
+    for (int a = 0; a < 3; ++a) {
+      const float t1 = (T.lo[a] - o[a]) * inv[a], t2 = (T.hi[a] - o[a]) * inv[a];
+      tlo = maxf(tlo, minf(t1, t2));
+      thi = minf(thi, maxf(t1, t2));
+    }
+  }
+  if (!(tlo <= thi)) return false;
+
+  const int g = T.g;
+  int iy = cell_index(o[1] + tlo * d[1], T.lo[1], T.cell_hi[1]);
+  int iz = cell_index(o[2] + tlo * d[2], T.lo[2], T.cell_hi[2]);
+  const int sy = D.sy, sz = D.sz, ey = D.ey, ez = D.ez;
+  // Only called for an axis that steps, i.e. d != 0 there.
+  auto next_y = [&](int y) { return (static_cast<float>(y + ey) - o[1]) * inv[1]; };
+  auto next_z = [&](int z) { return (static_cast<float>(z + ez) - o[2]) * inv[2]; };
+  float tmy = d[1] == 0.0f ? kInf : next_y(iy);
+  float tmz = d[2] == 0.0f ? kInf : next_z(iz);
+  float ta = tlo;
+  const float xlo = T.lo[0], xhi = T.cell_hi[0];
+  for (;;) {
+    const float tb = minf(minf(tmy, tmz), thi);
+    const uint64_t row = T.rows[iz * g + iy];
+    if (row) {
+      const float xa = o[0] + ta * d[0];
+      const float xb = o[0] + tb * d[0];
+      const int ia = cell_index(minf(xa, xb), xlo, xhi);
+      const int ib = cell_index(maxf(xa, xb), xlo, xhi);
+      const uint64_t m = row & bit_range(ia, ib);
+      if (m) {
+        float t = ta;
+        if (d[0] > 0.0f) {
+          const int x = __builtin_ctzll(m);
+          if (x > ia) t = maxf(ta, (static_cast<float>(x) - o[0]) * inv[0]);
+        } else if (d[0] < 0.0f) {
+          const int x = 63 - __builtin_clzll(m);
+          if (x < ib) t = maxf(ta, (static_cast<float>(x + 1) - o[0]) * inv[0]);
+        }
+        *t_hit = t;
+        return true;
+      }
+    }
+    if (tb >= thi) return false;
+    if (tmy < tmz) {
+      iy += sy;
+      if (iy < T.box.lo[1] || iy > T.box.hi[1]) return false;
+      ta = tmy;
+      tmy = next_y(iy);
+    } else {
+      iz += sz;
+      if (iz < T.box.lo[2] || iz > T.box.hi[2]) return false;
+      ta = tmz;
+      tmz = next_z(iz);
+    }
+  }
+}
+
+// One row of parallel (orthographic) rays: ray i starts at (o0[i], o1[i],
+// o2[i]) (voxel coordinates) with direction D, over t in (-inf, +inf).
+// sil[i] = 1 on a hit, else 0; depth (may be null) = the hit's t, else 0.
+using OrthoSpanFn = void (*)(const Tracer& T, const RayDir& D, const float* o0,
+                             const float* o1, const float* o2, int n,
+                             uint8_t* sil, float* depth);
+
+// The scalar span: trace() per ray, in order (the reference of the variants).
+void ortho_span_scalar(const Tracer& T, const RayDir& D, const float* o0,
+                       const float* o1, const float* o2, int n, uint8_t* sil,
+                       float* depth);
+
+// The bounding box {x0, y0, x1, y1} of the silhouette raycast_pinhole would
+// render with these arguments (x1 = -1: no hit), from the pixels that decide
+// it only; the same argument checks.
+Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const float t[3],
+                              float scale, const Intrinsics& K, int width, int height,
+                              int box[4]);
+
+}  // namespace hbeo::kernels::raycast_detail
+
+namespace hbeo::kernels {
+// Dispatching entry (dispatch.cpp) and the variants this build has.
+void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
+                        const float* o0, const float* o1, const float* o2, int n,
+                        uint8_t* sil, float* depth);
+void raycast_ortho_span__avx2(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
+                              const float* o0, const float* o1, const float* o2, int n,
+                              uint8_t* sil, float* depth);
+}  // namespace hbeo::kernels
