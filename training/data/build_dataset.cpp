@@ -58,15 +58,34 @@ bool check_options(const BuildOptions& o, std::string* error) {
   return true;
 }
 
-// The manifest's entries (none without --manifest), the folder its relative
-// paths start from, and the package cache when an entry needs it.
+// The manifest's entries (none without --manifest) with their classes
+// checked against --classes and the standard ones, the folder its relative
+// paths start from, and the package cache when an entry needs it. *notes
+// gets the classes read in another case and the rows left out because their
+// class is not in --classes.
 bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, std::string* base_dir,
-                  std::string* error) {
+                  std::vector<std::string>* notes, std::string* error) {
   *base_dir = ".";
   if (!o.manifest.empty()) {
     if (!read_manifest(o.manifest, entries, error)) return false;
     const size_t sl = o.manifest.find_last_of('/');
     if (sl != std::string::npos) *base_dir = o.manifest.substr(0, sl);
+    std::vector<std::string> known = o.classes;
+    for (const auto& c : standard_classes())
+      if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
+    if (!resolve_classes(entries, known, notes, error)) return false;
+    std::map<std::string, int> left_out;
+    for (const auto& e : *entries)
+      if (std::find(o.classes.begin(), o.classes.end(), e.cls) == o.classes.end()) left_out[e.cls]++;
+    if (!left_out.empty()) {
+      std::string l;
+      int n = 0;
+      for (const auto& kv : left_out) {
+        l += (l.empty() ? "" : ", ") + kv.first + " " + std::to_string(kv.second);
+        n += kv.second;
+      }
+      notes->push_back(o.manifest + ": " + std::to_string(n) + " rows of classes not in --classes left out (" + l + ")");
+    }
   }
   bool needs_cache = false;
   for (const auto& e : *entries) needs_cache |= e.source.rfind("pkg:", 0) == 0;
@@ -156,7 +175,20 @@ struct Collected {
   std::vector<Object> objects;
   std::vector<uint32_t> view_count;  // per object
   size_t views = 0, skipped = 0;
+  std::vector<std::string> sizes, warnings;  // BuildReport's
 };
+
+// A manifest object's metric size line (printed unless quiet) and its
+// warning when the size is implausible for the class; stretched copies are
+// their original's.
+void report_size(const Job& j, const Object& ob, bool quiet, Collected* c) {
+  if (!j.entry || j.stretch[0] != 1.0 || j.stretch[1] != 1.0 || j.stretch[2] != 1.0) return;
+  const double longest = std::max({ob.metric_size[0], ob.metric_size[1], ob.metric_size[2]});
+  std::string warning;
+  c->sizes.push_back(size_report(*j.entry, longest, &warning));
+  if (!quiet) std::fprintf(stderr, "build: %s\n", c->sizes.back().c_str());
+  if (!warning.empty()) c->warnings.push_back(warning);
+}
 
 // The jobs' results in job order, so the file does not depend on which thread
 // finished first: views appended to the temp file tf, objects kept.
@@ -187,6 +219,7 @@ bool collect_results(const std::vector<Job>& jobs, const BuildOptions& o, Clock:
       }
     }
     c->views += s.r.views.size();
+    report_size(jobs[i], s.r.object, o.quiet, c);
     c->objects.push_back(std::move(s.r.object));
     c->view_count.push_back(uint32_t(s.r.views.size()));
     const auto now = Clock::now();
@@ -255,9 +288,12 @@ void add_count_lines(const Dataset& header, const std::vector<uint32_t>& view_co
 bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) {
   const auto t0 = Clock::now();
   if (!check_options(o, error)) return false;
+  rep->notes.clear();
+  rep->sizes.clear();
+  rep->warnings.clear();
   std::vector<ManifestEntry> entries;
   std::string base_dir;
-  if (!read_entries(o, &entries, &base_dir, error)) return false;
+  if (!read_entries(o, &entries, &base_dir, &rep->notes, error)) return false;
   Dataset header = dataset_header(o);
   std::vector<Job> jobs;
   if (!build::plan_jobs(o, entries, &jobs, error)) return false;
@@ -286,6 +322,8 @@ bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) 
   rep->objects = header.objects.size();
   rep->views = c.views;
   rep->skipped = c.skipped;
+  rep->sizes = std::move(c.sizes);
+  rep->warnings = std::move(c.warnings);
   rep->seconds = seconds_since(t0);
   add_count_lines(header, c.view_count, &rep->lines);
   return true;

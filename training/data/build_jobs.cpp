@@ -89,7 +89,12 @@ bool plan_jobs(const BuildOptions& o, const std::vector<ManifestEntry>& entries,
   add_procedural_jobs(o, cid, jobs);
   if (!add_stretch_jobs(o, cid, jobs, error)) return false;
   if (jobs->empty()) {
-    *error = "build: nothing to build (empty manifest and no procedural shapes)";
+    std::string cl;
+    for (const auto& c : o.classes) cl += (cl.empty() ? "" : ",") + c;
+    *error = entries.empty()
+                 ? "build: nothing to build (empty manifest and no procedural shapes)"
+                 : "build: nothing to build: none of the manifest's " + std::to_string(entries.size()) +
+                       " rows is of a class in --classes (" + cl + ") and there are no procedural shapes";
     return false;
   }
   return true;

@@ -2,7 +2,7 @@
 //   hbeo-data fetch --cache DIR
 //   hbeo-data build --manifest M --cache DIR --out FILE [options]
 //   hbeo-data info FILE
-//   hbeo-data preview FILE OUT.png [--objects N] [--views 8]
+//   hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -10,11 +10,9 @@
 #include <algorithm>
 #include <vector>
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#include <stb/stb_image_write.h>
-
 #include "dataset.h"
 #include "pipeline.h"
+#include "preview.h"
 
 using namespace hbeo::data;
 
@@ -33,7 +31,7 @@ int usage() {
                "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
                "  hbeo-data info FILE\n"
-               "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8]\n");
+               "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]\n");
   return 2;
 }
 
@@ -108,51 +106,27 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (cmd == "preview") {
-    // A montage for eyeballing axes and crops: one row per object (spread
-    // over the file), its first views left to right; nearer is brighter.
+    // A labelled montage for eyeballing axes and crops (preview.h, docs/data.md).
     if (pos.size() != 2) return usage();
     Dataset ds;
     if (!read_dataset(pos[0], &ds, &error)) {
       std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
       return 1;
     }
-    long nobj = 24, nview = 8;
+    long nobj = 24, nview = 8, scale = 2;
     if (kv.count("--objects") && !to_int(kv["--objects"], 1, 1000, &nobj)) return usage();
     if (kv.count("--views") && !to_int(kv["--views"], 1, 100, &nview)) return usage();
-    std::vector<std::vector<size_t>> by(ds.objects.size());
-    for (size_t i = 0; i < ds.views.size(); ++i) by[ds.views[i].object].push_back(i);
-    const int c = int(ds.crop);
-    nobj = std::min<long>(nobj, long(ds.objects.size()));
-    std::vector<uint8_t> img(size_t(nobj) * c * nview * c, 40);
-    for (long r = 0; r < nobj; ++r) {
-      const size_t oi = size_t(r) * ds.objects.size() / size_t(nobj);
-      std::printf("row %ld: %s\n", r, ds.objects[oi].name.c_str());
-      // Column 0: the voxels seen from the object's right side (+X front to
-      // the right, +Y up), to check the canonical axes at a glance.
-      const Object& ob = ds.objects[oi];
-      const int g = int(ds.grid);
-      for (int y = 0; y < c; ++y)
-        for (int x = 0; x < c; ++x) {
-          const int vx = x * g / c, vy = g - 1 - y * g / c;
-          int hit = 0;
-          for (int vz = 0; vz < g && !hit; ++vz) hit = ob.voxel(g, vx, vy, vz);
-          img[(size_t(r) * c + y) * size_t(nview * c) + x] = hit ? 200 : 0;
-        }
-      for (long k = 1; k < nview && size_t(k - 1) < by[oi].size(); ++k) {
-        const View& v = ds.views[by[oi][size_t(k - 1)]];
-        for (int y = 0; y < c; ++y)
-          for (int x = 0; x < c; ++x) {
-            const uint16_t q = v.depth[size_t(y) * c + x];
-            const float d = decode_depth(q);
-            const int g = q ? std::max(60, std::min(255, int(255 - d * 180))) : 0;
-            img[(size_t(r) * c + y) * size_t(nview * c) + size_t(k) * c + x] = uint8_t(g);
-          }
-      }
-    }
-    if (!stbi_write_png(pos[1].c_str(), int(nview * c), int(nobj * c), 1, img.data(), int(nview * c))) {
-      std::fprintf(stderr, "hbeo-data: cannot write %s\n", pos[1].c_str());
+    if (kv.count("--scale") && !to_int(kv["--scale"], 1, 8, &scale)) return usage();
+    PreviewOptions po;
+    po.objects = int(nobj);
+    po.views = int(nview);
+    po.scale = int(scale);
+    std::vector<std::string> rows;
+    if (!write_preview(ds, pos[1], po, &rows, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
       return 1;
     }
+    for (size_t r = 0; r < rows.size(); ++r) std::printf("row %zu: %s\n", r, rows[r].c_str());
     return 0;
   }
   if (cmd != "build") return usage();
@@ -248,5 +222,7 @@ int main(int argc, char** argv) {
   std::printf("wrote %s: %zu objects, %zu views, %zu skipped, %.1f s\n", o.out.c_str(), rep.objects, rep.views,
               rep.skipped, rep.seconds);
   for (const auto& l : rep.lines) std::printf("  %s\n", l.c_str());
+  for (const auto& n : rep.notes) std::fprintf(stderr, "hbeo-data: note: %s\n", n.c_str());
+  for (const auto& w : rep.warnings) std::fprintf(stderr, "hbeo-data: warning: %s\n", w.c_str());
   return 0;
 }

@@ -1,6 +1,8 @@
 #include "manifest.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -40,6 +42,65 @@ bool parse_numbers(const std::string& s, size_t n, double* out) {
 bool file_exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
+}
+
+// The mesh units `size auto:UNIT` names, in metres.
+struct Unit {
+  const char* name;
+  double metres;
+};
+const Unit kUnits[] = {{"m", 1.0},     {"dm", 0.1},      {"cm", 0.01},     {"mm", 0.001},
+                       {"km", 1000.0}, {"in", 0.0254},   {"ft", 0.3048},   {"yd", 0.9144}};
+
+std::string unit_list() {
+  std::string s;
+  for (const Unit& u : kUnits) s += std::string(s.empty() ? "" : ", ") + u.name;
+  return s;
+}
+
+bool parse_unit(const std::string& s, double* metres) {
+  for (const Unit& u : kUnits)
+    if (s == u.name) {
+      *metres = u.metres;
+      return true;
+    }
+  double f;
+  if (!parse_numbers(s, 1, &f) || !(f > 0)) return false;
+  *metres = f;
+  return true;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s)
+    if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
+  return s;
+}
+
+// A family on both sides of a split would leak a design into evaluation.
+bool check_family_splits(const std::vector<ManifestEntry>& es, std::string* error) {
+  for (size_t i = 0; i < es.size(); ++i)
+    for (size_t j = i + 1; j < es.size(); ++j) {
+      const auto& a = es[i];
+      const auto& b = es[j];
+      if (a.family == b.family && a.cls == b.cls && a.split != b.split) {
+        *error = a.file + ": family '" + a.family + "' is in two splits (lines " + std::to_string(a.line) +
+                 ", " + std::to_string(b.line) + ")";
+        return false;
+      }
+    }
+  return true;
+}
+
+std::string number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+std::string metres(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, v < 10 ? "%.2f" : "%.1f", v);
+  return b;
 }
 
 }  // namespace
@@ -129,8 +190,14 @@ bool parse_manifest_line(const std::string& raw, int line_no, ManifestEntry* e, 
     }
     m.has_rotation = true;
   }
-  if (c[8] == "auto") {
+  if (c[8] == "auto" || c[8].rfind("auto:", 0) == 0) {
     m.size_mode = SizeMode::kAuto;
+    if (c[8] != "auto" && !parse_unit(c[8].substr(5), &m.unit_m)) {
+      *error = where + "size '" + c[8] + "': the unit after auto: must be one of " + unit_list() +
+               " or a positive number of metres per mesh unit";
+      return false;
+    }
+    if (c[8] != "auto") m.unit = c[8].substr(5);
   } else {
     std::string s = c[8];
     m.size_mode = SizeMode::kGiven;
@@ -139,7 +206,8 @@ bool parse_manifest_line(const std::string& raw, int line_no, ManifestEntry* e, 
       s = s.substr(4);
     }
     if (!parse_numbers(s, 3, m.size) || !(m.size[0] > 0 && m.size[1] > 0 && m.size[2] > 0)) {
-      *error = where + "size must be 'auto', 'x,y,z' or 'fit:x,y,z' (positive metres)";
+      *error = where + "size must be 'auto', 'auto:UNIT' (" + unit_list() +
+               "), 'x,y,z' or 'fit:x,y,z' (positive metres)";
       return false;
     }
   }
@@ -179,24 +247,85 @@ bool read_manifest(const std::string& path, std::vector<ManifestEntry>* out, std
         *error = path + ": line " + std::to_string(no) + ": duplicate name '" + e.name + "'";
         return false;
       }
+    e.file = path;
     out->push_back(std::move(e));
   }
   if (!header) {
     *error = path + ": no header line";
     return false;
   }
-  // A family on both sides of a split would leak a design into evaluation.
-  for (size_t i = 0; i < out->size(); ++i)
-    for (size_t j = i + 1; j < out->size(); ++j) {
-      const auto& a = (*out)[i];
-      const auto& b = (*out)[j];
-      if (a.family == b.family && a.cls == b.cls && a.split != b.split) {
-        *error = path + ": family '" + a.family + "' is in two splits (lines " + std::to_string(a.line) +
-                 ", " + std::to_string(b.line) + ")";
-        return false;
-      }
+  return check_family_splits(*out, error);
+}
+
+std::string entry_where(const ManifestEntry& e) {
+  return e.file.empty() ? "line " + std::to_string(e.line) : e.file + ":" + std::to_string(e.line);
+}
+
+const std::vector<std::string>& standard_classes() {
+  static const std::vector<std::string> k = {"car", "airplane", "sofa", "chair", "table", "bed"};
+  return k;
+}
+
+bool resolve_classes(std::vector<ManifestEntry>* entries, const std::vector<std::string>& known,
+                     std::vector<std::string>* notes, std::string* error) {
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  for (auto& e : *entries) {
+    if (std::find(known.begin(), known.end(), e.cls) != known.end()) continue;
+    std::vector<std::string> near;
+    for (const auto& k : known)
+      if (lower(k) == lower(e.cls) && std::find(near.begin(), near.end(), k) == near.end()) near.push_back(k);
+    if (near.size() == 1) {
+      notes->push_back(entry_where(e) + ": class '" + e.cls + "' read as '" + near[0] +
+                       "' (class names match without regard to case)");
+      e.cls = near[0];
+      continue;
     }
-  return true;
+    *error = entry_where(e) + ": unknown class '" + e.cls + "' (" + e.name + "); known classes: " + list +
+             (near.size() > 1 ? " (it matches several of them in another case)" : "") +
+             ". A class of your own must be named in --classes";
+    return false;
+  }
+  return check_family_splits(*entries, error);
+}
+
+const std::vector<ClassSize>& plausible_sizes() {
+  // Longest extent in metres. Generous on purpose: the warning is for meshes
+  // off by a unit (x100, x1000, x0.0254), not for unusual designs.
+  static const std::vector<ClassSize> k = {{"car", 2.0, 7.0},   {"airplane", 4.0, 85.0},
+                                           {"sofa", 1.0, 4.0},  {"chair", 0.3, 1.5},
+                                           {"table", 0.3, 4.0}, {"bed", 0.7, 3.5}};
+  return k;
+}
+
+const ClassSize* plausible_size(const std::string& cls) {
+  for (const auto& c : plausible_sizes())
+    if (cls == c.cls) return &c;
+  return nullptr;
+}
+
+std::string size_report(const ManifestEntry& e, double longest_m, std::string* warning) {
+  std::string how;
+  if (e.size_mode == SizeMode::kAuto)
+    how = e.unit == "m" && e.unit_m == 1.0 ? "size auto: mesh units taken as metres"
+                                           : "size auto:" + e.unit + ", " + number(e.unit_m) + " m per mesh unit";
+  else
+    how = "size from the manifest's size column";
+  const std::string line = e.name + " (" + e.cls + "): longest extent " + metres(longest_m) + " m (" + how + ")";
+  warning->clear();
+  const ClassSize* p = plausible_size(e.cls);
+  if (p && !(longest_m >= p->lo_m && longest_m <= p->hi_m)) {
+    *warning = entry_where(e) + ": " + e.name + " (" + e.cls + "): longest extent " + metres(longest_m) +
+               " m is outside the plausible " + metres(p->lo_m) + "-" + metres(p->hi_m) + " m of a " + e.cls;
+    if (e.size_mode == SizeMode::kAuto)
+      *warning += e.unit == "m" && e.unit_m == 1.0
+                      ? "; size auto takes mesh units as metres: if the mesh is in other units, name them "
+                        "(e.g. auto:cm, auto:mm, auto:in; docs/data.md)"
+                      : "; check the unit in the size column (" + e.unit + ")";
+    else
+      *warning += "; check the size column";
+  }
+  return line;
 }
 
 bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std::string& base_dir,
@@ -265,7 +394,7 @@ bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std
     }
   }
   for (int k = 0; k < 3; ++k)
-    metric_size[k] = e.size_mode == SizeMode::kAuto ? float(b.hi[k] - b.lo[k]) : float(e.size[k]);
+    metric_size[k] = e.size_mode == SizeMode::kAuto ? float((b.hi[k] - b.lo[k]) * e.unit_m) : float(e.size[k]);
   *out = std::move(m);
   return true;
 }

@@ -64,6 +64,11 @@ struct BuildReport {
   size_t objects = 0, views = 0, skipped = 0;
   double seconds = 0;
   std::vector<std::string> lines;  // per class and split counts
+  // Manifest notes (a class read in another case, rows of classes not in
+  // --classes left out), one line per real object with its metric size
+  // (longest extent, manifest.h size_report), and the size warnings (a size
+  // outside its class's plausible range).
+  std::vector<std::string> notes, sizes, warnings;
 };
 
 bool build_dataset(const BuildOptions& o, BuildReport* report, std::string* error);

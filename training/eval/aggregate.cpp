@@ -17,6 +17,81 @@ using Views = std::vector<const ViewRecord*>;
 
 bool in_class(const ViewRecord* r, const std::string& c) { return c == "all" || r->cls == c; }
 
+// The group keys of a record beside its class: its source, its family
+// ("class/family"); empty when the record names none.
+std::string source_key(const ViewRecord& r) { return r.source; }
+std::string family_key(const ViewRecord& r) { return r.family.empty() ? std::string() : r.cls + "/" + r.family; }
+
+// The track's groups by key (first-seen order): objects, views, failures and
+// the metric-size ranges of the objects with and without an evaluated view.
+template <class Key>
+std::vector<GroupStats> group_stats(const std::vector<ViewRecord>& recs, const std::string& track, Key key) {
+  std::vector<GroupStats> out;
+  std::map<std::string, size_t> at;
+  // group -> object -> (views that ran, metric size), objects in first-seen order
+  std::map<std::string, std::vector<std::string>> objs;
+  std::map<std::string, std::map<std::string, std::pair<int, double>>> per;
+  for (const auto& r : recs) {
+    if (r.track != track) continue;
+    const std::string k = key(r);
+    if (k.empty()) continue;
+    if (!at.count(k)) {
+      at[k] = out.size();
+      GroupStats g;
+      g.name = k;
+      g.cls = r.cls;
+      out.push_back(g);
+    }
+    GroupStats& g = out[at[k]];
+    if (("," + g.cls + ",").find("," + r.cls + ",") == std::string::npos) g.cls += "," + r.cls;
+    g.views++;
+    if (!r.ok) g.failed++;
+    auto& o = per[k];
+    if (!o.count(r.object)) {
+      objs[k].push_back(r.object);
+      o[r.object] = {0, r.metric_size_m};
+    }
+    if (r.ok) o[r.object].first++;
+  }
+  auto widen = [](double v, double* lo, double* hi) {
+    if (!(v > 0)) return;
+    if (*lo < 0 || v < *lo) *lo = v;
+    if (*hi < 0 || v > *hi) *hi = v;
+  };
+  for (auto& g : out)
+    for (const auto& name : objs[g.name]) {
+      const auto& o = per[g.name][name];
+      g.objects++;
+      if (o.first > 0) {
+        widen(o.second, &g.size_lo_m, &g.size_hi_m);
+      } else {
+        g.objects_unevaluated++;
+        widen(o.second, &g.unevaluated_size_lo_m, &g.unevaluated_size_hi_m);
+      }
+    }
+  return out;
+}
+
+// Summaries of the errors e (object ids obj) grouped by key.
+template <class Key>
+std::map<std::string, Summary> grouped(const std::vector<double>& e, const std::vector<int>& obj,
+                                       const std::vector<const ViewRecord*>& who, Key key) {
+  std::map<std::string, std::pair<std::vector<double>, std::vector<int>>> by;
+  for (size_t i = 0; i < e.size(); ++i) {
+    const std::string k = key(*who[i]);
+    if (k.empty()) continue;
+    by[k].first.push_back(e[i]);
+    by[k].second.push_back(obj[i]);
+  }
+  std::map<std::string, Summary> out;
+  for (const auto& kv : by) {
+    Summary s = summarize(kv.second.first);
+    s.ci95_objects = ci95_clustered(kv.second.first, kv.second.second);
+    out[kv.first] = s;
+  }
+  return out;
+}
+
 // The track's classes in first-seen order, then "all"; view and failure
 // counts; the views that ran.
 Views collect_views(const std::vector<ViewRecord>& recs, TrackAggregate* a) {
@@ -57,6 +132,21 @@ void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Time time) {
     s.ci95_objects = ci95_clustered(e, obj);
     row.per_class[c] = s;
   }
+  {  // the same errors by source and by family
+    std::vector<double> e;
+    std::vector<int> obj;
+    std::vector<const ViewRecord*> who;
+    for (auto* r : rs) {
+      const double v = err(r);
+      if (v >= 0) {
+        e.push_back(v);
+        obj.push_back(r->object_index);
+        who.push_back(r);
+      }
+    }
+    row.per_source = grouped(e, obj, who, source_key);
+    row.per_family = grouped(e, obj, who, family_key);
+  }
   std::vector<double> times;
   for (auto* r : rs) {
     const double t = time(r);
@@ -69,7 +159,7 @@ void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Time time) {
 
 void add_point(TrackAggregate* a, const Views& rs, const char* label, const char* key,
                double ViewRecord::*err, double ViewRecord::*t) {
-  add_row(a, rs, Row{label, key, 0, {}, -1}, [&](const ViewRecord* r) { return r->*err; },
+  add_row(a, rs, Row{label, key, 0, {}, -1, {}, {}}, [&](const ViewRecord* r) { return r->*err; },
           [&](const ViewRecord* r) { return r->*t; });
 }
 
@@ -79,7 +169,7 @@ void add_curve(TrackAggregate* a, const Views& rs, int steps, const char* label,
   auto at = [&](const std::vector<float>& v) {
     return int(v.size()) >= n ? double(v[size_t(n - 1)]) : -1.0;
   };
-  add_row(a, rs, Row{label, curve_name(curve), n, {}, -1},
+  add_row(a, rs, Row{label, curve_name(curve), n, {}, -1, {}, {}},
           [&](const ViewRecord* r) { return at(r->curve[curve]); },
           [&](const ViewRecord* r) { return at(r->time[curve]); });
 }
@@ -180,6 +270,9 @@ void add_objects(TrackAggregate* a, const Views& rs, int steps) {
     ObjectStats o;
     o.object = kv.first;
     o.cls = kv.second.front()->cls;
+    o.source = kv.second.front()->source;
+    o.family = kv.second.front()->family;
+    o.metric_size_m = kv.second.front()->metric_size_m;
     o.views = int(kv.second.size());
     const std::vector<double> post = errors_at(kv.second, kPosteriorMap);
     const Summary s = summarize(post);
@@ -221,6 +314,9 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   add_bins(&a, rs, bin_classes);
   add_objects(&a, rs, steps);
   a.mle_mismatch_rate = mle_mismatch_rate(rs, steps);
+  a.class_groups = group_stats(recs, track, [](const ViewRecord& r) { return r.cls; });
+  a.sources = group_stats(recs, track, source_key);
+  a.families = group_stats(recs, track, family_key);
   return a;
 }
 

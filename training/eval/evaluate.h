@@ -47,6 +47,7 @@ const char* pred_name(int p);
 
 struct EvalObject {
   std::string name, cls;
+  std::string source, family;  // the manifest's columns (empty: none, e.g. a test's object)
   data::Mesh mesh;          // canonical frame, longest half-extent 0.5 (normalize_canonical)
   double metric_scale = 1;  // metres per canonical unit (longest extent in metres)
 };
@@ -72,6 +73,8 @@ struct EvalOptions {
 
 struct ViewRecord {
   std::string object, cls, track;
+  std::string source, family;  // the object's (EvalObject), for the per-source and per-family groups
+  double metric_size_m = 0;    // the object's longest extent in metres (EvalObject::metric_scale)
   int object_index = 0, view = 0;
   uint64_t seed = 0;
   float R_true[9] = {};
@@ -155,6 +158,9 @@ struct Row {
   int n_steps;         // 0 for point estimates
   std::map<std::string, Summary> per_class;  // class -> summary; "all" too
   double runtime_median_s = -1;
+  // The same errors grouped by the object's source and by its family (key
+  // "class/family"); only records that name them.
+  std::map<std::string, Summary> per_source, per_family;
 };
 
 struct ChairBins {  // table 3
@@ -171,10 +177,24 @@ struct CurveStats {  // figure 3
 // from (a few objects flipped end for end, or every object a little off).
 struct ObjectStats {
   std::string object, cls;
+  std::string source, family;
+  double metric_size_m = 0;
   int views = 0;
   double posterior_mean = 0, posterior_gross = 0;  // eq. 10: mean error, share > 15°
   double posterior_flip = 0;                       // share > 90°
   double known_shape_mean = -1, mdn_oracle_mean = -1;  // -1: the row was not run
+};
+
+// One group of objects (a class, a source or a family) on one track: how
+// many objects and views, and the metric sizes (longest extent) of its
+// objects with at least one evaluated view and of those with none.
+struct GroupStats {
+  std::string name;  // class, source, or "class/family"
+  std::string cls;   // its classes, comma-separated in first-seen order
+  int objects = 0, views = 0, failed = 0;
+  int objects_unevaluated = 0;                          // objects none of whose views ran
+  double size_lo_m = -1, size_hi_m = -1;                // evaluated objects (-1: none)
+  double unevaluated_size_lo_m = -1, unevaluated_size_hi_m = -1;
 };
 
 struct TrackAggregate {
@@ -188,6 +208,9 @@ struct TrackAggregate {
   // Per object, grouped by class in `classes` order, highest posterior mean
   // first within a class (ties: object name).
   std::vector<ObjectStats> objects;
+  // Per class (in `classes` order, without "all"), per source and per family
+  // (first-seen order; empty when no record names one).
+  std::vector<GroupStats> class_groups, sources, families;
 };
 
 constexpr int kBinsAz[4] = {4, 8, 12, 24};

@@ -102,13 +102,18 @@ int main(int argc, char** argv) {
     for (int i = 0; i < mdn->desc.n_classes; ++i) classes.push_back(mdn->desc.class_names[i]);
 
   o.split = split == "val" ? hbeo::data::Split::kVal : hbeo::data::Split::kTest;
-  std::vector<hbeo::eval::EvalObject> objects;
-  std::vector<std::string> skipped;
-  if (!hbeo::eval::load_test_objects(manifest, cache, o.split, classes, &objects, &skipped, &err)) {
+  hbeo::eval::LoadedObjects loaded;
+  if (!hbeo::eval::load_eval_objects(manifest, cache, o.split, classes, &loaded, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
     return 1;
   }
+  const std::vector<hbeo::eval::EvalObject>& objects = loaded.objects;
+  const std::vector<std::string>& skipped = loaded.skipped;
+  for (const auto& s : loaded.notes) std::fprintf(stderr, "hbeo-eval: note: %s\n", s.c_str());
   for (const auto& s : skipped) std::fprintf(stderr, "hbeo-eval: skipped %s\n", s.c_str());
+  if (!quiet)
+    for (const auto& s : loaded.sizes) std::fprintf(stderr, "hbeo-eval: %s\n", s.c_str());
+  for (const auto& s : loaded.warnings) std::fprintf(stderr, "hbeo-eval: warning: %s\n", s.c_str());
   if (objects.empty()) {
     std::fprintf(stderr, "hbeo-eval: no %s object of the classes asked for in %s\n", split.c_str(), manifest.c_str());
     return 1;

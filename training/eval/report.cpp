@@ -86,6 +86,8 @@ json aggregate_json(const TrackAggregate& a) {
     json jr{{"method", r.method}, {"key", r.key}, {"n", r.n_steps},
             {"runtime_median_s", r.runtime_median_s}};
     for (const auto& kv : r.per_class) jr["classes"][kv.first] = summary_json(kv.second);
+    for (const auto& kv : r.per_source) jr["sources"][kv.first] = summary_json(kv.second);
+    for (const auto& kv : r.per_family) jr["families"][kv.first] = summary_json(kv.second);
     rows.push_back(jr);
   }
   t["rows"] = rows;
@@ -100,12 +102,31 @@ json aggregate_json(const TrackAggregate& a) {
   for (const auto& o : a.objects)
     t["objects"].push_back({{"object", o.object},
                             {"class", o.cls},
+                            {"source", o.source},
+                            {"family", o.family},
+                            {"metric_size_m", o.metric_size_m},
                             {"views", o.views},
                             {"posterior_mean_deg", o.posterior_mean},
                             {"posterior_gross_rate", o.posterior_gross},
                             {"posterior_over_90_rate", o.posterior_flip},
                             {"known_shape_mean_deg", o.known_shape_mean},
                             {"mdn_oracle_mean_deg", o.mdn_oracle_mean}});
+  // Per class, source and family: objects, views, metric sizes.
+  auto groups = [](const std::vector<GroupStats>& gs) {
+    json arr = json::array();
+    for (const auto& g : gs) {
+      json x{{"name", g.name}, {"class", g.cls}, {"objects", g.objects},
+             {"objects_unevaluated", g.objects_unevaluated}, {"views", g.views}, {"failed", g.failed}};
+      auto range = [](double lo, double hi) { return lo < 0 ? json(nullptr) : json::array({lo, hi}); };
+      x["metric_size_m"] = range(g.size_lo_m, g.size_hi_m);
+      x["unevaluated_metric_size_m"] = range(g.unevaluated_size_lo_m, g.unevaluated_size_hi_m);
+      arr.push_back(x);
+    }
+    return arr;
+  };
+  t["class_groups"] = groups(a.class_groups);
+  t["sources"] = groups(a.sources);
+  t["families"] = groups(a.families);
   for (const auto& kv : a.curves)
     for (const auto& cv : kv.second)
       t["curves"][kv.first][curve_name(cv.first)] = {
@@ -117,6 +138,8 @@ json aggregate_json(const TrackAggregate& a) {
 json record_json(const ViewRecord& r) {
   json x{{"object", r.object}, {"class", r.cls},  {"track", r.track}, {"view", r.view},
          {"seed", r.seed},     {"ok", r.ok},      {"error", r.error}};
+  if (!r.source.empty()) x["source"] = r.source;
+  if (!r.family.empty()) x["family"] = r.family;
   x["truth"] = angles_json(r.truth);
   x["R_true"] = std::vector<float>(r.R_true, r.R_true + 9);
   if (r.track == "sensor")

@@ -73,6 +73,41 @@ const char* bin_label(const std::string& key) {
   return "?";
 }
 
+// "fx = fy = 525", or both when they differ.
+std::string focal(const data::SensorParams& p) {
+  if (p.fx == p.fy) return fmt("fx = fy = %g", p.fx);
+  return fmt("fx = %g", p.fx) + fmt(", fy = %g", p.fy);
+}
+
+// A metric size in metres: two decimals below 10 m, one above.
+std::string metres(double v) { return fmt(v < 10 ? "%.2f" : "%.1f", v); }
+std::string size_range(double lo, double hi) {
+  return lo == hi ? metres(lo) + " m" : metres(lo) + "–" + metres(hi) + " m";
+}
+
+// The track's objects per class at their metric size, and those none of
+// whose views could be evaluated (out of range, or no usable silhouette):
+// facts of this run's objects, not of any one manifest.
+void metric_sizes_md(std::ostream& md, const TrackAggregate& a) {
+  std::string sizes, lost;
+  for (const auto& g : a.class_groups) {
+    if (g.size_lo_m > 0 || g.unevaluated_size_lo_m > 0) {
+      const double lo = g.size_lo_m > 0 && (g.unevaluated_size_lo_m < 0 || g.size_lo_m < g.unevaluated_size_lo_m)
+                            ? g.size_lo_m : g.unevaluated_size_lo_m;
+      const double hi = std::max(g.size_hi_m, g.unevaluated_size_hi_m);
+      sizes += (sizes.empty() ? "" : ", ") + g.name + " " + size_range(lo, hi);
+    }
+    if (g.objects_unevaluated > 0)
+      lost += (lost.empty() ? "" : ", ") + g.name + " " + std::to_string(g.objects_unevaluated) + " of " +
+              std::to_string(g.objects) +
+              (g.unevaluated_size_lo_m > 0 ? " (" + size_range(g.unevaluated_size_lo_m, g.unevaluated_size_hi_m) + ")"
+                                           : std::string());
+  }
+  if (!sizes.empty()) md << " Metric sizes (longest extent) of this run's objects: " << sizes << ".";
+  md << (lost.empty() ? std::string(" Every object had views evaluated.")
+                      : " Objects with no view evaluated: " + lost + ".");
+}
+
 // The run: command, models, objects, views, budget, threads, conventions.
 void intro_md(std::ostream& md, const RunInfo& info) {
   const EvalOptions& o = info.options;
@@ -120,7 +155,8 @@ void track_heading_md(std::ostream& md, const TrackAggregate& a, const EvalOptio
   if (a.track == "ortho")
     md << "### Orthographic track (the training renderer and view distribution)\n\n";
   else
-    md << "### Sensor track (metric size, 640×480 pinhole fx = fy = 525, σ = "
+    md << "### Sensor track (metric size, " << o.sensor_params.width << "×" << o.sensor_params.height
+       << " pinhole " << focal(o.sensor_params) << ", σ = "
        << o.sensor_params.noise_mm_per_m2 << " mm·z², mm quantisation, jittered mask)\n\n";
   md << "Views evaluated per class:";
   for (size_t ci = 0; ci < a.classes.size(); ++ci) {
@@ -200,7 +236,7 @@ void bins_tables_md(std::ostream& md, const TrackAggregate& a) {
           "camera at az = el = 0. Azimuth bins are 360°/n wide and centred on 0° (a wrapped "
           "comparison: 355° and 3° share the front bin); elevation bins split [−90°, 90°] into n. "
           "The paper's rows are Pix3D chairs (real photographs; HBEO rows from rendered depth of the "
-          "same views), ours are rendered held-out chairs.\n\n";
+          "same views), ours are rendered views of this run's objects of class " << kv.first << ".\n\n";
   }
 }
 
@@ -220,10 +256,50 @@ void hardest_objects_md(std::ostream& md, const TrackAggregate& a, int steps) {
        << " | " << (s.known_shape_mean < 0 ? std::string("—") : fmt("%.1f", s.known_shape_mean)) << " | "
        << (s.mdn_oracle_mean < 0 ? std::string("—") : fmt("%.1f", s.mdn_oracle_mean)) << " |\n";
   }
-  md << "\nMean and the known-shape and oracle columns in degrees. A high > 90° share means "
-        "the estimate often takes a flipped pose (end for end, or upside down) whose "
-        "silhouette matches the input's; a low oracle with a high mean is a verifier failure, "
-        "a high oracle a mixture that missed the pose.\n\n";
+  md << "\nMean and the known-shape and oracle columns in degrees; > 90°: the share of views "
+        "more than 90° off (docs/eval.md on what such errors are); a low oracle with a high mean "
+        "is a verifier failure, a high oracle a mixture that missed the pose.\n\n";
+}
+
+// One table of groups (sources or families): objects, views evaluated, and
+// the posterior's mean, interval, median and gross rate at N = steps.
+void group_table_md(std::ostream& md, const std::vector<GroupStats>& gs, const Row* post,
+                    const std::map<std::string, Summary> Row::*per, const char* what) {
+  md << "| " << what << " | class | objects | views | mean | median | > 15° |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& g : gs) {
+    md << "| " << g.name << " | " << (g.cls.empty() ? "—" : g.cls) << " | " << g.objects << " | "
+       << g.views - g.failed << " |";
+    auto it = (post->*per).find(g.name);
+    if (it == (post->*per).end()) {
+      md << " — | — | — |\n";
+      continue;
+    }
+    const Summary& s = it->second;
+    md << " " << fmt("%.2f", s.mean);
+    if (!std::isnan(s.ci95)) md << " ± " << fmt("%.2f", s.ci95);
+    md << " | " << fmt("%.2f", s.median) << " | " << fmt("%.1f %%", 100.0 * s.gross_rate) << " |\n";
+  }
+}
+
+// The per-source and per-family breakdown beside the per-class tables
+// (only when the records name sources or families).
+void groups_md(std::ostream& md, const TrackAggregate& a, int steps) {
+  const Row* post = nullptr;
+  for (const auto& r : a.rows)
+    if (r.key == curve_name(kPosteriorMap) && r.n_steps == steps) post = &r;
+  if (!post || (a.sources.empty() && a.families.empty())) return;
+  md << "**By source and family** (HBEO-MDN Posterior, N = " << steps
+     << "; mean ± 95 % interval in degrees; every row of the tables above is in `eval.json`, "
+        "`rows[].sources` and `rows[].families`)\n\n";
+  if (!a.sources.empty()) {
+    group_table_md(md, a.sources, post, &Row::per_source, "source");
+    md << "\n";
+  }
+  if (!a.families.empty()) {
+    md << "<details><summary>Per family (" << a.families.size() << " families)</summary>\n\n";
+    group_table_md(md, a.families, post, &Row::per_family, "family");
+    md << "\n</details>\n\n";
+  }
 }
 
 // The track's figure 3 (when made), the sensor track's frame and range notes,
@@ -234,13 +310,19 @@ void track_notes_md(std::ostream& md, const TrackAggregate& a, const EvalOptions
        << "Mean error against the number of samples N (like the paper's figure 3), shaded: 95 % "
           "confidence band of the mean; one posterior run of " << o.steps
        << " steps gives the whole curve (best-so-far after each step).\n\n";
-  if (a.track == "sensor")
+  if (a.track == "sensor") {
+    const data::SensorParams& p = o.sensor_params;
+    const double off = p.off_centre_fraction;
     md << "Pose compared in the camera frame; the runtime maps the crop's pose back through "
-          "the ray rotation of the crop centre. Distances put the object's height at 30–80 % of "
-          "the image (pushed back where its width would not fit), half the views off-centre; "
-          "objects that cannot be seen within " << o.sensor_params.max_range_m
-       << " m are not evaluated (at metric size the airplanes need tens of metres, beyond a "
-          "depth camera's range and the uint16 millimetre format).\n\n";
+          "the ray rotation of the crop centre. Distances put the object's height at "
+       << fmt("%g", 100.0 * p.fill_lo) << "–" << fmt("%g", 100.0 * p.fill_hi)
+       << " % of the image (pushed back where its width would not fit), "
+       << (off == 0.5 ? std::string("half the views") : fmt("%g %% of the views", 100.0 * off))
+       << " off-centre; objects that cannot be seen within " << fmt("%g", p.max_range_m)
+       << " m are not evaluated.";
+    metric_sizes_md(md, a);
+    md << "\n\n";
+  }
   md << fmt("Likelihood-mode run against the MLE of the posterior run: %.4f of the steps "
             "picked a different sample (0 expected: both take the highest density over the "
             "same draws).\n\n", a.mle_mismatch_rate);
@@ -272,6 +354,7 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
     error_table_md(md, a, 1);
     bins_tables_md(md, a);
     hardest_objects_md(md, a, info.options.steps);
+    groups_md(md, a, info.options.steps);
     track_notes_md(md, a, info.options, ti < figs.size() ? figs[ti] : std::string());
   }
   sdf_figure_md(md, fig, fig2);

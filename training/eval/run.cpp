@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <map>
+#include <set>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -43,6 +45,59 @@ struct Progress {
 };
 
 }  // namespace
+
+bool load_eval_objects(const std::string& manifest, const std::string& cache, data::Split split,
+                       const std::vector<std::string>& classes, LoadedObjects* out, std::string* error) {
+  std::vector<data::ManifestEntry> entries;
+  if (!data::read_manifest(manifest, &entries, error)) return false;
+  if (!classes.empty()) {
+    std::vector<std::string> known = classes;
+    for (const auto& c : data::standard_classes())
+      if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
+    if (!data::resolve_classes(&entries, known, &out->notes, error)) return false;
+  }
+  const size_t slash = manifest.find_last_of('/');
+  const std::string base = slash == std::string::npos ? "." : manifest.substr(0, slash);
+  const std::set<std::string> want(classes.begin(), classes.end());
+  std::map<std::string, int> other;
+  for (const auto& e : entries) {
+    if (e.split != split) continue;
+    if (!want.empty() && !want.count(e.cls)) {
+      other[e.cls]++;
+      continue;
+    }
+    EvalObject o;
+    o.name = e.name;
+    o.cls = e.cls;
+    o.source = e.source;
+    o.family = e.family;
+    float metric[3];
+    double ext[3];
+    std::string err;
+    if (!data::load_entry_mesh(e, cache, base, &o.mesh, metric, &err) ||
+        !data::normalize_canonical(&o.mesh, ext, &err)) {
+      out->skipped.push_back(e.name + ": " + err);
+      continue;
+    }
+    o.metric_scale = std::max({double(metric[0]), double(metric[1]), double(metric[2])});
+    std::string warning;
+    out->sizes.push_back(data::size_report(e, o.metric_scale, &warning));
+    if (!warning.empty()) out->warnings.push_back(warning);
+    out->objects.push_back(std::move(o));
+  }
+  if (!other.empty()) {
+    std::string l;
+    int n = 0;
+    for (const auto& kv : other) {
+      l += (l.empty() ? "" : ", ") + kv.first + " " + std::to_string(kv.second);
+      n += kv.second;
+    }
+    out->notes.push_back(manifest + ": " + std::to_string(n) + " " +
+                         (split == data::Split::kVal ? "val" : "test") +
+                         " rows of classes not evaluated left out (" + l + "; --classes names the classes)");
+  }
+  return true;
+}
 
 bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::string* error) {
   namespace fs = std::filesystem;
@@ -89,6 +144,11 @@ bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::
   std::vector<ViewRecord> recs;
   for (size_t i = 0; i < objects.size(); ++i) {
     if (!object_ok[i]) cfg.info.skipped.push_back(objects[i].name + ": " + object_error[i]);
+    for (auto& r : per_object[i]) {  // the groups beside the class (aggregate)
+      r.source = objects[i].source;
+      r.family = objects[i].family;
+      r.metric_size_m = objects[i].metric_scale;
+    }
     recs.insert(recs.end(), std::make_move_iterator(per_object[i].begin()),
                 std::make_move_iterator(per_object[i].end()));
   }

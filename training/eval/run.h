@@ -23,6 +23,20 @@ struct RunConfig {
   RunInfo info;
 };
 
+// The objects hbeo-eval evaluates: load_test_objects (evaluate.h) with the
+// manifest's classes checked when classes is given (against classes and the
+// standard ones, data::resolve_classes: an unknown class is an error naming
+// the row, another case is read as the known spelling with a note), the
+// objects' source and family kept, and one line per object with its metric
+// size (data::size_report), with a warning where that is implausible for
+// its class. Rows of the split whose class is not evaluated are counted in a note.
+struct LoadedObjects {
+  std::vector<EvalObject> objects;
+  std::vector<std::string> skipped, notes, sizes, warnings;
+};
+bool load_eval_objects(const std::string& manifest, const std::string& cache, data::Split split,
+                       const std::vector<std::string>& classes, LoadedObjects* out, std::string* error);
+
 // Returns false with a message on the first hard error (a view that fails is
 // a record, not an error).
 bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::string* error);
