@@ -34,38 +34,52 @@ EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"(?: labe
 SIZE = re.compile(r'\\n(\d+) bytes \((static|dynamic[^)]*)\)')
 INDIRECT_TITLE = "__indirect_call"
 
-# Indirect call sites: (what, calling function, targets). The calling function
-# is a regex over its demangled name; targets are a regex over the demangled
-# names of the analysed functions (the caller itself excluded), or an int: a
-# stack budget in bytes for a function outside the analysed code.
+# Indirect call sites: (what, calling function, targets); the first entry
+# whose caller matches applies to all of that function's indirect calls. The
+# calling function is a regex over its demangled name followed by "@" and the
+# file that defines it. Targets: a regex over the demangled names of the
+# analysed functions (the caller itself excluded); ("type", prototype): every
+# analysed function of that prototype's type (return and parameter types,
+# namespaces ignored); "same-type": every analysed function of the caller's
+# own type, as for a dispatcher that forwards its arguments through the
+# kernel table; "clock": the caller's ClockFn at --clock-budget bytes.
 INDIRECT = [
     ("ClockFn: the caller's deadline clock",
      r"^hbeo::Status hbeo::Estimator::run\(", "clock"),
     ("TermFn: verifier terms (pipeline.h), every function of that type",
      r"^void hbeo::verify\(",
-     r"\w+\(const (hbeo::)?ScoreTerm&, const (hbeo::)?ScoreInput&, (hbeo::)?Candidate\*\)$"),
+     ("type", "void f(const ScoreTerm&, const ScoreInput&, Candidate*)")),
     ("DrawFn: proposal draws (pipeline.h), every function of that type",
      r"^void hbeo::propose\(",
-     r"\w+\(const (hbeo::)?ProposalContext&, int, float\*\)$"),
-    ("kernel table: conv2d_f32 variants",
-     r"^void hbeo::kernels::conv2d_f32\(", r"hbeo::kernels::conv2d_f32(_ref|__\w+)\("),
-    ("kernel table: fc_f32 variants",
-     r"^void hbeo::kernels::fc_f32\(", r"hbeo::kernels::fc_f32(_ref|__\w+)\("),
-    ("kernel table: decode_s8_f32 variants",
-     r"^void hbeo::kernels::decode_s8_f32\(", r"hbeo::kernels::decode_s8_f32(_ref|__\w+)\("),
-    ("kernel table: sdf_f32_u8 variants",
-     r"^hbeo::Status hbeo::kernels::sdf_f32_u8\(", r"hbeo::kernels::sdf_f32_u8(_ref|__\w+)\("),
-    ("kernel table: sdf error_frobenius variants",
-     r"^float hbeo::kernels::sdf_error_frobenius\(",
-     r"hbeo::kernels::sdf_detail::error_frobenius(_ref|__\w+)\("),
+     ("type", "void f(const ProposalContext&, int, float*)")),
+    ("OrthoSpanFn: raycast span kernels, every function of that type",
+     r"\(.*OrthoSpanFn[,)]",
+     ("type", "void f(const Tracer&, const RayDir&, const float*, const float*, const float*, int, uint8_t*, float*)")),
     ("ISA rows: cpu_has probes (dispatch.cpp)",
-     r"hbeo::kernels::(\{anonymous\}::active\(|isa_available\(|isa_force\()",
+     r"hbeo::kernels::(\{anonymous\}::\w+\(|isa_available\(|isa_force\().*@.*kernels/src/dispatch\.cpp$",
      r"hbeo::kernels::\{anonymous\}::cpu_\w+\(\)$"),
+    # conv2d_f32, fc_f32, decode_s8_f32, sdf_f32_u8, sdf_error_frobenius, ...:
+    # every variant of the build (__avx2, __sse2, __neon, _ref) has the
+    # dispatcher's type.
+    ("kernel table (dispatch.cpp): every function of the dispatcher's type",
+     r"^[^(]*hbeo::kernels::\w+\(.*@.*kernels/src/dispatch\.cpp$", "same-type"),
 ]
 
 
+def signature(name):
+    """(return type, parameter types) of a demangled name, namespaces dropped."""
+    name = re.sub(r" \[with .*\]$", "", name)
+    i = name.find("(")
+    if i < 0:
+        return None
+    head, params = name[:i], name[i:]
+    ret = head.rsplit(" ", 1)[0] if " " in head else ""
+    norm = lambda x: re.sub(r"\s+", "", re.sub(r"(\w+|\{anonymous\})::", "", x))
+    return norm(ret), norm(params)
+
+
 def load(dirs):
-    size, label, dynamic, edges, sites = {}, {}, set(), {}, {}
+    size, label, dynamic, edges, sites, where = {}, {}, set(), {}, {}, {}
     for d in dirs:
         for root, _, files in os.walk(d):
             for f in sorted(files):
@@ -78,7 +92,9 @@ def load(dirs):
                         s = SIZE.search(lab)
                         label.setdefault(title, lab.split("\\n")[0])
                         if s:
-                            label[title] = lab.split("\\n")[0]
+                            parts = lab.split("\\n")
+                            label[title] = parts[0]
+                            where[title] = parts[1].split(":")[0] if len(parts) > 2 else ""
                             size[title] = max(size.get(title, 0), int(s.group(1)))
                             # "dynamic,bounded" (stack realignment) is covered by
                             # the stated size; plain "dynamic" (alloca, VLA) is not.
@@ -87,12 +103,12 @@ def load(dirs):
                         continue
                     m = EDGE.search(line)
                     if m:
-                        src, dst, where = m.group(1), m.group(2), m.group(3) or "?"
+                        src, dst, at = m.group(1), m.group(2), m.group(3) or "?"
                         if dst == INDIRECT_TITLE:
-                            sites.setdefault(src, set()).add(where)
+                            sites.setdefault(src, set()).add(at)
                         else:
                             edges.setdefault(src, set()).add(dst)
-    return size, label, dynamic, edges, sites
+    return size, label, dynamic, edges, sites, where
 
 
 def main():
@@ -103,7 +119,7 @@ def main():
                     help="stack bytes allowed to the caller's ClockFn")
     ap.add_argument("--roots", default=r"hbeo::Estimator::(init|begin|step|run|estimate)\(")
     a = ap.parse_args()
-    size, label, dynamic, edges, sites = load(a.dirs)
+    size, label, dynamic, edges, sites, where = load(a.dirs)
     roots = [t for t in size if re.search(a.roots, label.get(t, ""))]
     if not roots:
         print("stack_usage: no entry points found (was -fcallgraph-info=su used?)")
@@ -112,25 +128,26 @@ def main():
     # Resolve each indirect call site to its possible targets.
     problems = []
     resolved = {}  # caller title -> [(what, target title)]
-    used = set()
     for src in sites:
         name = label.get(src, src)
-        hits = [(i, e) for i, e in enumerate(INDIRECT) if re.search(e[1], name)]
-        if not hits:
+        entry = next((e for e in INDIRECT if re.search(e[1], f"{name}@{where.get(src, '')}")), None)
+        if entry is None:
             continue  # reported below if reachable
-        for i, (what, _, targets) in hits:
-            used.add(i)
-            if targets == "clock":
-                pseudo = f"<{what}: budget {a.clock_budget} bytes>"
-                size[pseudo], label[pseudo] = a.clock_budget, pseudo
-                resolved.setdefault(src, []).append((what, pseudo))
-                continue
+        what, _, targets = entry
+        if targets == "clock":
+            pseudo = f"<{what}: budget {a.clock_budget} bytes>"
+            size[pseudo], label[pseudo] = a.clock_budget, pseudo
+            resolved[src] = [(what, pseudo)]
+            continue
+        if targets == "same-type" or isinstance(targets, tuple):
+            sig = signature(name if targets == "same-type" else targets[1])
+            found = [t for t in size if t != src and signature(label.get(t, "")) == sig]
+        else:
             found = [t for t in size if t != src and re.search(targets, label.get(t, ""))]
-            if not found:
-                problems.append(f"indirect-call table entry '{what}' matches no function "
-                                f"(called from {name}); update INDIRECT in {sys.argv[0]}")
-            for t in found:
-                resolved.setdefault(src, []).append((what, t))
+        if not found:
+            problems.append(f"indirect-call table entry '{what}' matches no function "
+                            f"(called from {name}); update INDIRECT in {sys.argv[0]}")
+        resolved[src] = [(what, t) for t in found]
 
     memo, external, recursion, unresolved = {}, set(), set(), set()
 

@@ -11,8 +11,8 @@ import tempfile
 SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "stack_usage.py")
 
 
-def node(title, name, size=None, kind="static"):
-    lab = name + "\\nfake.cpp:1:1"
+def node(title, name, size=None, kind="static", where="fake.cpp"):
+    lab = name + f"\\n{where}:1:1"
     if size is not None:
         lab += f"\\n{size} bytes ({kind})"
     return f'node: {{ title: "{title}" label: "{lab}" }}\n'
@@ -29,6 +29,7 @@ STEP = "hbeo::Status hbeo::Estimator::step(hbeo::Candidate*)"
 RUN = "hbeo::Status hbeo::Estimator::run(hbeo::ClockFn, void*, uint64_t)"
 CONV = "void hbeo::kernels::conv2d_f32(const Conv2dShape&, const float*, const float*, const float*, Act, float*)"
 CONV_REF = "void hbeo::kernels::conv2d_f32_ref(const Conv2dShape&, const float*, const float*, const float*, Act, float*)"
+DISPATCH = "/src/kernels/src/dispatch.cpp"
 CONV_AVX2 = "void hbeo::kernels::conv2d_f32__avx2(const Conv2dShape&, const float*, const float*, const float*, Act, float*)"
 
 
@@ -39,7 +40,7 @@ def graph(*parts):
 # step (100) -> conv2d_f32 (50) -> [table] conv2d_f32_ref (1000) | __avx2 (200)
 # run (40) -> [ClockFn, budget 512] and -> step
 BASE = graph(
-    node("step", STEP, 100), node("conv", CONV, 50), node("ref", CONV_REF, 1000),
+    node("step", STEP, 100), node("conv", CONV, 50, where=DISPATCH), node("ref", CONV_REF, 1000),
     node("avx2", CONV_AVX2, 200), node("run", RUN, 40), INDIRECT,
     edge("step", "conv", "fake.cpp:2:1"), edge("conv", "__indirect_call", "fake.cpp:3:1"),
     edge("run", "__indirect_call", "fake.cpp:4:1"), edge("run", "step", "fake.cpp:5:1"))
@@ -50,7 +51,7 @@ def run(ci, *args):
         with open(os.path.join(d, "fake.cpp.ci"), "w") as f:
             f.write(ci)
         p = subprocess.run([sys.executable, SCRIPT, d, *args], capture_output=True, text=True)
-        return p.returncode, p.stdout
+        return p.returncode, p.stdout + p.stderr
 
 
 def check(name, cond, out):
@@ -75,7 +76,7 @@ def main():
     rc, out = run(ci, "--limit", "100000")
     check("unresolved indirect call fails", rc == 1 and "no entry in INDIRECT" in out, out)
     # A table entry with no target in the analysed code (stale table) fails.
-    ci = graph(node("step", STEP, 100), node("conv", CONV, 50), INDIRECT,
+    ci = graph(node("step", STEP, 100), node("conv", CONV, 50, where=DISPATCH), INDIRECT,
                edge("step", "conv"), edge("conv", "__indirect_call", "fake.cpp:3:1"))
     rc, out = run(ci, "--limit", "100000")
     check("table entry matching nothing fails", rc == 1 and "matches no function" in out, out)
