@@ -316,6 +316,7 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   seed_ = seed;
   budget_ = opt_.mode == Mode::kPointEstimate ? 1 : budget_steps;
   steps_ = 0;
+  pruned_ = 0;
   n_top_ = 0;
   mle_ = Candidate{};
   mle_.log_lik = kNegInf;
@@ -367,6 +368,7 @@ void Estimator::score(Candidate* c) {
   c->e_r = -1.0f;
   c->log_post = v.prior_only ? 0.0f : c->log_lik;
   if (!v.renders || frame_.shape == nullptr || frame_.shape->occupied == 0) return;
+  c->scored = true;
   const int crop = model_->input;
   float R[9];
   k::so3_exp(c->r_crop, R);
@@ -397,6 +399,22 @@ void Estimator::score(Candidate* c) {
   verify(v, in, c);
 }
 
+// Exact pruning: a candidate whose ln posterior cannot beat the k-th best
+// whatever its render (its start plus the verifier's max_score is not above
+// it, with a margin for the last-bit rounding of log_f32) would not enter
+// the top k, so it is not rendered. A candidate about to become the MLE is
+// always scored, so the MLE candidate keeps its e_R and ln posterior. Same
+// top k, MAP and MLE bits as scoring every candidate.
+bool Estimator::prunable(const Candidate& c) const {
+  const Verifier& v = verifier_;
+  if (!opt_.prune || !v.renders || n_top_ < opt_.top_k) return false;
+  if (mle_.step < 0 || c.log_lik > mle_.log_lik) return false;
+  const float start = v.prior_only ? 0.0f : c.log_lik;
+  const float bound = start + v.max_score;
+  const float kth = top_[n_top_ - 1].log_post;
+  return bound < kth - 1e-3f * (1.0f + __builtin_fabsf(kth));
+}
+
 void Estimator::insert_top(const Candidate& c) {
   if (!(c.log_post > kNegInf)) return;  // not scored: never an answer
   const int cap = opt_.top_k;
@@ -414,6 +432,7 @@ void Estimator::insert_top(const Candidate& c) {
 // that is finite and a rotation.
 void Estimator::publish() {
   result_.steps_done = steps_;
+  result_.steps_pruned = pruned_;
   result_.n_top = n_top_;
   for (int i = 0; i < n_top_; ++i) result_.top[i] = top_[i];
   if (n_top_ > 0) pose_from_crop(frame_.adapter.ray_R, top_[0].r_crop, &result_.map);
@@ -435,7 +454,13 @@ Status Estimator::step(Candidate* drawn) {
   // Paper eq. 3; a regression head has no density (constant 0).
   c.log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c.r_crop) : 0.0f;
   if (!(c.log_lik == c.log_lik)) c.log_lik = kNegInf;
-  score(&c);
+  if (prunable(c)) {
+    c.e_r = -1.0f;
+    c.log_post = kNegInf;
+    ++pruned_;
+  } else {
+    score(&c);
+  }
   if (!(c.log_post == c.log_post)) c.log_post = kNegInf;
   insert_top(c);
   // Paper eq. 9: the MLE is the sample with the highest mixture density.

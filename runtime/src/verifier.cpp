@@ -61,8 +61,9 @@ Status refuse(const char** why, const char* text) {
   return Status::kInvalidArgument;
 }
 
-void add(Verifier* v, TermFn fn, float weight, float param, const char* name) {
-  v->term[v->n_terms++] = ScoreTerm{fn, weight, param, name};
+void add(Verifier* v, TermFn fn, float weight, float param, const char* name, float max_score) {
+  v->term[v->n_terms++] = ScoreTerm{fn, weight, param, name, max_score};
+  v->max_score = v->max_score + max_score;
 }
 
 }  // namespace
@@ -84,10 +85,12 @@ Status compose_verifier(const Options& o, Verifier* v, const char** why) {
   v->renders = true;
   v->perspective = o.perspective;
   v->prior_only = o.mode == Mode::kUniformSdf;
-  add(v, silhouette_prior, o.sdf_weight, o.prior_eps, "silhouette SDF prior (eq. 8)");
+  // e_R >= 0, so the prior is at most -w ln(eps).
+  add(v, silhouette_prior, o.sdf_weight, o.prior_eps, "silhouette SDF prior (eq. 8)",
+      -o.sdf_weight * k::log_f32(o.prior_eps));
   v->needs_sdf = true;
   if (o.depth_residual) {
-    add(v, depth_residual, o.depth_residual_weight, o.depth_residual_clip, "depth residual");
+    add(v, depth_residual, o.depth_residual_weight, o.depth_residual_clip, "depth residual", 0.0f);
     v->needs_depth = true;
   }
   return Status::kOk;

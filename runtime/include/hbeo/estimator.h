@@ -49,6 +49,7 @@ struct Pose {
 struct Result {
   Status status = Status::kNotReady;  // kOk, or kDeadline (result still valid)
   int steps_done = 0;
+  int steps_pruned = 0;        // steps whose candidate was not rendered (exact pruning)
   int budget = 0;
   Pose map;                    // highest ln posterior so far
   Pose mle;                    // highest ln p(r) so far
@@ -203,6 +204,7 @@ class Estimator {
   void build_density();
   Status prepare_input_sdf();
   void reset_candidates(uint64_t seed, int budget_steps);
+  bool prunable(const Candidate& c) const;
   void score(Candidate* c);
   void insert_top(const Candidate& c);
   void publish();
@@ -232,6 +234,7 @@ class Estimator {
   uint64_t seed_ = 0;
   int budget_ = 0;
   int steps_ = 0;
+  int pruned_ = 0;
   int n_top_ = 0;
   Candidate* top_ = nullptr;
   Candidate mle_{};

@@ -42,6 +42,12 @@ struct Options {
   // 2K, where the mixed density is highest (docs/runtime.md).
   bool mirror_tta = false;
 
+  // Exact pruning: a candidate that cannot enter the top k whatever its render
+  // is not rendered (Candidate::scored false, Result::steps_pruned). The top
+  // k, MAP and MLE are the same bits either way; off renders every candidate
+  // (its e_R for a caller that wants them all).
+  bool prune = true;
+
   // --- verifier terms (runtime/src/verifier.cpp) ---
   // Silhouette prior, paper eq. 8: ln prior = -sdf_weight ln(e_R^4 + prior_eps).
   // sdf_weight 1 is the paper's eq. 10; 0 leaves the mixture alone.

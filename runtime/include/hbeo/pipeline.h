@@ -23,9 +23,13 @@ namespace hbeo {
 struct Candidate {
   float r_crop[3];   // sampled axis-angle, crop (virtual camera) frame
   float log_lik;     // ln p(r), paper eq. 3
-  float e_r;         // paper eq. 7; -1 when not computed (likelihood mode)
-  float log_post;    // ln p(r) - ln(e_R^4 + eps) (+ depth term if enabled)
+  float e_r;         // paper eq. 7; -1 when not computed (likelihood mode, or pruned)
+  float log_post;    // ln p(r) - ln(e_R^4 + eps) (+ depth term if enabled); -inf if pruned
   int step;          // step index that drew it
+  // false: not rendered, because its ln posterior could not reach the top k
+  // whatever the render (exact pruning, Estimator::step), or never scored
+  // (likelihood mode). Not part of result_hash.
+  bool scored;
 };
 
 // The pose density of one frame: the mixture of the plain network pass and,
@@ -77,6 +81,7 @@ struct ScoreTerm {
   TermFn apply = nullptr;
   float weight = 0, param = 0;  // the term's own parameters (verifier.cpp)
   const char* name = "";
+  float max_score = 0;          // the most it can add to ln posterior, whatever the render
 };
 
 constexpr int kMaxScoreTerms = 4;
@@ -88,6 +93,7 @@ struct Verifier {
   bool needs_depth = false;  // some term reads ScoreInput::depth
   bool perspective = false;  // pinhole views render through the crop's camera
   bool prior_only = false;   // ln posterior starts at 0, not ln p(r) (uniform baseline)
+  float max_score = 0;       // sum of the terms' max_score: ln posterior <= start + max_score
 };
 Status compose_verifier(const Options& o, Verifier* out, const char** why);
 // Adds every term's score to c->log_post, in order.
