@@ -84,7 +84,8 @@ bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, st
         l += (l.empty() ? "" : ", ") + kv.first + " " + std::to_string(kv.second);
         n += kv.second;
       }
-      notes->push_back(o.manifest + ": " + std::to_string(n) + " rows of classes not in --classes left out (" + l + ")");
+      notes->push_back(o.manifest + ": " + std::to_string(n) + (n == 1 ? " row" : " rows") +
+                       " of classes not in --classes left out (" + l + ")");
     }
   }
   bool needs_cache = false;

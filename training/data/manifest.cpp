@@ -316,7 +316,7 @@ std::string size_report(const ManifestEntry& e, double longest_m, std::string* w
   const ClassSize* p = plausible_size(e.cls);
   if (p && !(longest_m >= p->lo_m && longest_m <= p->hi_m)) {
     *warning = entry_where(e) + ": " + e.name + " (" + e.cls + "): longest extent " + metres(longest_m) +
-               " m is outside the plausible " + metres(p->lo_m) + "-" + metres(p->hi_m) + " m of a " + e.cls;
+               " m is outside the plausible " + number(p->lo_m) + "-" + number(p->hi_m) + " m of a " + e.cls;
     if (e.size_mode == SizeMode::kAuto)
       *warning += e.unit == "m" && e.unit_m == 1.0
                       ? "; size auto takes mesh units as metres: if the mesh is in other units, name them "

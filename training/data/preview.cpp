@@ -86,8 +86,10 @@ ViewAngles view_angles_of(const float axis_angle[3]) {
 
 std::string view_label(const View& v) {
   const ViewAngles a = view_angles_of(v.axis_angle);
+  long az = std::lround(a.azimuth * kDeg);
+  if (az >= 360) az -= 360;
   char b[64];
-  std::snprintf(b, sizeof b, "az %.0f el %.0f roll %.0f", a.azimuth * kDeg, a.elevation * kDeg, a.roll * kDeg);
+  std::snprintf(b, sizeof b, "az %ld el %ld roll %ld", az, std::lround(a.elevation * kDeg), std::lround(a.roll * kDeg));
   return b;
 }
 
@@ -117,14 +119,35 @@ bool write_preview(const Dataset& ds, const std::string& png, const PreviewOptio
     *error = "preview: the file holds no objects";
     return false;
   }
-  const int top = 2 * kLine + 4, row_h = kLine + 2 + tile + kLine + 2;
-  const int W = nview * tile, H = top + nobj * row_h;
+  const int W = nview * tile;
+  // The legend, wrapped to the image's width.
+  std::vector<std::string> legend;
+  for (std::string para : {std::string("column 1: the voxels seen from the object's right side (+Z): front (+X) to "
+                                       "the right, up (+Y) up."),
+                           std::string("columns 2-: its first views as stored, the network's input crop (camera +X "
+                                       "right, +Y down; nearer = brighter), az el roll in degrees (docs/data.md).")}) {
+    std::string line, word;
+    para += " ";
+    for (char ch : para) {
+      if (ch != ' ') {
+        word += ch;
+        continue;
+      }
+      const std::string cand = line.empty() ? word : line + " " + word;
+      if (!line.empty() && stb_easy_font_width(const_cast<char*>(cand.c_str())) > W - 4) {
+        legend.push_back(line);
+        line = word;
+      } else {
+        line = cand;
+      }
+      word.clear();
+    }
+    if (!line.empty()) legend.push_back(line);
+  }
+  const int top = int(legend.size()) * kLine + 4, row_h = kLine + 2 + tile + kLine + 2;
+  const int H = top + nobj * row_h;
   Grey img(W, H, kBand);
-  img.text(2, 2, W,
-           "column 1: the voxels seen from the object's right side (+Z): front (+X) to the right, up (+Y) up", kText);
-  img.text(2, 2 + kLine, W,
-           "columns 2-: its first views as stored, the network's crop (camera +X right, +Y down; nearer = brighter); "
-           "az el roll in degrees (docs/data.md)", kText);
+  for (size_t i = 0; i < legend.size(); ++i) img.text(2, 2 + int(i) * kLine, W, legend[i], kText);
   const int g = int(ds.grid);
   for (int r = 0; r < nobj; ++r) {
     const size_t oi = size_t(r) * ds.objects.size() / size_t(nobj);
