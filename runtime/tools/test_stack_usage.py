@@ -84,10 +84,11 @@ def main():
     ci = graph(node("step", STEP, 100, "dynamic"))
     rc, out = run(ci, "--limit", "100000")
     check("dynamic frame fails", rc == 1 and "unbounded dynamic" in out, out)
-    # The default limit rejects a frame far above today's worst case.
-    ci = graph(node("step", STEP, 65536))
+    # The default limit rejects a frame far above today's worst case (the old
+    # 64 KiB limit would have passed it).
+    ci = graph(node("step", STEP, 16384))
     rc, out = run(ci)
-    check("default limit rejects 64 KiB", rc == 1, out)
+    check("default limit rejects 16 KiB", rc == 1 and "FAIL" in out, out)
     return 0
 
 
