@@ -361,9 +361,13 @@ int main(int argc, char** argv) {
 
 #else  // without the trainer library or OpenCV there is nothing to compare
 
+// A peer that cannot be built is a failure, not a quiet skip: scripts/bench
+// promises net/libtorch and net/opencv_dnn beside the runtime's rows.
 int main(int, char**) {
-  std::fprintf(stderr, "bench_peers_bench: built without hbeo_training_learn/OpenCV, nothing to run\n");
-  return 0;
+  std::fprintf(stderr,
+               "bench_peers_bench: built without hbeo_training_learn (libtorch) or OpenCV: "
+               "configure with -DHBEO_BUILD_TRAINING=ON and install libopencv-dev (scripts/bootstrap)\n");
+  return 1;
 }
 
 #endif
