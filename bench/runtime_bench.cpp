@@ -1,6 +1,7 @@
 // Runtime benchmarks, one thread, on the generated default model and the
 // committed sample frames (firmware_demo/frames):
 //   net/hbeo_ref, net/xnnpack      the network alone (reference kernels / XNNPACK)
+//   raycast/<kind>/32to64[/ref]    the step's raycaster (ref: the scalar walker)
 //   step/posterior                 one anytime step: sample, raycast, SDF, score
 //   estimate/<mode>/N<steps>       a whole estimate (adapter, net, decode, steps)
 #include <benchmark/benchmark.h>
@@ -13,6 +14,7 @@
 #include "frame.h"
 #include "hbeo/estimator.h"
 #include "hbeo/kernels/nn.h"
+#include "hbeo/kernels/raycast.h"
 #if defined(HBEO_HAVE_XNNPACK)
 #include "hbeo/kernels/xnn_backend.h"
 #endif
@@ -132,6 +134,95 @@ void BM_net_xnnpack(benchmark::State& st) {
 }
 BENCHMARK(BM_net_xnnpack)->Name("net/xnnpack")->Unit(benchmark::kMicrosecond);
 #endif
+
+// The raycaster a step runs, on a voxelised car-like solid (body box plus
+// cabin box, 32^3) at 64 random rotations, 64x64 crops: the dispatched path
+// and, as /ref, the scalar walker it must equal bit for bit (same run, so
+// the speed-up is a ratio).
+const k::VoxelGrid& car32() {
+  static k::VoxelGrid grid;
+  static bool built = false;
+  if (!built) {
+    const int g = 32;
+    std::vector<uint8_t> occ(std::size_t(g) * g * g, 0);
+    for (int z = 0; z < g; ++z)
+      for (int y = 0; y < g; ++y)
+        for (int x = 0; x < g; ++x) {
+          const float px = (x + 0.5f) / g - 0.5f, py = (y + 0.5f) / g - 0.5f, pz = (z + 0.5f) / g - 0.5f;
+          const bool body = px >= -0.5f && px <= 0.5f && py >= -0.2f && py <= 0.02f && pz >= -0.22f && pz <= 0.22f;
+          const bool cabin = px >= -0.3f && px <= 0.15f && py > 0.02f && py <= 0.2f && pz >= -0.19f && pz <= 0.19f;
+          occ[(std::size_t(z) * g + y) * g + x] = body || cabin;
+        }
+    k::voxel_grid_build_u8(occ.data(), g, &grid);
+    built = true;
+  }
+  return grid;
+}
+
+struct Rotations {
+  static constexpr int kN = 64;
+  float R[kN][9];
+  Rotations() {  // unit quaternions from a fixed LCG, float ops only
+    uint32_t s = 5;
+    auto u = [&s] {
+      s = s * 1664525u + 1013904223u;
+      return float(s >> 8) / 16777216.0f * 2.0f - 1.0f;
+    };
+    for (auto& M : R) {
+      float q[4], n = 0;
+      do {
+        n = 0;
+        for (float& v : q) { v = u(); n += v * v; }
+      } while (n > 1.0f || n < 1e-3f);
+      const float r = 1.0f / __builtin_sqrtf(n);
+      const float w = q[0] * r, x = q[1] * r, y = q[2] * r, z = q[3] * r;
+      const float m[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                          2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                          2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+      std::memcpy(M, m, sizeof m);
+    }
+  }
+};
+
+enum class Cast { kOrtho, kOrthoSil, kPinholeFitted };
+
+void BM_raycast(benchmark::State& st, Cast cast, bool ref) {
+  const k::VoxelGrid& grid = car32();
+  static Rotations rots;
+  static float depth[64 * 64];
+  static uint8_t sil[64 * 64];
+  const k::PinholeCrop crop{1.5f, 1.6f, 0.9f};  // a car about 1.5 m away
+  k::OrthoFit fit;
+  int i = 0;
+  for (auto _ : st) {
+    const float* R = rots.R[i++ % Rotations::kN];
+    switch (cast) {
+      case Cast::kOrtho:
+        (ref ? k::raycast_ortho_fitted_scalar : k::raycast_ortho_fitted)(grid, R, 64, 0.1f, depth, sil, &fit);
+        break;
+      case Cast::kOrthoSil:
+        (ref ? k::raycast_ortho_fitted_scalar : k::raycast_ortho_fitted)(grid, R, 64, 0.1f, nullptr, sil, &fit);
+        break;
+      case Cast::kPinholeFitted:
+        (ref ? k::raycast_pinhole_fitted_scalar : k::raycast_pinhole_fitted)(grid, R, 64, 0.1f, crop, depth,
+                                                                             sil, &fit);
+        break;
+    }
+    benchmark::DoNotOptimize(sil);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_CAPTURE(BM_raycast, ortho, Cast::kOrtho, false)->Name("raycast/ortho/32to64")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, ortho_ref, Cast::kOrtho, true)
+    ->Name("raycast/ortho/32to64/ref")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, ortho_sil, Cast::kOrthoSil, false)
+    ->Name("raycast/ortho_sil/32to64")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, ortho_sil_ref, Cast::kOrthoSil, true)
+    ->Name("raycast/ortho_sil/32to64/ref")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, pinhole_fitted, Cast::kPinholeFitted, false)
+    ->Name("raycast/pinhole_fitted/32to64")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, pinhole_fitted_ref, Cast::kPinholeFitted, true)
+    ->Name("raycast/pinhole_fitted/32to64/ref")->Unit(benchmark::kMicrosecond);
 
 void BM_step_posterior(benchmark::State& st, bool perspective, bool depth_residual) {
   static hbeo::Estimator est;
