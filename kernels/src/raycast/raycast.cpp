@@ -132,11 +132,12 @@ Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float mar
   make_dir(dv, &D);
   // Pixels outside the projected box (the margin) cannot hit: not traced.
   const float bx0 = xmin - ex, bx1 = xmax + ex, by0 = ymin - ey, by1 = ymax + ey;
-  float ux[kRaycastMaxCrop][3];
+  // x R_row0 per column, one array per axis (so the origin loops vectorise).
+  alignas(32) float ux[3][kRaycastMaxCrop];
   int u_lo = size, u_hi = -1;
   for (int u = 0; u < size; ++u) {
     const float x = crop_coord(f, 0, u, size);
-    ux[u][0] = x * R[0]; ux[u][1] = x * R[1]; ux[u][2] = x * R[2];
+    ux[0][u] = x * R[0]; ux[1][u] = x * R[1]; ux[2][u] = x * R[2];
     if (x >= bx0 && x <= bx1) {
       if (u < u_lo) u_lo = u;
       u_hi = u;
@@ -153,9 +154,9 @@ Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float mar
     uint8_t* srow = silhouette + static_cast<size_t>(v) * size;
     float* drow = depth ? depth + static_cast<size_t>(v) * size : nullptr;
     for (int u = u_lo; u <= u_hi; ++u) {
-      o0[u] = (ux[u][0] + vy[0] + 0.5f) * gf;
-      o1[u] = (ux[u][1] + vy[1] + 0.5f) * gf;
-      o2[u] = (ux[u][2] + vy[2] + 0.5f) * gf;
+      o0[u] = (ux[0][u] + vy[0] + 0.5f) * gf;
+      o1[u] = (ux[1][u] + vy[1] + 0.5f) * gf;
+      o2[u] = (ux[2][u] + vy[2] + 0.5f) * gf;
     }
     if (u_lo <= u_hi)
       span(T, D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1, srow + u_lo,
