@@ -93,6 +93,32 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
   const json a = run_once(m, {obj}, root + "/a", md);
 
   REQUIRE(a["format"] == "hbeo-eval-v1");
+  {
+    // The summary beside RESULTS.md: every row per track and class, the
+    // default options' row marked, the same numbers as eval.json's aggregates.
+    std::ifstream sf(root + "/results/summary.json");
+    REQUIRE(sf);
+    const json s = json::parse(sf);
+    REQUIRE(s["format"] == "hbeo-eval-summary-v1");
+    int defaults = 0, matched = 0;
+    for (const auto& row : s["rows"]) {
+      if (row["default"].get<bool>()) {
+        ++defaults;
+        CHECK(row["method"].get<std::string>().find("(default)") != std::string::npos);
+      }
+      for (const auto& ag : a["aggregates"])
+        if (ag["track"] == row["track"])
+          for (const auto& r : ag["rows"])
+            if (r["key"] == row["key"] && r["n"] == row["n"] &&
+                r["classes"].contains(row["class"].get<std::string>())) {
+              CHECK(r["classes"][row["class"].get<std::string>()]["mean_deg"].get<double>() ==
+                    row["mean_deg"].get<double>());
+              ++matched;
+            }
+    }
+    CHECK(defaults >= 2);  // both tracks, class all at least
+    CHECK(matched == int(s["rows"].size()));
+  }
   const auto& recs = a["records"];
   REQUIRE(recs.size() == 6);  // 3 views x 2 tracks
   int ok = 0;

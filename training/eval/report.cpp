@@ -176,6 +176,64 @@ json record_json(const ViewRecord& r) {
 
 }  // namespace
 
+namespace {
+
+bool write_text(const std::string& path, const std::string& text, std::string* error) {
+  std::ofstream f(path);
+  if (!f) {
+    *error = "cannot write " + path;
+    return false;
+  }
+  f << text;
+  if (!f) {
+    *error = "write failed: " + path;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// The JSON key of the row that hbeo::Options() gives (the estimator's
+// default options): the paper's posterior while Options() is Options::paper().
+std::string default_row_key() {
+  const Options d, p = Options::paper(), r = Options::recommended();
+  auto same = [](const Options& a, const Options& b) {
+    return a.mode == b.mode && a.means_first == b.means_first && a.mirror_tta == b.mirror_tta &&
+           a.depth_residual == b.depth_residual && a.perspective == b.perspective &&
+           a.sdf_weight == b.sdf_weight && a.prior_eps == b.prior_eps;
+  };
+  if (same(d, p)) return curve_name(kPosteriorMap);
+  if (same(d, r)) return curve_name(kMirrorDepthMap);
+  return "";
+}
+
+bool write_summary_json(const std::string& path, const std::vector<TrackAggregate>& aggs,
+                        std::string* error) {
+  const std::string dkey = default_row_key();
+  json rows = json::array();
+  for (const auto& a : aggs)
+    for (const auto& row : a.rows)
+      for (const auto& kv : row.per_class) {
+        json x;
+        x["method"] = row.key == dkey ? row.method + " (default)" : row.method;
+        x["key"] = row.key;
+        x["default"] = row.key == dkey;
+        x["n"] = row.n_steps;
+        x["track"] = a.track;
+        x["class"] = kv.first;
+        x["views"] = kv.second.n;
+        x["mean_deg"] = kv.second.mean;
+        x["gross_rate"] = kv.second.gross_rate;
+        x["runtime_median_s"] = row.runtime_median_s;
+        rows.push_back(x);
+      }
+  json j;
+  j["format"] = "hbeo-eval-summary-v1";
+  j["rows"] = rows;
+  return write_text(path, j.dump(1) + "\n", error);
+}
+
 bool write_json(const std::string& path, const RunInfo& info, const std::vector<ViewRecord>& recs,
                 const std::vector<TrackAggregate>& aggs, std::string* error) {
   json j;
@@ -187,17 +245,7 @@ bool write_json(const std::string& path, const RunInfo& info, const std::vector<
   json jr = json::array();
   for (const auto& r : recs) jr.push_back(record_json(r));
   j["records"] = jr;
-  std::ofstream f(path);
-  if (!f) {
-    *error = "cannot write " + path;
-    return false;
-  }
-  f << j.dump(1) << "\n";
-  if (!f) {
-    *error = "write failed: " + path;
-    return false;
-  }
-  return true;
+  return write_text(path, j.dump(1) + "\n", error);
 }
 
 bool plot_error_vs_n(const TrackAggregate& a, int steps, const std::string& data_dir,

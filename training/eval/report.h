@@ -24,6 +24,13 @@ struct RunInfo {
 
 bool write_json(const std::string& path, const RunInfo& info, const std::vector<ViewRecord>& recs,
                 const std::vector<TrackAggregate>& aggs, std::string* error);
+// Every row of every track, one entry per class ("all" for the whole track):
+// method, key, N, track, class -> views, mean, gross share, runtime. The row
+// of the estimator's default options has "(default)" in its method and
+// default = true. Written beside the RESULTS file (docs/results/summary.json).
+bool write_summary_json(const std::string& path, const std::vector<TrackAggregate>& aggs,
+                        std::string* error);
+std::string default_row_key();
 
 // Figure 3 per track: <fig_dir>/error_vs_n_<track>.png (data and script in
 // data_dir). False with a message if gnuplot is missing or fails.

@@ -194,6 +194,11 @@ bool run_evaluation(RunConfig cfg, const std::vector<EvalObject>& objects, std::
   if (!cfg.results_md.empty()) {
     const std::string md = results_markdown(cfg.info, aggs, figs_rel, *fig, fig2);
     if (!merge_results(cfg.results_md, md, error)) return false;
+    // The machine-readable summary of the same rows, beside the markdown.
+    const fs::path sdir = fs::path(cfg.results_md).parent_path() / "results";
+    std::error_code sec;
+    fs::create_directories(sdir, sec);
+    if (!write_summary_json((sdir / "summary.json").string(), aggs, error)) return false;
   }
   return true;
 }
