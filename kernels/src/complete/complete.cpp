@@ -1,0 +1,321 @@
+// Shape completion from the observation (complete.h). Scalar reference:
+// plain float ops in a fixed order, no FMA; the loops over k in the rank-1
+// updates are element-wise, so a vectorising compiler keeps their bits.
+#include "hbeo/kernels/complete.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "hbeo/kernels/detmath.h"
+
+namespace hbeo::kernels {
+
+namespace {
+
+bool finite(float x) { return (x - x) == 0.0f; }
+
+bool model_ok(const CompleteModel& m) {
+  return m.basis != nullptr && m.scale != nullptr && m.g >= 4 && m.g <= kMaxGrid && m.g % 2 == 0 &&
+         m.d >= 1 && m.d <= kCompleteMaxDim;
+}
+
+// Coarse block b's averaged basis row w[0..d) and mean: the 8 fine voxels
+// summed in (z, y, x) order (the int8 sum exactly), times scale / 8.
+void block_row(const CompleteModel& m, int bx, int by, int bz, float* w, float* mean) {
+  const int g = m.g;
+  const std::size_t n = std::size_t(g) * g * g;
+  const std::size_t v0 = (std::size_t(2 * bz) * g + std::size_t(2 * by)) * g + std::size_t(2 * bx);
+  const std::size_t gg = std::size_t(g) * g;
+  const std::size_t off[8] = {0, 1, std::size_t(g), std::size_t(g) + 1, gg, gg + 1, gg + g, gg + g + 1};
+  for (int j = 0; j < m.d; ++j) {
+    const int8_t* b = m.basis + std::size_t(j) * n + v0;
+    int s = 0;
+    for (int c = 0; c < 8; ++c) s += b[off[c]];
+    w[j] = float(s) * (m.scale[j] * 0.125f);
+  }
+  float mu = 0.0f;
+  if (m.mean != nullptr) {
+    const float* p = m.mean + v0;
+    for (int c = 0; c < 8; ++c) mu = mu + p[off[c]];
+    mu = mu * 0.125f;
+  }
+  *mean = mu;
+}
+
+// A[j][k] -= a * w[j] * w[k] for k >= j (upper triangle, full storage).
+void rank1(int d, float a, const float* __restrict w, float* __restrict A) {
+  for (int j = 0; j < d; ++j) {
+    const float aw = a * w[j];
+    float* __restrict row = A + std::size_t(j) * d;
+    for (int k = j; k < d; ++k) row[k] = row[k] - aw * w[k];
+  }
+}
+
+// x^T A x with A symmetric, upper triangle stored: diagonal terms, then
+// twice the off-diagonal ones, row by row.
+float quad(int d, const float* A, const float* x) {
+  float diag = 0.0f, off = 0.0f;
+  for (int j = 0; j < d; ++j) {
+    const float* row = A + std::size_t(j) * d;
+    diag = diag + row[j] * x[j] * x[j];
+    float s = 0.0f;
+    for (int k = j + 1; k < d; ++k) s = s + row[k] * x[k];
+    off = off + x[j] * s;
+  }
+  return diag + 2.0f * off;
+}
+
+float dot(int d, const float* a, const float* b) {
+  float s = 0.0f;
+  for (int j = 0; j < d; ++j) s = s + a[j] * b[j];
+  return s;
+}
+
+}  // namespace
+
+Status complete_gram(const CompleteModel& m, CompleteGram* out) {
+  if (out == nullptr || !model_ok(m)) return Status::kInvalidArgument;
+  const int d = m.d, gc = m.g / 2;
+  out->d = d;
+  out->gc = gc;
+  double G[kCompleteMaxDim * kCompleteMaxDim] = {};
+  double h[kCompleteMaxDim] = {};
+  double c = 0.0;
+  float w[kCompleteMaxDim];
+  for (int bz = 0; bz < gc; ++bz)
+    for (int by = 0; by < gc; ++by)
+      for (int bx = 0; bx < gc; ++bx) {
+        float mu = 0.0f;
+        block_row(m, bx, by, bz, w, &mu);
+        for (int j = 0; j < d; ++j) {
+          const double wj = 8.0 * double(w[j]);
+          double* row = G + j * d;
+          for (int k = j; k < d; ++k) row[k] = row[k] + wj * double(w[k]);
+          h[j] = h[j] + 8.0 * double(mu) * double(w[j]);
+        }
+        c = c + 8.0 * double(mu) * double(mu);
+      }
+  int p = 0;
+  for (int j = 0; j < d; ++j)
+    for (int k = j; k < d; ++k) out->G[p++] = float(G[j * d + k]);
+  for (int j = 0; j < d; ++j) out->h[j] = float(h[j]);
+  out->c = float(c);
+  return Status::kOk;
+}
+
+Status complete_align(const float* crop_depth, const uint8_t* crop_mask, const uint8_t* sil,
+                      const float* depth, int size, const OrthoFit& fit, float* scratch,
+                      CompleteAlign* out) {
+  if (crop_depth == nullptr || crop_mask == nullptr || sil == nullptr || depth == nullptr ||
+      scratch == nullptr || out == nullptr || size < 1 || !(fit.side > 0.0f) || !finite(fit.side))
+    return Status::kInvalidArgument;
+  const int px = size * size;
+  float zmin = __builtin_inff();
+  for (int p = 0; p < px; ++p)
+    if (sil[p] != 0 && depth[p] < zmin) zmin = depth[p];
+  int n = 0;
+  for (int p = 0; p < px; ++p) {
+    if (sil[p] == 0 || crop_mask[p] == 0) continue;
+    scratch[n++] = crop_depth[p] - (depth[p] - zmin) / fit.side;
+  }
+  if (n == 0) return Status::kEmptyMask;
+  std::nth_element(scratch, scratch + n / 2, scratch + n);
+  const float med = scratch[n / 2];
+  out->center[0] = fit.center[0];
+  out->center[1] = fit.center[1];
+  out->side = fit.side;
+  out->z0 = zmin - med * fit.side;
+  return Status::kOk;
+}
+
+void complete_pixel_classes(const uint8_t* mask, int size, uint8_t* cls) {
+  for (int v = 0; v < size; ++v)
+    for (int u = 0; u < size; ++u) {
+      const int p = v * size + u;
+      if (mask[p] != 0) {
+        cls[p] = 1;
+        continue;
+      }
+      uint8_t c = 0;
+      for (int dv = -1; dv <= 1 && c == 0; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+          const int uu = u + du, vv = v + dv;
+          if (uu < 0 || vv < 0 || uu >= size || vv >= size) continue;
+          if (mask[vv * size + uu] != 0) {
+            c = 2;
+            break;
+          }
+        }
+      cls[p] = c;
+    }
+}
+
+Status complete_label(const float* crop_depth, const uint8_t* cls, int size, int g,
+                      const float R[9], const CompleteAlign& a, CompleteLabels* out) {
+  if (crop_depth == nullptr || cls == nullptr || R == nullptr || out == nullptr ||
+      out->n_occ == nullptr || out->n_free == nullptr || size < 1 || g < 4 || g > kMaxGrid ||
+      g % 2 != 0 || !(a.side > 0.0f) || !finite(a.side) || !finite(a.z0))
+    return Status::kInvalidArgument;
+  const int gc = g / 2;
+  const std::size_t nb = std::size_t(gc) * gc * gc;
+  std::memset(out->n_occ, 0, nb);
+  std::memset(out->n_free, 0, nb);
+  int n_occ = 0, n_free = 0, n_unk = 0;
+  const float fs = float(size);
+  const float k = fs / a.side;  // pixels per object unit
+  const float half = 0.5f * fs;
+  const float fg = float(g);
+  float c[kMaxGrid];
+  for (int i = 0; i < g; ++i) c[i] = (float(i) + 0.5f) / fg - 0.5f;
+  for (int z = 0; z < g; ++z)
+    for (int y = 0; y < g; ++y) {
+      // The row's constant part of p_cam = R p.
+      const float ax = R[1] * c[y] + R[2] * c[z];
+      const float ay = R[4] * c[y] + R[5] * c[z];
+      const float az = R[7] * c[y] + R[8] * c[z];
+      const std::size_t brow = (std::size_t(z / 2) * gc + std::size_t(y / 2)) * gc;
+      for (int x = 0; x < g; ++x) {
+        const float qx = R[0] * c[x] + ax;
+        const float qy = R[3] * c[x] + ay;
+        const float qz = R[6] * c[x] + az;
+        const float fu = (qx - a.center[0]) * k + half;
+        const float fv = (qy - a.center[1]) * k + half;
+        int label = 0;  // 0 free, 1 occupied, 2 unknown
+        if (fu >= 0.0f && fu < fs && fv >= 0.0f && fv < fs) {
+          int u = int(fu), v = int(fv);
+          if (u >= size) u = size - 1;
+          if (v >= size) v = size - 1;
+          const int p = v * size + u;
+          if (cls[p] == 2) {
+            label = 2;
+          } else if (cls[p] == 1) {
+            const float zs = a.z0 + crop_depth[p] * a.side;
+            const float dz = (qz - zs) * fg;
+            if (dz < -0.5f)
+              label = 0;
+            else if (dz >= 0.25f && dz <= 1.5f)
+              label = 1;
+            else
+              label = 2;
+          }
+        }
+        const std::size_t b = brow + std::size_t(x / 2);
+        if (label == 0) {
+          ++out->n_free[b];
+          ++n_free;
+        } else if (label == 1) {
+          ++out->n_occ[b];
+          ++n_occ;
+        } else {
+          ++n_unk;
+        }
+      }
+    }
+  out->occupied = n_occ;
+  out->free = n_free;
+  out->unknown = n_unk;
+  return Status::kOk;
+}
+
+Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
+                      const float* prior, float lambda, float* scratch, std::size_t scratch_floats,
+                      float* coeff, CompleteFit* out) {
+  if (!model_ok(m) || prior == nullptr || scratch == nullptr || out == nullptr ||
+      lab.n_occ == nullptr || lab.n_free == nullptr || gram.d != m.d || gram.gc != m.g / 2 ||
+      !(lambda > 0.0f) || !finite(lambda) || scratch_floats < complete_solve_scratch_floats(m.d))
+    return Status::kInvalidArgument;
+  const int d = m.d, gc = m.g / 2;
+  const std::size_t dd = std::size_t(d) * d;
+  float* GK = scratch;       // known voxels' Gram (upper)
+  float* Go = GK + dd;       // occupied voxels' Gram (upper)
+  float* U = Go + dd;        // Cholesky factor (upper)
+  float* w = U + dd;
+  float* hK = w + d;
+  float* ho = hK + d;
+  float* ao = ho + d;
+  float* rhs = ao + d;
+  float* o = rhs + d;
+  float* t = o + d;
+  int p = 0;
+  for (int j = 0; j < d; ++j) {
+    for (int k = 0; k < j; ++k) GK[j * d + k] = 0.0f;
+    for (int k = j; k < d; ++k) GK[j * d + k] = gram.G[p++];
+  }
+  std::memset(Go, 0, sizeof(float) * dd);
+  for (int j = 0; j < d; ++j) {
+    hK[j] = gram.h[j];
+    ho[j] = 0.0f;
+    ao[j] = 0.0f;
+  }
+  float cK = gram.c, so_m = 0.0f, so_m2 = 0.0f;
+  for (int bz = 0; bz < gc; ++bz)
+    for (int by = 0; by < gc; ++by)
+      for (int bx = 0; bx < gc; ++bx) {
+        const std::size_t b = (std::size_t(bz) * gc + std::size_t(by)) * gc + std::size_t(bx);
+        const int no = lab.n_occ[b], nk = no + lab.n_free[b], u = 8 - nk;
+        if (u == 0 && no == 0) continue;
+        float mu = 0.0f;
+        block_row(m, bx, by, bz, w, &mu);
+        if (u > 0) {
+          const float fu = float(u);
+          rank1(d, fu, w, GK);
+          const float um = fu * mu;
+          for (int j = 0; j < d; ++j) hK[j] = hK[j] - um * w[j];
+          cK = cK - um * mu;
+        }
+        if (no > 0) {
+          const float fo = float(no);
+          rank1(d, -fo, w, Go);
+          const float om = fo * mu;
+          for (int j = 0; j < d; ++j) {
+            ao[j] = ao[j] + fo * w[j];
+            ho[j] = ho[j] + om * w[j];
+          }
+          so_m2 = so_m2 + om * mu;
+          so_m = so_m + om;
+        }
+      }
+  // (GK + lambda I) o = ao - hK + lambda prior, by Cholesky A = U^T U.
+  for (int j = 0; j < d; ++j) rhs[j] = (ao[j] - hK[j]) + lambda * prior[j];
+  for (int j = 0; j < d; ++j) {
+    float s = GK[j * d + j] + lambda;
+    for (int i = 0; i < j; ++i) s = s - U[i * d + j] * U[i * d + j];
+    if (!(s > 0.0f) || !finite(s)) return Status::kInvalidArgument;
+    const float piv = sqrt_f32(s);
+    U[j * d + j] = piv;
+    for (int k = j + 1; k < d; ++k) {
+      float a = GK[j * d + k];
+      for (int i = 0; i < j; ++i) a = a - U[i * d + j] * U[i * d + k];
+      U[j * d + k] = a / piv;
+    }
+  }
+  for (int j = 0; j < d; ++j) {  // U^T t = rhs
+    float s = rhs[j];
+    for (int i = 0; i < j; ++i) s = s - U[i * d + j] * t[i];
+    t[j] = s / U[j * d + j];
+  }
+  for (int j = d - 1; j >= 0; --j) {  // U o = t
+    float s = t[j];
+    for (int k = j + 1; k < d; ++k) s = s - U[j * d + k] * o[k];
+    o[j] = s / U[j * d + j];
+  }
+  const float n_occ = float(lab.occupied);
+  for (int j = 0; j < d; ++j) {
+    hK[j] = hK[j] - ao[j];
+    ho[j] = ho[j] - ao[j];
+  }
+  const float ssr_k = quad(d, GK, o) + 2.0f * dot(d, o, hK) + ((cK - 2.0f * so_m) + n_occ);
+  const float ssr_o = quad(d, Go, o) + 2.0f * dot(d, o, ho) + ((so_m2 - 2.0f * so_m) + n_occ);
+  const float ssr_f = ssr_k - ssr_o;
+  auto mean = [](float s, int n) { return n > 0 ? (s > 0.0f ? s : 0.0f) / float(n) : 0.0f; };
+  out->res_occ = mean(ssr_o, lab.occupied);
+  out->res_free = mean(ssr_f, lab.free);
+  out->res_known = mean(ssr_k, lab.occupied + lab.free);
+  out->residual = 0.5f * (out->res_occ + out->res_free);
+  if (!finite(out->residual) || !finite(out->res_known)) return Status::kInvalidArgument;
+  if (coeff != nullptr)
+    for (int j = 0; j < d; ++j) coeff[j] = o[j];
+  return Status::kOk;
+}
+
+}  // namespace hbeo::kernels
