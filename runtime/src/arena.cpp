@@ -4,6 +4,7 @@
 #include <cstddef>
 
 #include "hbeo/estimator.h"
+#include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/sdf.h"
 #include "runtime_internal.h"
 
@@ -87,6 +88,16 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   def(kBufCandSdf, "candidate SDF", px * f, steps, steps);
   def(kBufResidual, "depth residual", px * f, steps, steps);
   def(kBufResidualSort, "depth residual, median copy", px * f, steps, steps);
+  // Shape completion (Options::completion): the model's Gram is built at
+  // init and read by every estimate's completion, after the last step.
+  if (m.shape_dim <= kernels::kCompleteMaxDim && m.grid % 2 == 0) {
+    const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
+    def(kBufCompleteGram, "completion Gram", sizeof(kernels::CompleteGram), kPhaseAdapt, steps);
+    def(kBufCompleteLabels, "completion labels", 2 * blocks, steps, steps);
+    def(kBufCompleteClasses, "completion pixel classes", px, steps, steps);
+    def(kBufCompleteSolve, "completion solve",
+        kernels::complete_solve_scratch_floats(m.shape_dim) * f, steps, steps);
+  }
   // Layer i's output lives while layer i writes it and layer i + 1 reads it.
   for (int i = 0; i + 1 < L; ++i) {
     const LayerDesc& l = m.layers[i];

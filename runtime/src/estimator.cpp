@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "hbeo/kernels/adapter.h"
+#include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/so3.h"
 #include "runtime_internal.h"
@@ -117,6 +118,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
     return fail(Status::kInvalidArgument, "init: top_k out of 1..kMaxTopK");
   if (!ok(s = compose_verifier(options, &verifier_, &why))) return fail(s, why);
   if (!ok(s = compose_proposal(options, m, &proposal_, &why))) return fail(s, why);
+  if (!ok(s = compose_completion(options, m, &completion_, &why))) return fail(s, why);
   if (options.backend != Backend::kReference && options.backend != Backend::kXnnpack)
     return fail(Status::kInvalidArgument, "init: unknown backend");
   if (options.backend == Backend::kXnnpack && detail::xnn_net_bytes(m) == 0)
@@ -130,6 +132,11 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   model_ = model;
   opt_ = options;
   top_ = buf<Candidate>(kBufTop);
+  if (completion_.enabled) {
+    const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
+    if (!ok(k::complete_gram(cm, buf<k::CompleteGram>(kBufCompleteGram))))
+      return fail(Status::kBadModel, "init: completion Gram failed");
+  }
   if (options.backend == Backend::kXnnpack) {
     float* outs[kMaxLayers];
     for (int i = 0; i + 1 < m.n_layers; ++i) outs[i] = buf<float>(ArenaBuf(kBufLayer0 + i));
@@ -444,6 +451,38 @@ void Estimator::publish() {
   result_.status = has_pose ? Status::kOk : Status::kNoCandidate;
 }
 
+// Shape completion after the last step (Options::completion): every top
+// candidate's fit residual, then the top k re-ranked by it.
+void Estimator::complete_top() {
+  if (frame_.shape == nullptr || frame_.shape->occupied == 0 || n_top_ == 0) return;
+  const ModelDesc& m = *model_;
+  CompletionInput in;
+  in.size = m.input;
+  in.in_depth = frame_.crop_depth;
+  in.in_mask = frame_.crop_mask;
+  in.classes = buf<uint8_t>(kBufCompleteClasses);
+  in.shape = frame_.shape;
+  in.margin = m.adapter_margin;
+  in.model = model_;
+  in.gram = buf<void>(kBufCompleteGram);
+  in.prior = frame_.head;
+  in.silhouette = buf<uint8_t>(kBufSilhouette);
+  in.depth = buf<float>(kBufCandDepth);
+  in.align_scratch = buf<float>(kBufResidualSort);
+  const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
+  in.n_occ = buf<uint8_t>(kBufCompleteLabels);
+  in.n_free = in.n_occ + blocks;
+  in.solve_scratch = buf<float>(kBufCompleteSolve);
+  in.solve_floats = plan_.bytes(kBufCompleteSolve) / sizeof(float);
+  k::complete_pixel_classes(frame_.crop_mask, m.input, buf<uint8_t>(kBufCompleteClasses));
+  for (int i = 0; i < n_top_; ++i) {
+    float R[9];
+    k::so3_exp(top_[i].r_crop, R);
+    top_[i].completion = completion_residual(completion_, in, R);
+  }
+  completion_rerank(completion_, top_, n_top_);
+}
+
 Status Estimator::step(Candidate* drawn) {
   if (!begun_) return fail(Status::kNotReady, "step: begin() has not succeeded");
   if (steps_ >= budget_) return Status::kBudgetExhausted;
@@ -466,6 +505,7 @@ Status Estimator::step(Candidate* drawn) {
   // Paper eq. 9: the MLE is the sample with the highest mixture density.
   if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
   ++steps_;
+  if (steps_ == budget_ && completion_.enabled) complete_top();
   publish();
   if (drawn != nullptr) *drawn = c;
   return Status::kOk;

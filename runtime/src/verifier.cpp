@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cstring>
 
+#include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/detmath.h"
+#include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
 #include "hbeo/pipeline.h"
 
@@ -94,6 +96,67 @@ Status compose_verifier(const Options& o, Verifier* v, const char** why) {
     v->needs_depth = true;
   }
   return Status::kOk;
+}
+
+Status compose_completion(const Options& o, const ModelDesc& m, Completion* c, const char** why) {
+  const char* unused = nullptr;
+  if (why == nullptr) why = &unused;
+  *c = Completion{};
+  if (!o.completion) return Status::kOk;
+  if (!finite(o.completion_lambda) || !(o.completion_lambda > 0.0f))
+    return refuse(why, "init: completion_lambda must be finite and > 0");
+  if (!finite(o.completion_weight) || o.completion_weight < 0.0f)
+    return refuse(why, "init: completion_weight must be finite and >= 0");
+  if (o.mode != Mode::kPosterior && o.mode != Mode::kUniformSdf)
+    return refuse(why, "init: completion needs a mode that renders (posterior or uniform)");
+  if (m.shape_dim > k::kCompleteMaxDim || m.grid % 2 != 0 || m.basis == nullptr)
+    return refuse(why, "init: completion needs a shape dimension <= 64 and an even grid");
+  c->enabled = true;
+  c->lambda = o.completion_lambda;
+  c->weight = o.completion_weight;
+  return Status::kOk;
+}
+
+// Render (orthographic, fitted), align the crop's depth to it, label the
+// grid, solve: the balanced residual (complete.h).
+float completion_residual(const Completion& c, const CompletionInput& in, const float R[9]) {
+  constexpr float kInf = __builtin_inff();
+  const ModelDesc& m = *in.model;
+  k::OrthoFit fit{};
+  if (!ok(k::raycast_ortho_fitted(*in.shape, R, in.size, in.margin, in.depth, in.silhouette, &fit)))
+    return kInf;
+  k::CompleteAlign a{};
+  if (!ok(k::complete_align(in.in_depth, in.in_mask, in.silhouette, in.depth, in.size, fit,
+                            in.align_scratch, &a)))
+    return kInf;
+  k::CompleteLabels lab;
+  lab.n_occ = in.n_occ;
+  lab.n_free = in.n_free;
+  if (!ok(k::complete_label(in.in_depth, in.classes, in.size, m.grid, R, a, &lab))) return kInf;
+  const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
+  k::CompleteFit f;
+  if (!ok(k::complete_solve(cm, *static_cast<const k::CompleteGram*>(in.gram), lab, in.prior,
+                            c.lambda, in.solve_scratch, in.solve_floats, nullptr, &f)))
+    return kInf;
+  return f.residual;
+}
+
+void completion_rerank(const Completion& c, Candidate* top, int n) {
+  auto key = [&](const Candidate& x) {
+    return c.weight > 0.0f ? x.log_post : -x.completion;  // higher first
+  };
+  if (c.weight > 0.0f)
+    for (int i = 0; i < n; ++i)
+      top[i].log_post = top[i].log_post - c.weight * top[i].completion;
+  for (int i = 1; i < n; ++i) {
+    const Candidate v = top[i];
+    int j = i;
+    while (j > 0 && key(v) > key(top[j - 1])) {
+      top[j] = top[j - 1];
+      --j;
+    }
+    top[j] = v;
+  }
 }
 
 void verify(const Verifier& v, const ScoreInput& in, Candidate* c) {

@@ -98,6 +98,10 @@ enum ArenaBuf : uint8_t {
   kBufCandSdf,         // candidate SDF
   kBufResidual,        // depth residual: per-pixel differences
   kBufResidualSort,    // depth residual: the copy the median is selected in
+  kBufCompleteGram,    // shape completion: the model's coarse Gram (kernels::CompleteGram, at init)
+  kBufCompleteLabels,  // shape completion: occupied / free counts per coarse block
+  kBufCompleteClasses, // shape completion: the crop's pixel classes (u8)
+  kBufCompleteSolve,   // shape completion: the solve's matrices
   kBufBackend,         // XNNPACK operators and buffers (Backend::kXnnpack)
   kBufLayer0,          // output of network layer i (the last layer writes kBufHead)
   kArenaBufs = kBufLayer0 + kMaxLayers - 1
@@ -208,6 +212,7 @@ class Estimator {
   void score(Candidate* c);
   void insert_top(const Candidate& c);
   void publish();
+  void complete_top();
   template <class T>
   T* buf(ArenaBuf b) const {
     return reinterpret_cast<T*>(arena_ + plan_.offset(b));
@@ -224,6 +229,7 @@ class Estimator {
   // Composed at init from the options (pipeline.h).
   Proposal proposal_{};
   Verifier verifier_{};
+  Completion completion_{};
 
   void* backend_ = nullptr;
   std::size_t backend_used_ = 0;

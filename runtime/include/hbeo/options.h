@@ -64,6 +64,20 @@ struct Options {
   // silhouette.
   bool perspective = false;
 
+  // --- shape completion re-ranking (runtime/src/verifier.cpp, docs/runtime.md
+  // "Shape completion") ---
+  // After the last step of the budget, each of the top k candidates is
+  // re-rendered, the crop's depth back-projected into the canonical grid at
+  // its pose (occupied / free / unknown voxels), and the shape coefficients
+  // solved over the known voxels, regularised toward the network's
+  // (completion_lambda); the fit residual (Candidate::completion) re-ranks
+  // the top k: with completion_weight 0 by the residual alone, otherwise
+  // ln posterior -= completion_weight * residual. Needs a shape dimension of
+  // at most 64 and an even grid. Not run when a deadline ends the steps early.
+  bool completion = false;
+  float completion_lambda = 0.3f;
+  float completion_weight = 0.0f;
+
   // The paper's configuration (Posterior, orthographic silhouette prior).
   static Options paper() { return Options{}; }
   // The most accurate configuration measured (docs/RESULTS.md, row

@@ -10,6 +10,7 @@
 // function here (proposal.cpp / verifier.cpp) and one line where they are
 // composed (compose_proposal / compose_verifier).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 
 #include "hbeo/kernels/gmm.h"
@@ -30,6 +31,9 @@ struct Candidate {
   // whatever the render (exact pruning, Estimator::step), or never scored
   // (likelihood mode). Not part of result_hash.
   bool scored;
+  // Shape-completion fit residual (Options::completion); -1 when not
+  // computed, +inf when the completion failed. Not part of result_hash.
+  float completion = -1.0f;
 };
 
 // The pose density of one frame: the mixture of the plain network pass and,
@@ -98,5 +102,44 @@ struct Verifier {
 Status compose_verifier(const Options& o, Verifier* out, const char** why);
 // Adds every term's score to c->log_post, in order.
 void verify(const Verifier& v, const ScoreInput& in, Candidate* c);
+
+// ---------------------------------------------------------------- completion
+// The shape-completion re-ranking of the top k after the last step
+// (Options::completion), composed at init.
+struct Completion {
+  bool enabled = false;
+  float lambda = 0, weight = 0;
+};
+Status compose_completion(const Options& o, const ModelDesc& m, Completion* out, const char** why);
+
+// What one candidate's completion reads and where it works: the input crop
+// (depth, mask, its pixel classes from kernels::complete_pixel_classes), the
+// shape the candidate is rendered with, the model's subspace and Gram
+// (kernels::complete_gram), the prior coefficients; every buffer the
+// caller's (the arena's).
+struct CompletionInput {
+  int size = 0;
+  const float* in_depth = nullptr;
+  const uint8_t* in_mask = nullptr;
+  const uint8_t* classes = nullptr;
+  const kernels::VoxelGrid* shape = nullptr;
+  float margin = 0;
+  const ModelDesc* model = nullptr;
+  const void* gram = nullptr;   // kernels::CompleteGram
+  const float* prior = nullptr; // shape_dim coefficients
+  uint8_t* silhouette = nullptr;  // size^2
+  float* depth = nullptr;         // size^2
+  float* align_scratch = nullptr; // size^2
+  uint8_t* n_occ = nullptr;       // (grid / 2)^3
+  uint8_t* n_free = nullptr;      // (grid / 2)^3
+  float* solve_scratch = nullptr;
+  std::size_t solve_floats = 0;
+};
+// The fit residual of one candidate (crop-frame rotation R); +inf when it
+// cannot be computed (no render, no overlap, a failed solve).
+float completion_residual(const Completion& c, const CompletionInput& in, const float R[9]);
+// Re-ranks top[0..n) by the residuals (set on each candidate): stable, so
+// ties keep their order.
+void completion_rerank(const Completion& c, Candidate* top, int n);
 
 }  // namespace hbeo

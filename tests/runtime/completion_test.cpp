@@ -1,0 +1,124 @@
+// Shape-completion re-ranking (Options::completion): it only permutes the
+// top k, by the residual, with the same bits on every run and no heap use;
+// default options leave every candidate's completion unset.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "hbeo/kernels/so3.h"
+#include "runtime_test_util.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+volatile bool g_counting = false;
+volatile long g_calls = 0;
+}  // namespace
+
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting) g_calls = g_calls + 1;
+  return __libc_malloc(n);
+}
+extern "C" void free(void* p) {
+  if (p != nullptr && g_counting) g_calls = g_calls + 1;
+  __libc_free(p);
+}
+
+using namespace rt_test;
+
+namespace {
+
+hbeo::Options completion_options() {
+  hbeo::Options o;
+  o.top_k = 16;
+  o.completion = true;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("completion re-ranks the top k by its residual and keeps its candidates") {
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m)), b(hbeo::arena_bytes(m));
+  hbeo::Estimator with, without;
+  hbeo::Options plain = completion_options();
+  plain.completion = false;
+  REQUIRE(with.init(a.base, a.size, &m, completion_options()) == hbeo::Status::kOk);
+  REQUIRE(without.init(b.base, b.size, &m, plain) == hbeo::Status::kOk);
+  for (const char* name : kFrameNames) {
+    Frame f;
+    REQUIRE(load_frame(name, &f));
+    hbeo::Result rw, ro;
+    REQUIRE(with.estimate(f.view(), hbeo::Budget{100}, 1, &rw) == hbeo::Status::kOk);
+    REQUIRE(without.estimate(f.view(), hbeo::Budget{100}, 1, &ro) == hbeo::Status::kOk);
+    INFO(name);
+    REQUIRE(rw.n_top == ro.n_top);
+    REQUIRE(rw.n_top == 16);
+    std::vector<int> sw, so;
+    for (int i = 0; i < rw.n_top; ++i) {
+      sw.push_back(rw.top[i].step);
+      so.push_back(ro.top[i].step);
+      CHECK(ro.top[i].completion == -1.0f);
+      CHECK(rw.top[i].completion >= 0.0f);
+      CHECK(std::isfinite(rw.top[i].completion));
+      if (i > 0) CHECK(rw.top[i - 1].completion <= rw.top[i].completion);
+    }
+    std::sort(sw.begin(), sw.end());
+    std::sort(so.begin(), so.end());
+    CHECK(sw == so);
+    // The MAP is the lowest residual's candidate; the MLE is untouched.
+    float R[9];
+    hbeo::kernels::so3_exp(rw.top[0].r_crop, R);
+    float Rm[9];
+    hbeo::kernels::so3_mul(rw.ray_R, R, Rm);
+    for (int i = 0; i < 9; ++i) CHECK(Rm[i] == Approx(rw.map.R[i]).margin(1e-5));
+    CHECK(std::memcmp(&rw.mle, &ro.mle, sizeof rw.mle) == 0);
+  }
+  CHECK(a.guard_intact());
+}
+
+TEST_CASE("completion gives the same bits on every run and allocates nothing") {
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m));
+  hbeo::Estimator est;
+  REQUIRE(est.init(a.base, a.size, &m, completion_options()) == hbeo::Status::kOk);
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[3], &f));
+  hbeo::Result r1, r2;
+  g_calls = 0;
+  g_counting = true;
+  const hbeo::Status s1 = est.estimate(f.view(), hbeo::Budget{60}, 7, &r1);
+  const hbeo::Status s2 = est.estimate(f.view(), hbeo::Budget{60}, 7, &r2);
+  g_counting = false;
+  CHECK(g_calls == 0);
+  REQUIRE(s1 == hbeo::Status::kOk);
+  REQUIRE(s2 == hbeo::Status::kOk);
+  CHECK(hbeo::result_hash(r1) == hbeo::result_hash(r2));
+  for (int i = 0; i < r1.n_top; ++i) CHECK(r1.top[i].completion == r2.top[i].completion);
+}
+
+TEST_CASE("completion options are checked at init") {
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m));
+  hbeo::Estimator est;
+  hbeo::Options o = completion_options();
+  o.completion_lambda = 0.0f;
+  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kInvalidArgument);
+  o = completion_options();
+  o.completion_weight = -1.0f;
+  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kInvalidArgument);
+  o = completion_options();
+  o.mode = hbeo::Mode::kLikelihood;
+  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kInvalidArgument);
+  o = completion_options();
+  o.completion_weight = 0.5f;
+  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
+}
