@@ -203,6 +203,11 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   curve_rows("Posterior + known shape + test-time mirror + depth residual (beyond the paper)",
              kKnownFullMap);
   curve_rows("Posterior + perspective verifier (beyond the paper)", kPerspectiveMap);
+  curve_rows("Posterior + known shape + perspective verifier (beyond the paper)", kKnownPerspMap);
+  curve_rows("Posterior + test-time mirror + depth residual + perspective verifier (beyond the paper)",
+             kMirrorDepthPerspMap);
+  curve_rows("Posterior + shape-completion re-ranking of the top 16 (beyond the paper)",
+             kCompletionMap);
   add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 }
 

@@ -25,7 +25,8 @@ const char* curve_name(int c) {
                                       "means_first",   "depth_residual",  "mdn_oracle",
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
                                       "perspective",   "sdf_weight",      "mirror_tta",
-                                      "mirror_depth",  "known_mirror_depth"};
+                                      "mirror_depth",  "known_mirror_depth", "known_perspective",
+                                      "mirror_depth_perspective", "completion"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -71,7 +72,7 @@ namespace {
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
               kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth, kSKnownFull, kSMdnPointMirror,
-              kNumSlots };
+              kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kNumSlots };
 
 // Each row's estimator options: a preset (options.h), and what the row varies.
 Options slot_options(int id, const EvalOptions& e) {
@@ -86,14 +87,21 @@ Options slot_options(int id, const EvalOptions& e) {
     case kSMdnPoint:
     case kSRegPoint: o.mode = Mode::kPointEstimate; break;
     case kSMdnPointMirror: o.mode = Mode::kPointEstimate; o.mirror_tta = true; break;
-    case kSPersp: o.perspective = true; break;
+    case kSPersp:
+    case kSKnownPersp: o.perspective = true; break;
+    case kSMirrorDepthPersp: o = Options::recommended(); o.perspective = true; break;
     case kSSdfWeight: o.sdf_weight = e.sdf_weight; break;
     case kSMirror: o.mirror_tta = true; break;
+    case kSCompletion: o.completion = true; break;
     default: break;  // kSPost, kSKnown: the paper's posterior
   }
   o.depth_residual_weight = e.depth_residual_weight;
   o.depth_residual_clip = e.depth_residual_clip;
-  o.top_k = 1;
+  o.top_k = id == kSCompletion ? 16 : 1;  // completion re-ranks the top 16
+  if (id == kSCompletion) {
+    if (const char* e = std::getenv("HBEO_TMP_LAMBDA")) o.completion_lambda = float(std::atof(e));
+    if (const char* e = std::getenv("HBEO_TMP_WEIGHT")) o.completion_weight = float(std::atof(e));
+  }
   return o;
 }
 
@@ -122,6 +130,9 @@ constexpr AnytimeRun kAnytimeRuns[] = {
     {kSMirror, kMirrorTtaMap, -1, -1, kPredMirrorTta, false, false, false},
     {kSMirrorDepth, kMirrorDepthMap, -1, -1, -1, false, false, false},
     {kSKnownFull, kKnownFullMap, -1, -1, -1, false, true, false},
+    {kSKnownPersp, kKnownPerspMap, -1, -1, -1, false, true, true},
+    {kSMirrorDepthPersp, kMirrorDepthPerspMap, -1, -1, -1, false, false, true},
+    {kSCompletion, kCompletionMap, -1, -1, -1, false, false, false},
 };
 
 }  // namespace

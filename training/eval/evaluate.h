@@ -35,6 +35,9 @@ enum Curve : int {
   kMirrorTtaMap,       // posterior with test-time mirroring (Options::mirror_tta)
   kMirrorDepthMap,     // posterior with test-time mirroring and the depth-residual term
   kKnownFullMap,       // kMirrorDepthMap with the object's own voxels as the verifier's shape
+  kKnownPerspMap,      // known shape with the perspective verifier (sensor track only)
+  kMirrorDepthPerspMap,  // kMirrorDepthMap with the perspective verifier (sensor track only)
+  kCompletionMap,      // posterior, its top 16 re-ranked by the shape-completion residual (Options::completion)
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
