@@ -93,7 +93,8 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   if (m.shape_dim <= kernels::kCompleteMaxDim && m.grid % 2 == 0) {
     const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
     def(kBufCompleteGram, "completion Gram", sizeof(kernels::CompleteGram), kPhaseAdapt, steps);
-    def(kBufCompleteLabels, "completion labels", 2 * blocks, steps, steps);
+    // Two label sets: the candidate's, and the last one's the solve state holds.
+    def(kBufCompleteLabels, "completion labels", 4 * blocks, steps, steps);
     def(kBufCompleteClasses, "completion pixel classes", px, steps, steps);
     def(kBufCompleteSolve, "completion solve",
         kernels::complete_solve_scratch_floats(m.shape_dim) * f, steps, steps);

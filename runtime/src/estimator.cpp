@@ -470,15 +470,23 @@ void Estimator::complete_top() {
   in.depth = buf<float>(kBufCandDepth);
   in.align_scratch = buf<float>(kBufResidualSort);
   const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
-  in.n_occ = buf<uint8_t>(kBufCompleteLabels);
-  in.n_free = in.n_occ + blocks;
-  in.solve_scratch = buf<float>(kBufCompleteSolve);
-  in.solve_floats = plan_.bytes(kBufCompleteSolve) / sizeof(float);
+  uint8_t* labels = buf<uint8_t>(kBufCompleteLabels);
+  in.n_occ = labels;
+  in.n_free = labels + blocks;
+  float* solve = buf<float>(kBufCompleteSolve);
+  const std::size_t state_floats = k::complete_state_floats(m.shape_dim);
+  k::CompleteState state{solve, labels + 2 * blocks, labels + 3 * blocks, false};
+  in.state = &state;
+  in.solve_scratch = solve + state_floats;
+  in.solve_floats = plan_.bytes(kBufCompleteSolve) / sizeof(float) - state_floats;
   k::complete_pixel_classes(frame_.crop_mask, m.input, buf<uint8_t>(kBufCompleteClasses));
+  int order[kMaxTopK];
+  completion_order(top_, n_top_, order);
   for (int i = 0; i < n_top_; ++i) {
+    Candidate& c = top_[order[i]];
     float R[9];
-    k::so3_exp(top_[i].r_crop, R);
-    top_[i].completion = completion_residual(completion_, in, R);
+    k::so3_exp(c.r_crop, R);
+    c.completion = completion_residual(completion_, in, R);
   }
   completion_rerank(completion_, top_, n_top_);
 }

@@ -135,10 +135,37 @@ float completion_residual(const Completion& c, const CompletionInput& in, const 
   if (!ok(k::complete_label(in.in_depth, in.classes, in.size, m.grid, R, a, &lab))) return kInf;
   const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
   k::CompleteFit f;
-  if (!ok(k::complete_solve(cm, *static_cast<const k::CompleteGram*>(in.gram), lab, in.prior,
-                            c.lambda, in.solve_scratch, in.solve_floats, nullptr, &f)))
+  if (!ok(k::complete_solve_next(cm, *static_cast<const k::CompleteGram*>(in.gram), lab, in.prior,
+                                 c.lambda, static_cast<k::CompleteState*>(in.state),
+                                 in.solve_scratch, in.solve_floats, nullptr, &f))) {
+    static_cast<k::CompleteState*>(in.state)->valid = false;  // start the next one afresh
     return kInf;
+  }
   return f.residual;
+}
+
+void completion_order(const Candidate* top, int n, int* order) {
+  bool used[kMaxTopK] = {};
+  if (n <= 0) return;
+  order[0] = 0;
+  used[0] = true;
+  for (int i = 1; i < n; ++i) {
+    const float* a = top[order[i - 1]].r_crop;
+    int best = -1;
+    float bd = 0.0f;
+    for (int j = 0; j < n; ++j) {
+      if (used[j]) continue;
+      const float* b = top[j].r_crop;
+      const float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+      const float dd = dx * dx + dy * dy + dz * dz;
+      if (best < 0 || dd < bd) {
+        best = j;
+        bd = dd;
+      }
+    }
+    order[i] = best;
+    used[best] = true;
+  }
 }
 
 void completion_rerank(const Completion& c, Candidate* top, int n) {

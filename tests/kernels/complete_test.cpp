@@ -272,3 +272,48 @@ TEST_CASE("labels at the true pose of a rendered grid, and the residual tells it
   INFO("flip residual " << f.fit.residual);
   CHECK(t.fit.residual < 0.5f * f.fit.residual);
 }
+
+TEST_CASE("complete_solve_next reuses the sums across candidates") {
+  std::mt19937 rng(11);
+  const int g = 16, d = 64, nb = (g / 2) * (g / 2) * (g / 2);
+  Problem base = random_problem(rng, g, d);
+  CompleteGram gram;
+  REQUIRE(complete_gram(base.model(), &gram) == Status::kOk);
+  std::vector<float> sums(complete_state_floats(d)), work(complete_work_floats(d));
+  std::vector<uint8_t> so(nb), sf(nb);
+  CompleteState st{sums.data(), so.data(), sf.data(), false};
+  std::vector<float> scratch(complete_solve_scratch_floats(d));
+  for (int c = 0; c < 6; ++c) {
+    // Labels of the next candidate: a fresh random set, or the last one
+    // with a few blocks changed.
+    Problem p = base;
+    if (c % 2 == 1) {
+      Problem q = random_problem(rng, g, d);
+      p.n_occ = q.n_occ;
+      p.n_free = q.n_free;
+    } else if (c > 0) {
+      p.n_occ = so;
+      p.n_free = sf;
+      for (int i = 0; i < 40; ++i) {
+        const int b = int(rng() % nb);
+        p.n_occ[b] = uint8_t(rng() % 3);
+        p.n_free[b] = uint8_t(rng() % (9 - p.n_occ[b]));
+      }
+    }
+    CompleteLabels lab = labels_of(p);
+    CompleteFit fresh, next;
+    std::vector<float> cf(d), cn(d);
+    REQUIRE(complete_solve(p.model(), gram, lab, base.prior.data(), 0.3f, scratch.data(),
+                           scratch.size(), cf.data(), &fresh) == Status::kOk);
+    REQUIRE(complete_solve_next(p.model(), gram, lab, base.prior.data(), 0.3f, &st, work.data(),
+                                work.size(), cn.data(), &next) == Status::kOk);
+    INFO("candidate " << c);
+    if (c == 0) {
+      CHECK(cn == cf);
+      CHECK(next.residual == fresh.residual);
+    }
+    for (int j = 0; j < d; ++j) CHECK(cn[j] == Approx(cf[j]).margin(1e-3));
+    CHECK(next.residual == Approx(fresh.residual).epsilon(1e-3).margin(1e-5));
+    CHECK(next.res_occ == Approx(fresh.res_occ).epsilon(1e-3).margin(1e-5));
+  }
+}

@@ -217,66 +217,88 @@ Status complete_label(const float* crop_depth, const uint8_t* cls, int size, int
   return Status::kOk;
 }
 
-Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
-                      const float* prior, float lambda, float* scratch, std::size_t scratch_floats,
-                      float* coeff, CompleteFit* out) {
-  if (!model_ok(m) || prior == nullptr || scratch == nullptr || out == nullptr ||
-      lab.n_occ == nullptr || lab.n_free == nullptr || gram.d != m.d || gram.gc != m.g / 2 ||
-      !(lambda > 0.0f) || !finite(lambda) || scratch_floats < complete_solve_scratch_floats(m.d))
-    return Status::kInvalidArgument;
-  const int d = m.d, gc = m.g / 2;
+namespace {
+
+// The sums of one label set, kept between candidates (CompleteState::sums):
+// GK, Go (upper, full storage), then hK, ho, ao, then cK, so_m, so_m2.
+struct Sums {
+  float *GK, *Go, *hK, *ho, *ao, *scal;
+};
+Sums sums_at(float* s, int d) {
   const std::size_t dd = std::size_t(d) * d;
-  float* GK = scratch;       // known voxels' Gram (upper)
-  float* Go = GK + dd;       // occupied voxels' Gram (upper)
-  float* U = Go + dd;        // Cholesky factor (upper)
-  float* w = U + dd;
-  float* hK = w + d;
-  float* ho = hK + d;
-  float* ao = ho + d;
-  float* rhs = ao + d;
-  float* o = rhs + d;
-  float* t = o + d;
+  return Sums{s, s + dd, s + 2 * dd, s + 2 * dd + d, s + 2 * dd + 2 * d, s + 2 * dd + 3 * d};
+}
+
+void sums_reset(const CompleteGram& gram, int d, const Sums& S) {
   int p = 0;
   for (int j = 0; j < d; ++j) {
-    for (int k = 0; k < j; ++k) GK[j * d + k] = 0.0f;
-    for (int k = j; k < d; ++k) GK[j * d + k] = gram.G[p++];
+    for (int k = 0; k < j; ++k) S.GK[j * d + k] = 0.0f;
+    for (int k = j; k < d; ++k) S.GK[j * d + k] = gram.G[p++];
   }
-  std::memset(Go, 0, sizeof(float) * dd);
+  std::memset(S.Go, 0, sizeof(float) * std::size_t(d) * d);
   for (int j = 0; j < d; ++j) {
-    hK[j] = gram.h[j];
-    ho[j] = 0.0f;
-    ao[j] = 0.0f;
+    S.hK[j] = gram.h[j];
+    S.ho[j] = 0.0f;
+    S.ao[j] = 0.0f;
   }
-  float cK = gram.c, so_m = 0.0f, so_m2 = 0.0f;
+  S.scal[0] = gram.c;
+  S.scal[1] = 0.0f;
+  S.scal[2] = 0.0f;
+}
+
+// Moves the sums from the labels (old_occ, old_free) (null: every block free)
+// to lab's: each block whose counts changed adds its change (complete.h).
+void sums_update(const CompleteModel& m, const CompleteLabels& lab, const uint8_t* old_occ,
+                 const uint8_t* old_free, float* w, const Sums& S) {
+  const int d = m.d, gc = m.g / 2;
+  float cK = S.scal[0], so_m = S.scal[1], so_m2 = S.scal[2];
   for (int bz = 0; bz < gc; ++bz)
     for (int by = 0; by < gc; ++by)
       for (int bx = 0; bx < gc; ++bx) {
         const std::size_t b = (std::size_t(bz) * gc + std::size_t(by)) * gc + std::size_t(bx);
-        const int no = lab.n_occ[b], nk = no + lab.n_free[b], u = 8 - nk;
-        if (u == 0 && no == 0) continue;
+        const int no = lab.n_occ[b], u = 8 - no - lab.n_free[b];
+        const int no0 = old_occ != nullptr ? old_occ[b] : 0;
+        const int u0 = old_occ != nullptr ? 8 - no0 - old_free[b] : 0;
+        const int du = u - u0, dno = no - no0;
+        if (du == 0 && dno == 0) continue;
         float mu = 0.0f;
         block_row(m, bx, by, bz, w, &mu);
-        if (u > 0) {
-          const float fu = float(u);
-          rank1(d, fu, w, GK);
+        if (du != 0) {
+          const float fu = float(du);
+          rank1(d, fu, w, S.GK);
           const float um = fu * mu;
-          for (int j = 0; j < d; ++j) hK[j] = hK[j] - um * w[j];
+          for (int j = 0; j < d; ++j) S.hK[j] = S.hK[j] - um * w[j];
           cK = cK - um * mu;
         }
-        if (no > 0) {
-          const float fo = float(no);
-          rank1(d, -fo, w, Go);
+        if (dno != 0) {
+          const float fo = float(dno);
+          rank1(d, -fo, w, S.Go);
           const float om = fo * mu;
           for (int j = 0; j < d; ++j) {
-            ao[j] = ao[j] + fo * w[j];
-            ho[j] = ho[j] + om * w[j];
+            S.ao[j] = S.ao[j] + fo * w[j];
+            S.ho[j] = S.ho[j] + om * w[j];
           }
           so_m2 = so_m2 + om * mu;
           so_m = so_m + om;
         }
       }
-  // (GK + lambda I) o = ao - hK + lambda prior, by Cholesky A = U^T U.
-  for (int j = 0; j < d; ++j) rhs[j] = (ao[j] - hK[j]) + lambda * prior[j];
+  S.scal[0] = cK;
+  S.scal[1] = so_m;
+  S.scal[2] = so_m2;
+}
+
+// (GK + lambda I) o = ao - hK + lambda prior by Cholesky, then the residuals.
+Status solve_sums(int d, const Sums& S, const CompleteLabels& lab, const float* prior, float lambda,
+                  float* work, float* coeff, CompleteFit* out) {
+  const std::size_t dd = std::size_t(d) * d;
+  float* U = work;
+  float* rhs = U + dd;
+  float* o = rhs + d;
+  float* t = o + d;
+  float* gk = t + d;
+  float* go = gk + d;
+  const float* GK = S.GK;
+  for (int j = 0; j < d; ++j) rhs[j] = (S.ao[j] - S.hK[j]) + lambda * prior[j];
   for (int j = 0; j < d; ++j) {
     float s = GK[j * d + j] + lambda;
     for (int i = 0; i < j; ++i) s = s - U[i * d + j] * U[i * d + j];
@@ -301,11 +323,12 @@ Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const Co
   }
   const float n_occ = float(lab.occupied);
   for (int j = 0; j < d; ++j) {
-    hK[j] = hK[j] - ao[j];
-    ho[j] = ho[j] - ao[j];
+    gk[j] = S.hK[j] - S.ao[j];
+    go[j] = S.ho[j] - S.ao[j];
   }
-  const float ssr_k = quad(d, GK, o) + 2.0f * dot(d, o, hK) + ((cK - 2.0f * so_m) + n_occ);
-  const float ssr_o = quad(d, Go, o) + 2.0f * dot(d, o, ho) + ((so_m2 - 2.0f * so_m) + n_occ);
+  const float cK = S.scal[0], so_m = S.scal[1], so_m2 = S.scal[2];
+  const float ssr_k = quad(d, GK, o) + 2.0f * dot(d, o, gk) + ((cK - 2.0f * so_m) + n_occ);
+  const float ssr_o = quad(d, S.Go, o) + 2.0f * dot(d, o, go) + ((so_m2 - 2.0f * so_m) + n_occ);
   const float ssr_f = ssr_k - ssr_o;
   auto mean = [](float s, int n) { return n > 0 ? (s > 0.0f ? s : 0.0f) / float(n) : 0.0f; };
   out->res_occ = mean(ssr_o, lab.occupied);
@@ -316,6 +339,48 @@ Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const Co
   if (coeff != nullptr)
     for (int j = 0; j < d; ++j) coeff[j] = o[j];
   return Status::kOk;
+}
+
+bool solve_args_ok(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
+                   const float* prior, float lambda, const float* scratch, CompleteFit* out) {
+  return model_ok(m) && prior != nullptr && scratch != nullptr && out != nullptr &&
+         lab.n_occ != nullptr && lab.n_free != nullptr && gram.d == m.d && gram.gc == m.g / 2 &&
+         lambda > 0.0f && finite(lambda);
+}
+
+}  // namespace
+
+Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
+                      const float* prior, float lambda, float* scratch, std::size_t scratch_floats,
+                      float* coeff, CompleteFit* out) {
+  if (!solve_args_ok(m, gram, lab, prior, lambda, scratch, out) ||
+      scratch_floats < complete_solve_scratch_floats(m.d))
+    return Status::kInvalidArgument;
+  const int d = m.d;
+  const Sums S = sums_at(scratch, d);
+  float* w = scratch + complete_state_floats(d);
+  sums_reset(gram, d, S);
+  sums_update(m, lab, nullptr, nullptr, w, S);
+  return solve_sums(d, S, lab, prior, lambda, w + d, coeff, out);
+}
+
+Status complete_solve_next(const CompleteModel& m, const CompleteGram& gram,
+                           const CompleteLabels& lab, const float* prior, float lambda,
+                           CompleteState* state, float* scratch, std::size_t scratch_floats,
+                           float* coeff, CompleteFit* out) {
+  if (!solve_args_ok(m, gram, lab, prior, lambda, scratch, out) || state == nullptr ||
+      state->sums == nullptr || state->n_occ == nullptr || state->n_free == nullptr ||
+      scratch_floats < complete_work_floats(m.d))
+    return Status::kInvalidArgument;
+  const int d = m.d, gc = m.g / 2;
+  const std::size_t nb = std::size_t(gc) * gc * gc;
+  const Sums S = sums_at(state->sums, d);
+  if (!state->valid) sums_reset(gram, d, S);
+  sums_update(m, lab, state->valid ? state->n_occ : nullptr, state->n_free, scratch, S);
+  std::memcpy(state->n_occ, lab.n_occ, nb);
+  std::memcpy(state->n_free, lab.n_free, nb);
+  state->valid = true;
+  return solve_sums(d, S, lab, prior, lambda, scratch + d, coeff, out);
 }
 
 }  // namespace hbeo::kernels

@@ -132,12 +132,18 @@ struct CompletionInput {
   float* align_scratch = nullptr; // size^2
   uint8_t* n_occ = nullptr;       // (grid / 2)^3
   uint8_t* n_free = nullptr;      // (grid / 2)^3
-  float* solve_scratch = nullptr;
+  float* solve_scratch = nullptr; // kernels::complete_work_floats(shape_dim)
   std::size_t solve_floats = 0;
+  void* state = nullptr;          // kernels::CompleteState, reset per estimate
 };
-// The fit residual of one candidate (crop-frame rotation R); +inf when it
-// cannot be computed (no render, no overlap, a failed solve).
+// The fit residual of one candidate (crop-frame rotation R), solved from
+// the state the previous candidate left (kernels::complete_solve_next); +inf
+// when it cannot be computed (no render, no overlap, a failed solve).
 float completion_residual(const Completion& c, const CompletionInput& in, const float R[9]);
+// The order the top k are completed in: from top[0], each next the nearest
+// unvisited (axis-angle distance, first on ties), so that consecutive
+// candidates share most labels.
+void completion_order(const Candidate* top, int n, int* order);
 // Re-ranks top[0..n) by the residuals (set on each candidate): stable, so
 // ties keep their order.
 void completion_rerank(const Completion& c, Candidate* top, int n);

@@ -99,9 +99,18 @@ struct CompleteFit {
   float residual = 0;  // 0.5 (res_occ + res_free): free space does not outvote the surface
 };
 
+// The sums a solve builds from its labels (complete_solve_next keeps them
+// between calls): 2 d^2 + 3 d + 3 floats.
+constexpr std::size_t complete_state_floats(int d) {
+  return std::size_t(2) * std::size_t(d) * std::size_t(d) + std::size_t(3) * std::size_t(d) + 3;
+}
+// The factor and vectors of one solve: d^2 + 7 d floats.
+constexpr std::size_t complete_work_floats(int d) {
+  return std::size_t(d) * std::size_t(d) + std::size_t(7) * std::size_t(d);
+}
 // Workspace of complete_solve, in floats.
 constexpr std::size_t complete_solve_scratch_floats(int d) {
-  return std::size_t(3) * std::size_t(d) * std::size_t(d) + std::size_t(8) * std::size_t(d);
+  return complete_state_floats(d) + complete_work_floats(d);
 }
 
 // The solve for one candidate's labels. prior: d coefficients (the
@@ -110,5 +119,23 @@ constexpr std::size_t complete_solve_scratch_floats(int d) {
 Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
                       const float* prior, float lambda, float* scratch, std::size_t scratch_floats,
                       float* coeff, CompleteFit* out);
+
+// The same solve for a sequence of candidates (the Gram reused across
+// them): the state holds the previous call's sums and labels, so a call
+// only visits the blocks whose counts changed. The first call (valid
+// false) starts from the model's Gram, and gives complete_solve's bits;
+// later calls depend on the order of the sequence (float sums), which the
+// caller fixes. sums: complete_state_floats(d); n_occ / n_free: gc^3 each;
+// scratch: complete_work_floats(d).
+struct CompleteState {
+  float* sums = nullptr;
+  uint8_t* n_occ = nullptr;
+  uint8_t* n_free = nullptr;
+  bool valid = false;
+};
+Status complete_solve_next(const CompleteModel& m, const CompleteGram& gram,
+                           const CompleteLabels& lab, const float* prior, float lambda,
+                           CompleteState* state, float* scratch, std::size_t scratch_floats,
+                           float* coeff, CompleteFit* out);
 
 }  // namespace hbeo::kernels
