@@ -13,16 +13,26 @@
 #include "hbeo/kernels/so3.h"
 #include "runtime_test_util.h"
 
-extern "C" {
-void* __libc_malloc(std::size_t);
-void __libc_free(void*);
-}
+// The malloc interposer, as alloc_test's, except under a sanitizer (which
+// owns malloc; scripts/test --sanitize): there the count stays 0.
+#if defined(__SANITIZE_ADDRESS__)
+#define HBEO_TEST_NO_INTERPOSER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HBEO_TEST_NO_INTERPOSER 1
+#endif
+#endif
 
 namespace {
 volatile bool g_counting = false;
 volatile long g_calls = 0;
 }  // namespace
 
+#if !defined(HBEO_TEST_NO_INTERPOSER)
+extern "C" {
+void* __libc_malloc(std::size_t);
+void __libc_free(void*);
+}
 extern "C" void* malloc(std::size_t n) {
   if (g_counting) g_calls = g_calls + 1;
   return __libc_malloc(n);
@@ -31,6 +41,7 @@ extern "C" void free(void* p) {
   if (p != nullptr && g_counting) g_calls = g_calls + 1;
   __libc_free(p);
 }
+#endif
 
 using namespace rt_test;
 
