@@ -16,6 +16,9 @@ option(HBEO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(HBEO_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 option(HBEO_WITH_XNNPACK "Build the XNNPACK network backend" ON)
 option(HBEO_BUILD_TRAINING "Build the host-only training pipeline (libtorch, assimp, Embree)" OFF)
+# Within the training pipeline, the libtorch trainer (training/learn, hbeo-train,
+# and the tests and benches that need it); OFF keeps hbeo-data and hbeo-eval.
+option(HBEO_BUILD_TRAINER "With HBEO_BUILD_TRAINING: also build the libtorch trainer" ON)
 option(HBEO_WITH_OPENCV_TESTS "Build tests that compare against OpenCV" ON)
 
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
