@@ -1,6 +1,6 @@
 // hbeo-data: fetch mesh packages, build the training dataset, inspect it.
 //   hbeo-data fetch --cache DIR
-//   hbeo-data build --manifest M --cache DIR --out FILE [options]
+//   hbeo-data build --manifest M [--cache DIR] --out FILE [options]
 //   hbeo-data info FILE
 //   hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]
 #include <cstdio>
@@ -22,7 +22,7 @@ int usage() {
   std::fprintf(stderr,
                "usage:\n"
                "  hbeo-data fetch --cache DIR\n"
-               "  hbeo-data build --manifest M --cache DIR --out FILE [--seed S] [--grid 32] [--crop 64]\n"
+               "  hbeo-data build --manifest M [--cache DIR] --out FILE [--seed S] [--grid 32] [--crop 64]\n"
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
@@ -30,6 +30,7 @@ int usage() {
                "      [--stretch-variants 0] [--stretch-max 1.25] [--stretch-views 100]\n"
                "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
+               "      (--cache: the fetch folder, needed only for the manifest's pkg: sources)\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]\n");
   return 2;
