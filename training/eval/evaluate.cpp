@@ -98,10 +98,6 @@ Options slot_options(int id, const EvalOptions& e) {
   o.depth_residual_weight = e.depth_residual_weight;
   o.depth_residual_clip = e.depth_residual_clip;
   o.top_k = id == kSCompletion ? 16 : 1;  // completion re-ranks the top 16
-  if (id == kSCompletion) {
-    if (const char* e = std::getenv("HBEO_TMP_LAMBDA")) o.completion_lambda = float(std::atof(e));
-    if (const char* e = std::getenv("HBEO_TMP_WEIGHT")) o.completion_weight = float(std::atof(e));
-  }
   return o;
 }
 

@@ -75,7 +75,7 @@ struct Options {
   // ln posterior -= completion_weight * residual. Needs a shape dimension of
   // at most 64 and an even grid. Not run when a deadline ends the steps early.
   bool completion = false;
-  float completion_lambda = 0.3f;
+  float completion_lambda = 0.1f;  // val: 0.1 best of 0.03 .. 1 (docs/runtime.md)
   float completion_weight = 0.0f;
 
   // The paper's configuration (Posterior, orthographic silhouette prior).
