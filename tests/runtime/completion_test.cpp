@@ -133,3 +133,30 @@ TEST_CASE("completion options are checked at init") {
   o.completion_weight = 0.5f;
   CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
 }
+
+// Golden: the four committed frames, N = 100, seed 1, top 16 with
+// completion (default lambda): result_hash with every top candidate's
+// residual bits folded in. The same on scalar, SSE2 and AVX2 kernels and
+// with the completion kernel built at -O0 or -O3 -mavx2 (2026-12-18, x86-64).
+TEST_CASE("completion golden runs on the committed frames") {
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m));
+  hbeo::Estimator est;
+  REQUIRE(est.init(a.base, a.size, &m, completion_options()) == hbeo::Status::kOk);
+  const uint64_t golden[4] = {0x84daecadcc0268f7ull, 0x40e23043dbffb570ull, 0x3c9ce01cc90aaab6ull,
+                              0x79433bb90f4ee3e6ull};
+  for (int f = 0; f < 4; ++f) {
+    Frame fr;
+    REQUIRE(load_frame(kFrameNames[f], &fr));
+    hbeo::Result r;
+    REQUIRE(est.estimate(fr.view(), hbeo::Budget{100}, 1, &r) == hbeo::Status::kOk);
+    uint64_t h = hbeo::result_hash(r);
+    for (int i = 0; i < r.n_top; ++i) {
+      uint32_t b;
+      std::memcpy(&b, &r.top[i].completion, 4);
+      h = (h ^ b) * 0x100000001b3ull;
+    }
+    INFO(kFrameNames[f] << " hash " << std::hex << h);
+    CHECK(h == golden[f]);
+  }
+}
