@@ -3,6 +3,7 @@
 // clear Status for every bad input.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -436,13 +437,13 @@ TEST_CASE("corrupt model descriptors are refused at init") {
   m.layers = layers.data();
   layers[2].in_c = 31;
   refuse(m);
-  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  std::copy(model::kLayers, model::kLayers + model::kModel.n_layers, layers.begin());  // in place: m.layers stays valid
   layers[0].weight = nullptr;
   refuse(m);
-  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  std::copy(model::kLayers, model::kLayers + model::kModel.n_layers, layers.begin());  // in place: m.layers stays valid
   layers[1].stride = 0;
   refuse(m);
-  layers = std::vector<hbeo::LayerDesc>(model::kLayers, model::kLayers + model::kModel.n_layers);
+  std::copy(model::kLayers, model::kLayers + model::kModel.n_layers, layers.begin());  // in place: m.layers stays valid
   layers[6].act = hbeo::kernels::Act::kRelu;
   refuse(m);
   CHECK(hbeo::arena_bytes(m) == 0);
