@@ -42,6 +42,37 @@ void block_row(const CompleteModel& m, int bx, int by, int bz, float* w, float* 
   *mean = mu;
 }
 
+// The rows of block_row for every block of the block row (by, bz): w[bx * d
+// + j] and mean[bx], the same bits, read as 4 contiguous fine rows per j.
+void block_row_line(const CompleteModel& m, int by, int bz, float* w, float* mean) {
+  const int g = m.g, gc = g / 2, d = m.d;
+  const std::size_t n = std::size_t(g) * g * g;
+  const std::size_t v0 = (std::size_t(2 * bz) * g + std::size_t(2 * by)) * g;
+  const std::size_t gg = std::size_t(g) * g;
+  for (int j = 0; j < d; ++j) {
+    const int8_t* r0 = m.basis + std::size_t(j) * n + v0;
+    const int8_t* r1 = r0 + g;
+    const int8_t* r2 = r0 + gg;
+    const int8_t* r3 = r2 + g;
+    const float sc = m.scale[j] * 0.125f;
+    for (int bx = 0; bx < gc; ++bx) {
+      const int x = 2 * bx;
+      const int s = r0[x] + r0[x + 1] + r1[x] + r1[x + 1] + r2[x] + r2[x + 1] + r3[x] + r3[x + 1];
+      w[std::size_t(bx) * d + j] = float(s) * sc;
+    }
+  }
+  const std::size_t off[8] = {0, 1, std::size_t(g), std::size_t(g) + 1, gg, gg + 1, gg + g, gg + g + 1};
+  for (int bx = 0; bx < gc; ++bx) {
+    float mu = 0.0f;
+    if (m.mean != nullptr) {
+      const float* p = m.mean + v0 + std::size_t(2 * bx);
+      for (int c = 0; c < 8; ++c) mu = mu + p[off[c]];
+      mu = mu * 0.125f;
+    }
+    mean[bx] = mu;
+  }
+}
+
 // A[j][k] -= a * w[j] * w[k] for k >= j (upper triangle, full storage).
 void rank1(int d, float a, const float* __restrict w, float* __restrict A) {
   for (int j = 0; j < d; ++j) {
@@ -252,36 +283,57 @@ void sums_update(const CompleteModel& m, const CompleteLabels& lab, const uint8_
                  const uint8_t* old_free, float* w, const Sums& S) {
   const int d = m.d, gc = m.g / 2;
   float cK = S.scal[0], so_m = S.scal[1], so_m2 = S.scal[2];
+  float* line_mean = w + std::size_t(gc) * d;
   for (int bz = 0; bz < gc; ++bz)
-    for (int by = 0; by < gc; ++by)
+    for (int by = 0; by < gc; ++by) {
+      const std::size_t b0 = (std::size_t(bz) * gc + std::size_t(by)) * gc;
+      int changed = 0;
       for (int bx = 0; bx < gc; ++bx) {
-        const std::size_t b = (std::size_t(bz) * gc + std::size_t(by)) * gc + std::size_t(bx);
+        const std::size_t b = b0 + std::size_t(bx);
+        const int no = lab.n_occ[b], u = 8 - no - lab.n_free[b];
+        const int no0 = old_occ != nullptr ? old_occ[b] : 0;
+        const int u0 = old_occ != nullptr ? 8 - no0 - old_free[b] : 0;
+        changed += (u != u0 || no != no0);
+      }
+      if (changed == 0) continue;
+      // Few changed blocks: gather each one; more: the whole line at once.
+      const bool line = changed >= 2;
+      if (line) block_row_line(m, by, bz, w, line_mean);
+      for (int bx = 0; bx < gc; ++bx) {
+        const std::size_t b = b0 + std::size_t(bx);
         const int no = lab.n_occ[b], u = 8 - no - lab.n_free[b];
         const int no0 = old_occ != nullptr ? old_occ[b] : 0;
         const int u0 = old_occ != nullptr ? 8 - no0 - old_free[b] : 0;
         const int du = u - u0, dno = no - no0;
         if (du == 0 && dno == 0) continue;
         float mu = 0.0f;
-        block_row(m, bx, by, bz, w, &mu);
+        float* wb = w;
+        if (line) {
+          wb = w + std::size_t(bx) * d;
+          mu = line_mean[bx];
+        } else {
+          block_row(m, bx, by, bz, w, &mu);
+        }
         if (du != 0) {
           const float fu = float(du);
-          rank1(d, fu, w, S.GK);
+          rank1(d, fu, wb, S.GK);
           const float um = fu * mu;
-          for (int j = 0; j < d; ++j) S.hK[j] = S.hK[j] - um * w[j];
+          for (int j = 0; j < d; ++j) S.hK[j] = S.hK[j] - um * wb[j];
           cK = cK - um * mu;
         }
         if (dno != 0) {
           const float fo = float(dno);
-          rank1(d, -fo, w, S.Go);
+          rank1(d, -fo, wb, S.Go);
           const float om = fo * mu;
           for (int j = 0; j < d; ++j) {
-            S.ao[j] = S.ao[j] + fo * w[j];
-            S.ho[j] = S.ho[j] + om * w[j];
+            S.ao[j] = S.ao[j] + fo * wb[j];
+            S.ho[j] = S.ho[j] + om * wb[j];
           }
           so_m2 = so_m2 + om * mu;
           so_m = so_m + om;
         }
       }
+    }
   S.scal[0] = cK;
   S.scal[1] = so_m;
   S.scal[2] = so_m2;
@@ -358,10 +410,10 @@ Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const Co
     return Status::kInvalidArgument;
   const int d = m.d;
   const Sums S = sums_at(scratch, d);
-  float* w = scratch + complete_state_floats(d);
+  float* w = scratch + complete_state_floats(d);  // line rows, then the solve's work
   sums_reset(gram, d, S);
   sums_update(m, lab, nullptr, nullptr, w, S);
-  return solve_sums(d, S, lab, prior, lambda, w + d, coeff, out);
+  return solve_sums(d, S, lab, prior, lambda, w + complete_line_floats(d), coeff, out);
 }
 
 Status complete_solve_next(const CompleteModel& m, const CompleteGram& gram,
@@ -380,7 +432,7 @@ Status complete_solve_next(const CompleteModel& m, const CompleteGram& gram,
   std::memcpy(state->n_occ, lab.n_occ, nb);
   std::memcpy(state->n_free, lab.n_free, nb);
   state->valid = true;
-  return solve_sums(d, S, lab, prior, lambda, scratch + d, coeff, out);
+  return solve_sums(d, S, lab, prior, lambda, scratch + complete_line_floats(d), coeff, out);
 }
 
 }  // namespace hbeo::kernels

@@ -104,9 +104,13 @@ struct CompleteFit {
 constexpr std::size_t complete_state_floats(int d) {
   return std::size_t(2) * std::size_t(d) * std::size_t(d) + std::size_t(3) * std::size_t(d) + 3;
 }
-// The factor and vectors of one solve: d^2 + 7 d floats.
+// One line of coarse blocks' basis rows and means (the largest grid's).
+constexpr std::size_t complete_line_floats(int d) {
+  return std::size_t(kMaxGrid / 2) * (std::size_t(d) + 1);
+}
+// The line of blocks, the factor and vectors of one solve.
 constexpr std::size_t complete_work_floats(int d) {
-  return std::size_t(d) * std::size_t(d) + std::size_t(7) * std::size_t(d);
+  return complete_line_floats(d) + std::size_t(d) * std::size_t(d) + std::size_t(5) * std::size_t(d);
 }
 // Workspace of complete_solve, in floats.
 constexpr std::size_t complete_solve_scratch_floats(int d) {
