@@ -2,6 +2,7 @@
 // runtime (hbeo::Estimator), from a manifest, a package cache and .hbw models.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -143,6 +144,8 @@ int main(int argc, char** argv) {
     cfg.fig_rel = fs::relative(fs::absolute(cfg.fig_dir), base, ec).string();
   }
   cfg.info.command = cmd.str();
+  // scripts/eval names itself, so RESULTS says which command a reader reruns.
+  if (const char* w = std::getenv("HBEO_EVAL_WRAPPER")) cfg.info.wrapper = w;
   cfg.info.model = model;
   cfg.info.baseline = baseline;
   cfg.info.model_crc = mdn_crc;

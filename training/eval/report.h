@@ -12,6 +12,7 @@ namespace hbeo::eval {
 
 struct RunInfo {
   std::string command;          // the exact command line
+  std::string wrapper;          // the script that ran it (HBEO_EVAL_WRAPPER), or empty
   std::string model, baseline;  // paths as given
   unsigned model_crc = 0, baseline_crc = 0;
   std::string model_note, baseline_note;  // training provenance of each model

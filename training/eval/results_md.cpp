@@ -111,10 +111,12 @@ void metric_sizes_md(std::ostream& md, const TrackAggregate& a) {
 // The run: command, models, objects, views, budget, threads, conventions.
 void intro_md(std::ostream& md, const RunInfo& info) {
   const EvalOptions& o = info.options;
-  md << "## Evaluation (hbeo-eval)\n\n"
-     << "Made by `scripts/eval --views " << o.views_per_object << " --seed " << o.seed
-     << "`, which builds hbeo-eval and runs:\n\n    "
-     << info.command << "\n\n"
+  md << "## Evaluation (hbeo-eval)\n\n";
+  if (!info.wrapper.empty())
+    md << "Made by `" << info.wrapper << "`, which builds hbeo-eval and runs:\n\n    ";
+  else
+    md << "Made by:\n\n    ";
+  md << info.command << "\n\n"
      << "MDN model `" << info.model << "` (CRC-32 ";
   {
     char b[32];
