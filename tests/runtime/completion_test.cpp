@@ -137,7 +137,8 @@ TEST_CASE("completion options are checked at init") {
 // Golden: the four committed frames, N = 100, seed 1, top 16 with
 // completion (default lambda): result_hash with every top candidate's
 // residual bits folded in. The same on scalar, SSE2 and AVX2 kernels and
-// with the completion kernel built at -O0 or -O3 -mavx2 (2026-12-18, x86-64).
+// with the completion kernel built at -O0 or -O3 -mavx2 (x86-64), and on
+// aarch64 under qemu (2026-12-18).
 TEST_CASE("completion golden runs on the committed frames") {
   const auto& m = model::kModel;
   Arena a(hbeo::arena_bytes(m));
