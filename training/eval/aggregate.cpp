@@ -208,6 +208,8 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
              kMirrorDepthPerspMap);
   curve_rows("Posterior + shape-completion re-ranking of the top 16 (beyond the paper)",
              kCompletionMap);
+  curve_rows("Posterior + test-time mirror + depth residual + shape-completion re-ranking (beyond the paper)",
+             kMirrorDepthCompletionMap);
   add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 }
 

@@ -26,7 +26,7 @@ const char* curve_name(int c) {
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
                                       "perspective",   "sdf_weight",      "mirror_tta",
                                       "mirror_depth",  "known_mirror_depth", "known_perspective",
-                                      "mirror_depth_perspective", "completion"};
+                                      "mirror_depth_perspective", "completion", "mirror_depth_completion"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -72,7 +72,7 @@ namespace {
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
               kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth, kSKnownFull, kSMdnPointMirror,
-              kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kNumSlots };
+              kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kSMirrorDepthCompletion, kNumSlots };
 
 // Each row's estimator options: a preset (options.h), and what the row varies.
 Options slot_options(int id, const EvalOptions& e) {
@@ -93,11 +93,13 @@ Options slot_options(int id, const EvalOptions& e) {
     case kSSdfWeight: o.sdf_weight = e.sdf_weight; break;
     case kSMirror: o.mirror_tta = true; break;
     case kSCompletion: o.completion = true; break;
+    case kSMirrorDepthCompletion: o = Options::recommended(); o.completion = true; break;
     default: break;  // kSPost, kSKnown: the paper's posterior
   }
   o.depth_residual_weight = e.depth_residual_weight;
   o.depth_residual_clip = e.depth_residual_clip;
-  o.top_k = id == kSCompletion ? 16 : 1;  // completion re-ranks the top 16
+  // completion re-ranks the top 16
+  o.top_k = id == kSCompletion || id == kSMirrorDepthCompletion ? 16 : 1;
   return o;
 }
 
@@ -129,6 +131,7 @@ constexpr AnytimeRun kAnytimeRuns[] = {
     {kSKnownPersp, kKnownPerspMap, -1, -1, -1, false, true, true},
     {kSMirrorDepthPersp, kMirrorDepthPerspMap, -1, -1, -1, false, false, true},
     {kSCompletion, kCompletionMap, -1, -1, -1, false, false, false},
+    {kSMirrorDepthCompletion, kMirrorDepthCompletionMap, -1, -1, -1, false, false, false},
 };
 
 }  // namespace

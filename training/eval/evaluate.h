@@ -38,6 +38,7 @@ enum Curve : int {
   kKnownPerspMap,      // known shape with the perspective verifier (sensor track only)
   kMirrorDepthPerspMap,  // kMirrorDepthMap with the perspective verifier (sensor track only)
   kCompletionMap,      // posterior, its top 16 re-ranked by the shape-completion residual (Options::completion)
+  kMirrorDepthCompletionMap,  // kMirrorDepthMap with the completion re-ranking of its top 16
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
