@@ -93,6 +93,10 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   if (m.shape_dim <= kernels::kCompleteMaxDim && m.grid % 2 == 0) {
     const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
     def(kBufCompleteGram, "completion Gram", sizeof(kernels::CompleteGram), kPhaseAdapt, steps);
+    // Used by init only, before any estimate: it may share bytes with
+    // anything that starts after the adapter.
+    def(kBufCompleteGramScratch, "completion Gram scratch (init)", kernels::complete_gram_scratch_bytes(),
+        kPhaseAdapt, kPhaseAdapt);
     // Two label sets: the candidate's, and the last one's the solve state holds.
     def(kBufCompleteLabels, "completion labels", 4 * blocks, steps, steps);
     def(kBufCompleteClasses, "completion pixel classes", px, steps, steps);

@@ -134,7 +134,8 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   top_ = buf<Candidate>(kBufTop);
   if (completion_.enabled) {
     const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
-    if (!ok(k::complete_gram(cm, buf<k::CompleteGram>(kBufCompleteGram))))
+    if (!ok(k::complete_gram(cm, buf<k::CompleteGram>(kBufCompleteGram),
+                             buf<void>(kBufCompleteGramScratch))))
       return fail(Status::kBadModel, "init: completion Gram failed");
   }
   if (options.backend == Backend::kXnnpack) {

@@ -18,6 +18,14 @@ using namespace hbeo::kernels;
 using hbeo::Status;
 
 namespace {
+// The Gram's double sums, as the runtime gives them from its arena.
+void* gram_scratch() {
+  static std::vector<double> s(complete_gram_scratch_bytes() / sizeof(double));
+  return s.data();
+}
+}  // namespace
+
+namespace {
 
 struct Problem {
   int g, d;
@@ -124,7 +132,7 @@ TEST_CASE("complete_solve matches a double-precision solve of the same objective
     Problem p = random_problem(rng, g, d);
     const float lambda = trial % 2 ? 0.3f : 3.0f;
     CompleteGram gram;
-    REQUIRE(complete_gram(p.model(), &gram) == Status::kOk);
+    REQUIRE(complete_gram(p.model(), &gram, gram_scratch()) == Status::kOk);
     CompleteLabels lab = labels_of(p);
     std::vector<float> scratch(complete_solve_scratch_floats(d));
     std::vector<float> coeff(d);
@@ -158,7 +166,7 @@ TEST_CASE("complete_solve refuses bad arguments") {
   std::mt19937 rng(3);
   Problem p = random_problem(rng, 8, 4);
   CompleteGram gram;
-  REQUIRE(complete_gram(p.model(), &gram) == Status::kOk);
+  REQUIRE(complete_gram(p.model(), &gram, gram_scratch()) == Status::kOk);
   CompleteLabels lab = labels_of(p);
   std::vector<float> scratch(complete_solve_scratch_floats(4));
   CompleteFit fit;
@@ -168,10 +176,10 @@ TEST_CASE("complete_solve refuses bad arguments") {
                        scratch.size() - 1, nullptr, &fit) == Status::kInvalidArgument);
   CompleteModel odd = p.model();
   odd.g = 7;
-  CHECK(complete_gram(odd, &gram) == Status::kInvalidArgument);
+  CHECK(complete_gram(odd, &gram, gram_scratch()) == Status::kInvalidArgument);
   CompleteModel big = p.model();
   big.d = kCompleteMaxDim + 1;
-  CHECK(complete_gram(big, &gram) == Status::kInvalidArgument);
+  CHECK(complete_gram(big, &gram, gram_scratch()) == Status::kInvalidArgument);
 }
 
 namespace {
@@ -242,7 +250,7 @@ Labelled label_at(const std::vector<uint8_t>& occ, int g, const float R_true[9],
   const float scale = 1e-3f, prior = 0.0f;
   CompleteModel m{g, 1, basis.data(), &scale, mean.data()};
   CompleteGram gram;
-  REQUIRE(complete_gram(m, &gram) == Status::kOk);
+  REQUIRE(complete_gram(m, &gram, gram_scratch()) == Status::kOk);
   std::vector<float> ws(complete_solve_scratch_floats(1));
   REQUIRE(complete_solve(m, gram, lab, &prior, 0.3f, ws.data(), ws.size(), nullptr, &out.fit) ==
           Status::kOk);
@@ -278,7 +286,7 @@ TEST_CASE("complete_solve_next reuses the sums across candidates") {
   const int g = 16, d = 64, nb = (g / 2) * (g / 2) * (g / 2);
   Problem base = random_problem(rng, g, d);
   CompleteGram gram;
-  REQUIRE(complete_gram(base.model(), &gram) == Status::kOk);
+  REQUIRE(complete_gram(base.model(), &gram, gram_scratch()) == Status::kOk);
   std::vector<float> sums(complete_state_floats(d)), work(complete_work_floats(d));
   std::vector<uint8_t> so(nb), sf(nb);
   CompleteState st{sums.data(), so.data(), sf.data(), false};

@@ -4,6 +4,7 @@
 #include "hbeo/kernels/complete.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 #include "hbeo/kernels/detmath.h"
@@ -104,13 +105,16 @@ float dot(int d, const float* a, const float* b) {
 
 }  // namespace
 
-Status complete_gram(const CompleteModel& m, CompleteGram* out) {
-  if (out == nullptr || !model_ok(m)) return Status::kInvalidArgument;
+Status complete_gram(const CompleteModel& m, CompleteGram* out, void* scratch) {
+  if (out == nullptr || scratch == nullptr || !model_ok(m) ||
+      reinterpret_cast<std::uintptr_t>(scratch) % alignof(double) != 0)
+    return Status::kInvalidArgument;
   const int d = m.d, gc = m.g / 2;
   out->d = d;
   out->gc = gc;
-  double G[kCompleteMaxDim * kCompleteMaxDim] = {};
-  double h[kCompleteMaxDim] = {};
+  double* G = static_cast<double*>(scratch);
+  double* h = G + kCompleteMaxDim * kCompleteMaxDim;
+  for (int i = 0; i < kCompleteMaxDim * kCompleteMaxDim + kCompleteMaxDim; ++i) G[i] = 0.0;
   double c = 0.0;
   float w[kCompleteMaxDim];
   for (int bz = 0; bz < gc; ++bz)

@@ -99,6 +99,7 @@ enum ArenaBuf : uint8_t {
   kBufResidual,        // depth residual: per-pixel differences
   kBufResidualSort,    // depth residual: the copy the median is selected in
   kBufCompleteGram,    // shape completion: the model's coarse Gram (kernels::CompleteGram, at init)
+  kBufCompleteGramScratch,  // shape completion: the Gram's double sums while init builds it
   kBufCompleteLabels,  // shape completion: occupied / free counts per coarse block
   kBufCompleteClasses, // shape completion: the crop's pixel classes (u8)
   kBufCompleteSolve,   // shape completion: the solve's matrices

@@ -57,7 +57,12 @@ struct CompleteGram {
 };
 
 // g even in 4..kMaxGrid, d in 1..kCompleteMaxDim, basis and scale non-null.
-Status complete_gram(const CompleteModel& m, CompleteGram* out);
+// scratch: complete_gram_scratch_bytes() bytes, 8-aligned (the sums are kept
+// in double there, then rounded once; a caller's buffer, not the stack).
+Status complete_gram(const CompleteModel& m, CompleteGram* out, void* scratch);
+constexpr std::size_t complete_gram_scratch_bytes() {
+  return sizeof(double) * (kCompleteMaxDim * kCompleteMaxDim + kCompleteMaxDim);
+}
 
 // How crop pixels map to the camera: pixel (u, v) looks at camera x, y =
 // center + ((u + 0.5) / size - 0.5, (v + 0.5) / size - 0.5) * side (a
