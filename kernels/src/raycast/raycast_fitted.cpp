@@ -14,6 +14,40 @@ namespace {
 
 bool positive_finite(float x) { return x > 0.0f && x < __builtin_inff(); }
 
+// The crop's virtual pinhole camera after the orthographic pass: the object
+// moved so its nearest visible point sits at the input's nearest depth and
+// its box centre on the optical axis; focal length size * d_mean / width.
+// False when the pass has no hit or no usable fit.
+// (refit_to_box below maps pass 1's silhouette box onto the crop with the
+// adapter's rule: square side max(w, h) * (1 + 2 margin), centred.)
+bool place_crop_camera(const float* depth, const uint8_t* silhouette, int size,
+                       const PinholeCrop& crop, const OrthoFit& fit, float t[3], Intrinsics* K) {
+  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
+  float z_near = __builtin_inff();
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
+  if (!(z_near < __builtin_inff()) || !positive_finite(fit.side)) return false;
+  const float units_per_m = fit.side / crop.metric_width;
+  t[0] = -fit.center[0];
+  t[1] = -fit.center[1];
+  t[2] = crop.d_min * units_per_m - z_near;
+  const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
+  const float c = 0.5f * static_cast<float>(size);
+  *K = Intrinsics{f, f, c, c};
+  return true;
+}
+
+Intrinsics refit_to_box(const Intrinsics& K, int x0, int y0, int x1, int y1, int size,
+                        float margin) {
+  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+  const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
+  const float g = static_cast<float>(size) / side;
+  const float c = 0.5f * static_cast<float>(size);
+  const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
+  const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
+  return Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+}
+
 }  // namespace
 
 // Same bits as raycast_pinhole_fitted_scalar, for less work: the ortho pass
@@ -29,15 +63,9 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
   Status s = raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
   if (s != Status::kOk) return s;
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
-  float z_near = __builtin_inff();
-  for (size_t p = 0; p < px; ++p)
-    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
-  if (!(z_near < __builtin_inff()) || !positive_finite(fit->side)) return Status::kEmptyMask;
-  const float units_per_m = fit->side / crop.metric_width;
-  const float t[3] = {-fit->center[0], -fit->center[1], crop.d_min * units_per_m - z_near};
-  const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
-  const float c = 0.5f * static_cast<float>(size);
-  Intrinsics K{f, f, c, c};
+  float t[3];
+  Intrinsics K;
+  if (!place_crop_camera(depth, silhouette, size, crop, *fit, t, &K)) return Status::kEmptyMask;
   // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
   int box[4];
   s = raycast_detail::pinhole_silhouette_box(grid, R, t, 1.0f, K, size, size, box);
@@ -48,12 +76,7 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
     for (size_t p = 0; p < px; ++p) depth[p] = 0.0f;
     return Status::kEmptyMask;
   }
-  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
-  const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
-  const float g = static_cast<float>(size) / side;
-  const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
-  const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
-  K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+  K = refit_to_box(K, x0, y0, x1, y1, size, margin);
   // Pass 2: the same view scaled and shifted onto the crop.
   s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
   if (s != Status::kOk) return s;
@@ -72,15 +95,9 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
   Status s = raycast_ortho_fitted_scalar(grid, R, size, margin, depth, silhouette, fit);
   if (s != Status::kOk) return s;
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
-  float z_near = __builtin_inff();
-  for (size_t p = 0; p < px; ++p)
-    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
-  if (!(z_near < __builtin_inff()) || !positive_finite(fit->side)) return Status::kEmptyMask;
-  const float units_per_m = fit->side / crop.metric_width;
-  const float t[3] = {-fit->center[0], -fit->center[1], crop.d_min * units_per_m - z_near};
-  const float f = static_cast<float>(size) * crop.d_mean / crop.metric_width;
-  const float c = 0.5f * static_cast<float>(size);
-  Intrinsics K{f, f, c, c};
+  float t[3];
+  Intrinsics K;
+  if (!place_crop_camera(depth, silhouette, size, crop, *fit, t, &K)) return Status::kEmptyMask;
   // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
   s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
   if (s != Status::kOk) return s;
@@ -94,12 +111,7 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
         y1 = y > y1 ? y : y1;
       }
   if (x1 < 0) return Status::kEmptyMask;
-  const int w = x1 - x0 + 1, h = y1 - y0 + 1;
-  const float side = static_cast<float>(w > h ? w : h) * (1.0f + 2.0f * margin);
-  const float g = static_cast<float>(size) / side;
-  const float cx = 0.5f * static_cast<float>(x0 + x1 + 1);
-  const float cy = 0.5f * static_cast<float>(y0 + y1 + 1);
-  K = Intrinsics{K.fx * g, K.fy * g, (K.cx - cx) * g + c, (K.cy - cy) * g + c};
+  K = refit_to_box(K, x0, y0, x1, y1, size, margin);
   // Pass 2: the same view scaled and shifted onto the crop.
   s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
   if (s != Status::kOk) return s;
