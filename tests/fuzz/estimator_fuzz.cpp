@@ -174,8 +174,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   if (use_clock) {
     uint64_t calls = 0;
     s = est.run(count_clock, &calls, deadline);
-    if (s != Status::kOk && s != Status::kDeadline) fail("run", "neither kOk nor kDeadline");
-    if (est.result().status != s) fail("run", "result status differs from the returned one");
+    // The contract (estimator.h): kOk comes with a pose; kDeadline leaves the
+    // best so far (kDeadline) or, when nothing was scored, kNoCandidate;
+    // kNoCandidate when the budget ran out without a pose.
+    if (s != Status::kOk && s != Status::kDeadline && s != Status::kNoCandidate)
+      fail("run", "neither kOk, kDeadline nor kNoCandidate");
+    const Status rs = est.result().status;
+    if (s == Status::kOk && rs != Status::kOk) fail("run", "kOk returned without a pose");
+    if (s == Status::kDeadline && rs != Status::kDeadline && rs != Status::kNoCandidate)
+      fail("run", "kDeadline returned with another result status");
+    if (s == Status::kNoCandidate && rs != Status::kNoCandidate)
+      fail("run", "kNoCandidate returned with another result status");
     check(est.result(), "after run");
   } else {
     for (int i = 0; i < steps; ++i) {
