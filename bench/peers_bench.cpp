@@ -194,7 +194,7 @@ bool setup() {
   if (!hbeo::demo::read_frame(frame.c_str(), &h, depth.data(), mask.data(), cap))
     return fail("cannot read " + frame);
   const hbeo::View v = hbeo::demo::frame_view(h, depth.data(), mask.data());
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.mode = hbeo::Mode::kLikelihood;
   std::vector<uint8_t> arena(hbeo::arena_bytes(m) + 64);
   uint8_t* base = arena.data() + (64 - reinterpret_cast<std::uintptr_t>(arena.data()) % 64) % 64;

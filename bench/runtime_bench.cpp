@@ -226,7 +226,7 @@ BENCHMARK_CAPTURE(BM_raycast, pinhole_fitted_ref, Cast::kPinholeFitted, true)
 
 void BM_step_posterior(benchmark::State& st, bool perspective, bool depth_residual) {
   static hbeo::Estimator est;
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.perspective = perspective;  // the frames come from a pinhole camera
   o.depth_residual = depth_residual;
   if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk ||
@@ -247,11 +247,9 @@ BENCHMARK_CAPTURE(BM_step_posterior, perspective, true, false)
 BENCHMARK_CAPTURE(BM_step_posterior, depth_residual, false, true)
     ->Name("step/posterior_depth_residual")->Unit(benchmark::kMicrosecond);
 
-void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps, bool mirror_tta = false) {
+// Estimates over the four frames in turn with options o, budget steps.
+void run_estimates(benchmark::State& st, const hbeo::Options& o, int steps) {
   static hbeo::Estimator est;
-  hbeo::Options o;
-  o.mode = mode;
-  o.mirror_tta = mirror_tta;
   if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk) {
     st.SkipWithError("setup failed");
     return;
@@ -268,6 +266,13 @@ void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps, bool mirror_t
     ++i;
   }
 }
+
+void BM_estimate(benchmark::State& st, hbeo::Mode mode, int steps, bool mirror_tta = false) {
+  hbeo::Options o = hbeo::Options::paper();
+  o.mode = mode;
+  o.mirror_tta = mirror_tta;
+  run_estimates(st, o, steps);
+}
 BENCHMARK_CAPTURE(BM_estimate, posterior_N5, hbeo::Mode::kPosterior, 5)
     ->Name("estimate/posterior/N5")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, posterior_N25, hbeo::Mode::kPosterior, 25)
@@ -278,6 +283,21 @@ BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
     ->Name("estimate/likelihood/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
     ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
+// The defaults (Options(): mirror, depth residual, completion of the top 8,
+// and on these pinhole frames the perspective verifier), against the paper's
+// posterior above: the cost bound of docs/runtime.md is a ratio of the two.
+void BM_estimate_default(benchmark::State& st, int steps, bool perspective) {
+  hbeo::Options o;
+  o.perspective = perspective;
+  run_estimates(st, o, steps);
+}
+BENCHMARK_CAPTURE(BM_estimate_default, N5, 5, true)
+    ->Name("estimate/default/N5")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate_default, N100, 100, true)
+    ->Name("estimate/default/N100")->Unit(benchmark::kMillisecond);
+// The same without the perspective verifier: what an orthographic view costs.
+BENCHMARK_CAPTURE(BM_estimate_default, ortho_N100, 100, false)
+    ->Name("estimate/default_ortho_verifier/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, point, hbeo::Mode::kPointEstimate, 1)
     ->Name("estimate/point")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_estimate, point_mirror, hbeo::Mode::kPointEstimate, 1, true)

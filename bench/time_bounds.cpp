@@ -101,7 +101,7 @@ struct FrameData {
 
 struct Config {
   const char* name;
-  hbeo::Options opt;
+  hbeo::Options opt = hbeo::Options::paper();
 };
 
 struct Stats {
@@ -170,14 +170,14 @@ int main(int argc, char** argv) {
 
   std::vector<Config> configs;
   {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     configs.push_back({"posterior", o});
     o.depth_residual = true;
     configs.push_back({"+depth_residual", o});
-    o = hbeo::Options();
+    o = hbeo::Options::paper();
     o.mirror_tta = true;
     configs.push_back({"+mirror_tta", o});
-    o = hbeo::Options();
+    o = hbeo::Options::paper();
     o.perspective = true;
     configs.push_back({"+perspective", o});
   }

@@ -65,6 +65,22 @@ const char* adapter_message(Status s) {
   }
 }
 
+// The options as they run with this model: a choice that does not apply to
+// the mode or the model is dropped (options() reports it), so the defaults
+// work everywhere the paper's configuration does. Test-time mirroring needs a
+// mixture to mirror (an mdn head, not the uniform baseline); shape completion
+// re-ranks rendered candidates (posterior or uniform mode) and needs a shape
+// dimension of at most 64 and an even grid. The perspective verifier stays:
+// it applies per view (pinhole views only).
+Options applicable(Options o, const ModelDesc& m) {
+  const bool mdn = m.head == HeadType::kMdn;
+  if (o.mode == Mode::kUniformSdf || !mdn) o.mirror_tta = false;
+  const bool renders = o.mode == Mode::kPosterior || o.mode == Mode::kUniformSdf;
+  if (!renders || m.shape_dim > k::kCompleteMaxDim || m.grid % 2 != 0 || m.basis == nullptr)
+    o.completion = false;
+  return o;
+}
+
 }  // namespace
 
 #if !defined(HBEO_RUNTIME_XNNPACK)
@@ -97,7 +113,7 @@ Status Estimator::fail_begin(Status s, const char* why) {
 }
 
 Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* model,
-                       const Options& options) {
+                       const Options& requested) {
   if (backend_ != nullptr) {
     detail::xnn_net_release(backend_);
     backend_ = nullptr;
@@ -114,6 +130,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   Status s = validate_model(model, &why);
   if (!ok(s)) return fail(s, why);
   const ModelDesc& m = *model;
+  const Options options = applicable(requested, m);
   if (options.top_k < 1 || options.top_k > kMaxTopK)
     return fail(Status::kInvalidArgument, "init: top_k out of 1..kMaxTopK");
   if (!ok(s = compose_verifier(options, &verifier_, &why))) return fail(s, why);

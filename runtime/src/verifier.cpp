@@ -107,6 +107,8 @@ Status compose_completion(const Options& o, const ModelDesc& m, Completion* c, c
     return refuse(why, "init: completion_lambda must be finite and > 0");
   if (!finite(o.completion_weight) || o.completion_weight < 0.0f)
     return refuse(why, "init: completion_weight must be finite and >= 0");
+  // Estimator::init drops completion where it does not apply (estimator.cpp,
+  // applicable()); a caller composing by hand gets the reason.
   if (o.mode != Mode::kPosterior && o.mode != Mode::kUniformSdf)
     return refuse(why, "init: completion needs a mode that renders (posterior or uniform)");
   if (m.shape_dim > k::kCompleteMaxDim || m.grid % 2 != 0 || m.basis == nullptr)

@@ -17,7 +17,8 @@
 //                 counts its calls, deadline = v >> 4; else step() by step()
 //   u32 seed
 //   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
-//                 bit1 a bit beyond the grid in it; bit2 grid size + 1
+//                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
+//                 bit3 Options::completion
 //   [4 x f32]     prior_eps, sdf_weight, depth_residual_weight,
 //                 depth_residual_clip (raw bits; mode bit7 only)
 //   [6 x u8]      x0 y0 z0 x1 y1 z1 of the box (kflags bit0 only)
@@ -105,7 +106,7 @@ k::VoxelGrid g_shape;  // 34 KiB: static, not on the fuzzer's stack
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   hbeo_fuzz::Reader rd{data, size};
   const uint8_t mflags = rd.u8();
-  hbeo::Options opt;
+  hbeo::Options opt = hbeo::Options::paper();
   opt.mode = static_cast<hbeo::Mode>(mflags & 3);
   opt.backend = (mflags & 4) ? hbeo::Backend::kXnnpack : hbeo::Backend::kReference;
   opt.means_first = mflags & 8;
@@ -119,6 +120,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const uint64_t deadline = sflags >> 4;
   const uint64_t seed = rd.u32();
   const uint8_t kflags = rd.u8();
+  opt.completion = kflags & 8;  // dropped by init where it does not apply
   if (mflags & 128) {
     opt.prior_eps = rd.f32();
     opt.sdf_weight = rd.f32();

@@ -86,7 +86,7 @@ struct Runner {
   Status init_status;
   explicit Runner(hbeo::Backend b)
       : arena(hbeo::arena_bytes(models().lm->desc, b) + 64) {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.backend = b;
     o.mode = hbeo::Mode::kLikelihood;
     init_status = est.init(arena.base, arena.size, &models().lm->desc, o);

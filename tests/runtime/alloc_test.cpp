@@ -98,7 +98,7 @@ long count_calls(const hbeo::ModelDesc& m, hbeo::Backend backend, int estimates,
   std::size_t bytes = hbeo::arena_bytes(m, backend);
   REQUIRE(bytes > 0);
   Arena a(bytes);
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.backend = backend;
   o.mirror_tta = mirror_tta;
   hbeo::Estimator est;  // after the arena: destroyed first, while its arena lives

@@ -84,7 +84,7 @@ struct Rig {
   Arena arena{model::kArenaBytes};
   hbeo::Estimator est;
   Synthetic good{80, 60, 20, 15, 50, 40};
-  explicit Rig(const hbeo::Options& o = hbeo::Options()) {
+  explicit Rig(const hbeo::Options& o = hbeo::Options::paper()) {
     REQUIRE(est.init(arena.base, arena.size, &model::kModel, o) == Status::kOk);
   }
   void prime() {
@@ -622,7 +622,7 @@ TEST_CASE("bad input: every option on the bad views that pass", "[bad_input]") {
   int checked = 0;
   for (int mode = 0; mode < 4; ++mode)
     for (int opt = 0; opt < 4; ++opt) {
-      hbeo::Options o;
+      hbeo::Options o = hbeo::Options::paper();
       o.mode = hbeo::Mode(mode);
       o.depth_residual = opt & 1;
       o.perspective = (opt & 2) != 0;
@@ -690,7 +690,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
   Synthetic huge = rig.good;
   huge.depth[kInside] = 1e30f;
   for (int mode = 0; mode < 4; ++mode) {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.mode = hbeo::Mode(mode);
     Rig ro(o);
     hbeo::View w = huge.view();

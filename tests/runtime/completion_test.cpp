@@ -48,7 +48,7 @@ using namespace rt_test;
 namespace {
 
 hbeo::Options completion_options() {
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.top_k = 16;
   o.completion = true;
   return o;
@@ -127,8 +127,9 @@ TEST_CASE("completion options are checked at init") {
   o.completion_weight = -1.0f;
   CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kInvalidArgument);
   o = completion_options();
-  o.mode = hbeo::Mode::kLikelihood;
-  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kInvalidArgument);
+  o.mode = hbeo::Mode::kLikelihood;  // nothing rendered to re-rank: dropped
+  CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
+  CHECK(!est.options().completion);
   o = completion_options();
   o.completion_weight = 0.5f;
   CHECK(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);

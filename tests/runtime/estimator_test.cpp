@@ -26,7 +26,7 @@ namespace {
 struct Rig {
   Arena arena{model::kArenaBytes};
   hbeo::Estimator est;
-  explicit Rig(const hbeo::Options& o = hbeo::Options(), const hbeo::ModelDesc* m = &model::kModel) {
+  explicit Rig(const hbeo::Options& o = hbeo::Options::paper(), const hbeo::ModelDesc* m = &model::kModel) {
     REQUIRE(est.init(arena.base, arena.size, m, o) == Status::kOk);
   }
 };
@@ -142,7 +142,7 @@ TEST_CASE("anytime: the best so far never gets worse and is a prefix of a longer
 TEST_CASE("posterior candidates: e_R and ln posterior follow eqs. 7, 8, 10") {
   Frame f;
   REQUIRE(load_frame(kFrameNames[0], &f));
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.top_k = hbeo::kMaxTopK;
   Rig rig(o);
   REQUIRE(rig.est.begin(f.view(), 3, 16) == Status::kOk);
@@ -162,7 +162,7 @@ TEST_CASE("modes") {
   Frame f;
   REQUIRE(load_frame(kFrameNames[3], &f));
   SECTION("likelihood: no raycast, MAP = MLE") {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.mode = hbeo::Mode::kLikelihood;
     Rig rig(o);
     hbeo::Result r;
@@ -172,7 +172,7 @@ TEST_CASE("modes") {
     CHECK(std::memcmp(r.map.R, r.mle.R, sizeof r.map.R) == 0);
   }
   SECTION("point estimate: one step, the heaviest component's mean") {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.mode = hbeo::Mode::kPointEstimate;
     Rig rig(o);
     hbeo::Result r;
@@ -185,7 +185,7 @@ TEST_CASE("modes") {
     CHECK(std::memcmp(r.top[0].r_crop, g.mean[best], 12) == 0);
   }
   SECTION("means first: the first K steps are the means by weight") {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.means_first = true;
     o.top_k = hbeo::kMaxTopK;
     Rig rig(o);
@@ -208,7 +208,7 @@ TEST_CASE("modes") {
     }
   }
   SECTION("uniform SO(3) scored by e_R only") {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.mode = hbeo::Mode::kUniformSdf;
     Rig rig(o);
     hbeo::Result r;
@@ -219,7 +219,7 @@ TEST_CASE("modes") {
     }
   }
   SECTION("depth residual: switchable, changes only the score") {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.depth_residual = true;
     Rig with(o), without;
     hbeo::Result a, b;
@@ -248,7 +248,7 @@ TEST_CASE("modes") {
     hbeo::Result p;
     REQUIRE(paper.est.estimate(f.view(), hbeo::Budget{20}, 5, &p) == Status::kOk);
     for (float w : {0.0f, 0.5f, 1.0f, 3.0f}) {
-      hbeo::Options o;
+      hbeo::Options o = hbeo::Options::paper();
       o.sdf_weight = w;
       Rig rig(o);
       hbeo::Result r;
@@ -381,15 +381,15 @@ TEST_CASE("bad inputs give a clear status, never a crash") {
   Arena a(model::kArenaBytes);
   CHECK(fresh.init(nullptr, model::kArenaBytes, &model::kModel) == Status::kInvalidArgument);
   CHECK(fresh.init(a.base, a.size, nullptr) == Status::kInvalidArgument);
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.top_k = 0;
   CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
   o.top_k = hbeo::kMaxTopK + 1;
   CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
-  o = hbeo::Options();
+  o = hbeo::Options::paper();
   o.prior_eps = 0.0f;
   CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
-  o = hbeo::Options();
+  o = hbeo::Options::paper();
   o.mode = static_cast<hbeo::Mode>(9);
   CHECK(fresh.init(a.base, a.size, &model::kModel, o) == Status::kInvalidArgument);
   // A failed init leaves the estimator unusable, not half-usable.
@@ -476,7 +476,7 @@ TEST_CASE("regression-head model: point estimate only") {
   Arena a(hbeo::arena_bytes(lm.desc));
   hbeo::Estimator est;
   CHECK(est.init(a.base, a.size, &lm.desc) == Status::kInvalidArgument);  // posterior needs mdn
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.mode = hbeo::Mode::kPointEstimate;
   REQUIRE(est.init(a.base, a.size, &lm.desc, o) == Status::kOk);
   Frame f;
@@ -487,9 +487,14 @@ TEST_CASE("regression-head model: point estimate only") {
   const float* pose = est.frame().head + lm.desc.shape_dim + lm.desc.n_classes;
   CHECK(std::memcmp(r.top[0].r_crop, pose, 12) == 0);
   hbeo::Options om = o;
-  om.mirror_tta = true;  // the mirror needs a mixture
-  CHECK(est.init(a.base, a.size, &lm.desc, om) == Status::kInvalidArgument);
-  CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
+  om.mirror_tta = true;  // the mirror needs a mixture: dropped, the same answer
+  om.completion = true;  // not rendered: dropped
+  REQUIRE(est.init(a.base, a.size, &lm.desc, om) == Status::kOk);
+  CHECK(!est.options().mirror_tta);
+  CHECK(!est.options().completion);
+  hbeo::Result rm;
+  REQUIRE(est.estimate(f.view(), hbeo::Budget{100}, 1, &rm) == Status::kOk);
+  CHECK(std::memcmp(rm.top[0].r_crop, r.top[0].r_crop, 12) == 0);
   o.mode = hbeo::Mode::kUniformSdf;
   REQUIRE(est.init(a.base, a.size, &lm.desc, o) == Status::kOk);
   REQUIRE(est.estimate(f.view(), hbeo::Budget{10}, 1, &r) == Status::kOk);
@@ -522,7 +527,7 @@ TEST_CASE("random views: every status is a documented one, results are finite") 
 
 TEST_CASE("XNNPACK backend: same interface, network within tolerance of the reference") {
   Arena a(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) + 64);
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.backend = hbeo::Backend::kXnnpack;
   hbeo::Estimator x;
   Status s = x.init(a.base, a.size, &model::kModel, o);
@@ -599,7 +604,7 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   auto known = std::make_unique<k::VoxelGrid>();
   REQUIRE(k::voxel_grid_build_u8(occ.data(), g, known.get()) == Status::kOk);
 
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.top_k = hbeo::kMaxTopK;
   Rig with(o), without(o);
   REQUIRE(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
@@ -646,7 +651,7 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
 TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
   Frame f;
   REQUIRE(load_frame(kFrameNames[2], &f));
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.perspective = true;
   o.top_k = hbeo::kMaxTopK;
   hbeo::Options plain = o;
@@ -728,16 +733,27 @@ TEST_CASE("test-time mirror: the pose map is an involution whose Jacobian is h(|
 }
 
 TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
-  hbeo::Options o;
+  hbeo::Options o = hbeo::Options::paper();
   o.mirror_tta = true;
   o.top_k = hbeo::kMaxTopK;
-  SECTION("not with uniform samples") {
-    hbeo::Options bad = o;
-    bad.mode = hbeo::Mode::kUniformSdf;
-    Arena a(model::kArenaBytes);
-    hbeo::Estimator est;
-    CHECK(est.init(a.base, a.size, &model::kModel, bad) == Status::kInvalidArgument);
-    CHECK(std::string(est.message()).find("mirror_tta") != std::string::npos);
+  SECTION("not with uniform samples: dropped, the plain uniform baseline's bits") {
+    hbeo::Options uni = o;
+    uni.mode = hbeo::Mode::kUniformSdf;
+    hbeo::Options plain = uni;
+    plain.mirror_tta = false;
+    Frame f;
+    REQUIRE(load_frame(kFrameNames[0], &f));
+    uint64_t h[2];
+    for (int i = 0; i < 2; ++i) {
+      Arena a(model::kArenaBytes);
+      hbeo::Estimator est;
+      REQUIRE(est.init(a.base, a.size, &model::kModel, i == 0 ? uni : plain) == Status::kOk);
+      CHECK(!est.options().mirror_tta);
+      hbeo::Result r;
+      REQUIRE(est.estimate(f.view(), hbeo::Budget{20}, 3, &r) == Status::kOk);
+      h[i] = hbeo::result_hash(r);
+    }
+    CHECK(h[0] == h[1]);
   }
   SECTION("a view and its column mirror swap the two passes") {
     // Orthographic views and their exact column mirrors: random blobs with a

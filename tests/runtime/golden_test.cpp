@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -20,6 +21,7 @@ using namespace rt_test;
 namespace {
 
 const char* kGoldenPath = HBEO_TEST_DATA_DIR "/runtime_golden.txt";
+const char* kGoldenDefaultPath = HBEO_TEST_DATA_DIR "/runtime_golden_default.txt";
 
 std::string hex64(uint64_t v) {
   char b[24];
@@ -48,6 +50,38 @@ const Run kRuns[] = {
     {"posterior-mirror-tta/N25/seed5", hbeo::Mode::kPosterior, false, 25, 5, false, true},
 };
 
+// Compares (or, with HBEO_UPDATE_GOLDEN, writes) one golden file.
+void check_golden(const char* path, const char* what, const std::string& lines, uint64_t combined) {
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08x", model::kModel.weights_crc);
+  std::ostringstream file;
+  file << "# hbeo runtime golden hash (tests/runtime/golden_test.cpp): result_hash of\n"
+       << "# the committed frames through the default model, " << what << ". Regenerate with\n"
+       << "#   HBEO_UPDATE_GOLDEN=1 build/<dir>/tests/test_runtime_golden_test\n"
+       << lines << "model_crc=" << crc << "\n"
+       << "combined=" << hex64(combined) << "\n";
+
+  if (std::getenv("HBEO_UPDATE_GOLDEN") != nullptr) {
+    std::ofstream out(path, std::ios::trunc);
+    out << file.str();
+    REQUIRE(out.good());
+    WARN("wrote " << path << ": combined=" << hex64(combined));
+    return;
+  }
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  std::string line, want_crc, want;
+  while (std::getline(in, line)) {
+    if (line.rfind("model_crc=", 0) == 0) want_crc = line.substr(10);
+    if (line.rfind("combined=", 0) == 0) want = line.substr(9);
+  }
+  INFO("kernels: " << hbeo::kernels::isa_name(hbeo::kernels::isa_active()));
+  INFO("this build:\n" << file.str());
+  INFO("if the model changed on purpose: HBEO_UPDATE_GOLDEN=1 build/<dir>/tests/test_runtime_golden_test");
+  CHECK(want_crc == crc);
+  CHECK(want == hex64(combined));
+}
+
 }  // namespace
 
 TEST_CASE("golden result hash of the committed frames") {
@@ -57,7 +91,7 @@ TEST_CASE("golden result hash of the committed frames") {
   uint64_t combined = 0xcbf29ce484222325ull;
   std::ostringstream lines;
   for (const Run& run : kRuns) {
-    hbeo::Options o;
+    hbeo::Options o = hbeo::Options::paper();
     o.mode = run.mode;
     o.means_first = run.means_first;
     o.depth_residual = run.depth_residual;
@@ -74,32 +108,33 @@ TEST_CASE("golden result hash of the committed frames") {
       lines << "# " << run.label << " " << kFrameNames[i] << " " << hex64(h) << "\n";
     }
   }
-  char crc[16];
-  std::snprintf(crc, sizeof crc, "%08x", model::kModel.weights_crc);
-  std::ostringstream file;
-  file << "# hbeo runtime golden hash (tests/runtime/golden_test.cpp): result_hash of\n"
-       << "# the committed frames through the default model. Regenerate with\n"
-       << "#   HBEO_UPDATE_GOLDEN=1 build/<dir>/tests/test_runtime_golden_test\n"
-       << lines.str() << "model_crc=" << crc << "\n"
-       << "combined=" << hex64(combined) << "\n";
+  check_golden(kGoldenPath, "the paper's options and single ablations", lines.str(), combined);
+}
 
-  if (std::getenv("HBEO_UPDATE_GOLDEN") != nullptr) {
-    std::ofstream out(kGoldenPath, std::ios::trunc);
-    out << file.str();
-    REQUIRE(out.good());
-    WARN("wrote " << kGoldenPath << ": combined=" << hex64(combined));
-    return;
+// The defaults (Options(): mirror, depth residual, perspective verifier on
+// these pinhole frames, completion re-ranking of the top 8), N = 100.
+TEST_CASE("golden result hash of the committed frames, default options") {
+  Frame frames[4];
+  for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
+  Arena a(model::kArenaBytes);
+  uint64_t combined = 0xcbf29ce484222325ull;
+  std::ostringstream lines;
+  hbeo::Estimator est;
+  REQUIRE(est.init(a.base, a.size, &model::kModel) == hbeo::Status::kOk);
+  REQUIRE(est.options().completion);
+  for (int i = 0; i < 4; ++i) {
+    hbeo::Result r;
+    REQUIRE(est.estimate(frames[i].view(), hbeo::Budget{100}, 1, &r) == hbeo::Status::kOk);
+    // result_hash with every top candidate's completion residual folded in
+    uint64_t h = hbeo::result_hash(r);
+    combined = hbeo::result_hash(r, combined);
+    for (int j = 0; j < r.n_top; ++j) {
+      uint32_t b;
+      std::memcpy(&b, &r.top[j].completion, 4);
+      h = (h ^ b) * 0x100000001b3ull;
+      combined = (combined ^ b) * 0x100000001b3ull;
+    }
+    lines << "# default/N100/seed1 " << kFrameNames[i] << " " << hex64(h) << "\n";
   }
-  std::ifstream in(kGoldenPath);
-  REQUIRE(in.good());
-  std::string line, want_crc, want;
-  while (std::getline(in, line)) {
-    if (line.rfind("model_crc=", 0) == 0) want_crc = line.substr(10);
-    if (line.rfind("combined=", 0) == 0) want = line.substr(9);
-  }
-  INFO("kernels: " << hbeo::kernels::isa_name(hbeo::kernels::isa_active()));
-  INFO("this build:\n" << file.str());
-  INFO("if the model changed on purpose: HBEO_UPDATE_GOLDEN=1 build/<dir>/tests/test_runtime_golden_test");
-  CHECK(want_crc == crc);
-  CHECK(want == hex64(combined));
+  check_golden(kGoldenDefaultPath, "default options", lines.str(), combined);
 }

@@ -186,6 +186,9 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   };
   curve_rows("HBEO-MDN Likelihood", kLikelihood);
   curve_rows("HBEO-MDN Posterior", kPosteriorMap);
+  curve_rows("Default options: Posterior + test-time mirror + depth residual + perspective verifier + "
+             "shape-completion re-ranking of the top 8 (beyond the paper)",
+             kDefaultMap);
   add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
             &ViewRecord::time_regression);
   add_curve(a, rs, steps, "Random Sample + Oracle", kUniformOracle, steps);
@@ -210,6 +213,8 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
              kCompletionMap);
   curve_rows("Posterior + test-time mirror + depth residual + shape-completion re-ranking (beyond the paper)",
              kMirrorDepthCompletionMap);
+  curve_rows("Default options + known shape: the object's own voxels (beyond the paper)",
+             kKnownDefaultMap);
   add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 }
 

@@ -26,7 +26,8 @@ const char* curve_name(int c) {
                                       "uniform_sdf",   "uniform_oracle",  "known_shape",
                                       "perspective",   "sdf_weight",      "mirror_tta",
                                       "mirror_depth",  "known_mirror_depth", "known_perspective",
-                                      "mirror_depth_perspective", "completion", "mirror_depth_completion"};
+                                      "mirror_depth_perspective", "completion", "mirror_depth_completion",
+                                      "default", "known_default"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -72,7 +73,16 @@ namespace {
 
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
               kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth, kSKnownFull, kSMdnPointMirror,
-              kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kSMirrorDepthCompletion, kNumSlots };
+              kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kSMirrorDepthCompletion, kSDefault,
+              kSKnownDefault, kNumSlots };
+
+// The paper's posterior with test-time mirroring and the depth residual.
+Options mirror_depth() {
+  Options o = Options::paper();
+  o.mirror_tta = true;
+  o.depth_residual = true;
+  return o;
+}
 
 // Each row's estimator options: a preset (options.h), and what the row varies.
 Options slot_options(int id, const EvalOptions& e) {
@@ -82,24 +92,28 @@ Options slot_options(int id, const EvalOptions& e) {
     case kSMeansFirst: o.means_first = true; break;
     case kSDepth: o.depth_residual = true; break;
     case kSMirrorDepth:
-    case kSKnownFull: o = Options::recommended(); break;
+    case kSKnownFull: o = mirror_depth(); break;
     case kSUniform: o.mode = Mode::kUniformSdf; break;
     case kSMdnPoint:
     case kSRegPoint: o.mode = Mode::kPointEstimate; break;
     case kSMdnPointMirror: o.mode = Mode::kPointEstimate; o.mirror_tta = true; break;
     case kSPersp:
     case kSKnownPersp: o.perspective = true; break;
-    case kSMirrorDepthPersp: o = Options::recommended(); o.perspective = true; break;
+    case kSMirrorDepthPersp: o = mirror_depth(); o.perspective = true; break;
     case kSSdfWeight: o.sdf_weight = e.sdf_weight; break;
     case kSMirror: o.mirror_tta = true; break;
     case kSCompletion: o.completion = true; break;
-    case kSMirrorDepthCompletion: o = Options::recommended(); o.completion = true; break;
+    case kSMirrorDepthCompletion: o = mirror_depth(); o.completion = true; break;
+    case kSDefault:
+    case kSKnownDefault: o = Options(); break;
     default: break;  // kSPost, kSKnown: the paper's posterior
   }
   o.depth_residual_weight = e.depth_residual_weight;
   o.depth_residual_clip = e.depth_residual_clip;
-  // completion re-ranks the top 16
-  o.top_k = id == kSCompletion || id == kSMirrorDepthCompletion ? 16 : 1;
+  // The default rows keep Options()'s top k (completion re-ranks it); the
+  // completion ablations re-rank the top 16; the others keep only the MAP.
+  if (id != kSDefault && id != kSKnownDefault)
+    o.top_k = id == kSCompletion || id == kSMirrorDepthCompletion ? 16 : 1;
   return o;
 }
 
@@ -132,6 +146,8 @@ constexpr AnytimeRun kAnytimeRuns[] = {
     {kSMirrorDepthPersp, kMirrorDepthPerspMap, -1, -1, -1, false, false, true},
     {kSCompletion, kCompletionMap, -1, -1, -1, false, false, false},
     {kSMirrorDepthCompletion, kMirrorDepthCompletionMap, -1, -1, -1, false, false, false},
+    {kSDefault, kDefaultMap, -1, -1, -1, false, false, false},
+    {kSKnownDefault, kKnownDefaultMap, -1, -1, -1, false, true, false},
 };
 
 }  // namespace

@@ -39,6 +39,8 @@ enum Curve : int {
   kMirrorDepthPerspMap,  // kMirrorDepthMap with the perspective verifier (sensor track only)
   kCompletionMap,      // posterior, its top 16 re-ranked by the shape-completion residual (Options::completion)
   kMirrorDepthCompletionMap,  // kMirrorDepthMap with the completion re-ranking of its top 16
+  kDefaultMap,         // the estimator's defaults, Options() (the default row)
+  kKnownDefaultMap,    // Options() with the object's own voxels as the verifier's shape
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key

@@ -194,19 +194,9 @@ bool write_text(const std::string& path, const std::string& text, std::string* e
 
 }  // namespace
 
-// The JSON key of the row that hbeo::Options() gives (the estimator's
-// default options): the paper's posterior while Options() is Options::paper().
-std::string default_row_key() {
-  const Options d, p = Options::paper(), r = Options::recommended();
-  auto same = [](const Options& a, const Options& b) {
-    return a.mode == b.mode && a.means_first == b.means_first && a.mirror_tta == b.mirror_tta &&
-           a.depth_residual == b.depth_residual && a.perspective == b.perspective &&
-           a.sdf_weight == b.sdf_weight && a.prior_eps == b.prior_eps;
-  };
-  if (same(d, p)) return curve_name(kPosteriorMap);
-  if (same(d, r)) return curve_name(kMirrorDepthMap);
-  return "";
-}
+// The JSON key of the row that runs hbeo::Options() (the estimator's
+// defaults): its own row, "default".
+std::string default_row_key() { return curve_name(kDefaultMap); }
 
 bool write_summary_json(const std::string& path, const std::vector<TrackAggregate>& aggs,
                         std::string* error) {

@@ -155,6 +155,9 @@ class Estimator {
   // arena must be 64-byte aligned, at least arena_bytes(model) long, and
   // outlive the estimator (the destructor releases XNNPACK operators in it).
   // Composes the proposal and the verifier terms from options (options.h).
+  // A choice that does not apply to the mode or the model (mirroring without
+  // a mixture, completion in a mode that does not render or with a model it
+  // cannot solve) is dropped: options() returns the options as they run.
   Status init(void* arena, std::size_t arena_size, const ModelDesc* model,
               const Options& options = Options());
   // Adapter, network, shape decode, mixture, input SDF; resets the candidates.
@@ -188,6 +191,7 @@ class Estimator {
   // Message of the last failure (static text, never null).
   const char* message() const { return message_; }
   const ModelDesc* model() const { return model_; }
+  // The options as they run (init's, less what does not apply).
   const Options& options() const { return opt_; }
   const Proposal& proposal() const { return proposal_; }
   const Verifier& verifier() const { return verifier_; }

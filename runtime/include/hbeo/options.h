@@ -3,10 +3,14 @@
 //
 // The estimator composes its parts from these fields once, at init
 // (docs/runtime.md, "Structure"): the fields choose units, they are not read
-// again in the anytime loop. Presets name the configurations the docs and
-// the evaluation talk about:
+// again in the anytime loop. The defaults (Options()) are the most accurate
+// configuration measured on the validation split whose N = 100 estimate costs
+// at most twice the paper's (docs/runtime.md, "Choosing a configuration"):
+// the posterior with test-time mirroring, the depth residual, the
+// perspective verifier on pinhole views and shape-completion re-ranking of
+// the top k. Presets:
 //   Options::paper()        the paper's HBEO-MDN Posterior (eq. 10), as published
-//   Options::recommended()  the most accurate measured configuration
+//   Options::recommended()  the defaults, by name
 #pragma once
 #include <cstdint>
 
@@ -40,7 +44,7 @@ struct Options {
   // mean of the two passes; Result::shape stays the plain pass's
   // coefficients. The point estimate is the component mean, of both passes'
   // 2K, where the mixed density is highest (docs/runtime.md).
-  bool mirror_tta = false;
+  bool mirror_tta = true;
 
   // Exact pruning: a candidate that cannot enter the top k whatever its render
   // is not rendered (Candidate::scored false, Result::steps_pruned). The top
@@ -55,14 +59,14 @@ struct Options {
   float sdf_weight = 1.0f;
   // Depth residual: -w * (mean clipped absolute depth difference, median
   // aligned, crop widths) where both silhouettes cover (docs/runtime.md).
-  bool depth_residual = false;
+  bool depth_residual = true;
   float depth_residual_weight = 300.0f;
   float depth_residual_clip = 0.1f;  // crop widths
   // Pinhole views only (ignored for orthographic ones): render each candidate
   // through the crop's virtual pinhole camera, at the distance the input's
   // depth gives, instead of orthographically. Off: the paper's orthographic
   // silhouette.
-  bool perspective = false;
+  bool perspective = true;
 
   // --- shape completion re-ranking (runtime/src/verifier.cpp, docs/runtime.md
   // "Shape completion") ---
@@ -72,23 +76,27 @@ struct Options {
   // solved over the known voxels, regularised toward the network's
   // (completion_lambda); the fit residual (Candidate::completion) re-ranks
   // the top k: with completion_weight 0 by the residual alone, otherwise
-  // ln posterior -= completion_weight * residual. Needs a shape dimension of
-  // at most 64 and an even grid. Not run when a deadline ends the steps early.
-  bool completion = false;
+  // ln posterior -= completion_weight * residual. Runs only in the modes that
+  // render (posterior, uniform) with a model whose shape dimension is at most
+  // 64 and whose grid is even; otherwise it is skipped (every
+  // Candidate::completion stays -1). Not run when a deadline ends the steps
+  // early.
+  bool completion = true;
   float completion_lambda = 0.1f;  // val: 0.1 best of 0.03 .. 1 (docs/runtime.md)
   float completion_weight = 0.0f;
 
-  // The paper's configuration (Posterior, orthographic silhouette prior).
-  static Options paper() { return Options{}; }
-  // The most accurate configuration measured (docs/RESULTS.md, row
-  // "Posterior + mirror + depth residual"): the paper's posterior with
-  // test-time mirroring and the depth residual.
-  static Options recommended() {
+  // The paper's configuration: Posterior (eq. 10) with the orthographic
+  // silhouette prior alone, one network pass, no re-ranking.
+  static Options paper() {
     Options o;
-    o.mirror_tta = true;
-    o.depth_residual = true;
+    o.mirror_tta = false;
+    o.depth_residual = false;
+    o.perspective = false;
+    o.completion = false;
     return o;
   }
+  // The defaults (docs/RESULTS.md, the rows marked "default").
+  static Options recommended() { return Options{}; }
 };
 
 }  // namespace hbeo
