@@ -6,12 +6,16 @@
 // 1. Step times: the committed demo frames, each as its pinhole frame and as
 //    an orthographic view of the same pixels (fx = frame fx / object distance),
 //    for each configuration (posterior, + depth_residual, + mirror_tta,
-//    + perspective); every step() timed alone with CLOCK_MONOTONIC, at least
+//    + perspective, the defaults with their completion phase); every step()
+//    timed alone with CLOCK_MONOTONIC, at least
 //    10^4 steps per configuration (N = 100 per view and seed). begin() is
 //    timed too. Median, p99 and worst case are printed.
 //    Each step's thread CPU time (CLOCK_THREAD_CPUTIME_ID) is recorded too.
 // 2. Deadlines: at least 10^3 estimate() calls per clock with a large step
-//    budget and a deadline 2..10 ms after the call, while a busy thread spins
+//    budget and a deadline 2..10 ms after the call (the defaults: budget 100,
+//    deadline 2..40 ms, so it falls before, inside and after the completion
+//    phase; "finished first" counts the estimates the budget ended, whose
+//    overshoot is negative), while a busy thread spins
 //    (background load), each call's overshoot (return time minus deadline;
 //    minus the end of begin() when begin() itself ended past the deadline,
 //    since begin() is outside it) compared with the worst step of its
@@ -102,6 +106,11 @@ struct FrameData {
 struct Config {
   const char* name;
   hbeo::Options opt = hbeo::Options::paper();
+  // 2.: the step budget and the deadline range. A configuration with the
+  // completion phase gets a budget of 100 and deadlines that fall before,
+  // inside and after that phase; the others a budget no deadline lets end.
+  int budget = 1000000;
+  uint64_t delay_max_ns = 10000000;
 };
 
 struct Stats {
@@ -180,6 +189,7 @@ int main(int argc, char** argv) {
     o = hbeo::Options::paper();
     o.perspective = true;
     configs.push_back({"+perspective", o});
+    configs.push_back({"default (Options())", hbeo::Options(), 100, 40000000});
   }
 
   std::printf("hbeo-time-bounds: model '%s', kernels %s, reference backend, one estimator thread\n",
@@ -210,12 +220,14 @@ int main(int argc, char** argv) {
             return 1;
           }
           bt.push_back(double(now_ns() - t0) * 1e-3);
-          for (int i = 0; i < 100; ++i) {
+          // 100 sampling steps, then (with completion) the completion phase's.
+          for (int i = 0;; ++i) {
             const uint64_t c0 = thread_cpu_ns();
             t0 = now_ns();
             const hbeo::Status r = est.step();
             const uint64_t t1 = now_ns();
             const uint64_t c1 = thread_cpu_ns();
+            if (r == hbeo::Status::kBudgetExhausted && i >= 100) break;
             if (!hbeo::ok(r)) return 1;
             st.push_back(double(t1 - t0) * 1e-3);
             ct.push_back(double(c1 - c0) * 1e-3);
@@ -244,7 +256,8 @@ int main(int argc, char** argv) {
       volatile uint64_t x = 1;
       while (!stop.load(std::memory_order_relaxed)) x = x * 6364136223846793005ull + 1442695040888963407ull;
     });
-  std::printf("\n2. estimate() with a deadline 2..10 ms after the call (budget 10^6 steps), %d estimates per "
+  std::printf("\n2. estimate() with a deadline 2..10 ms after the call (budget 10^6 steps; the defaults: 2..40 ms, "
+              "budget 100), %d estimates per "
               "configuration and clock, %s\n",
               estimates, load ? "a busy thread spinning beside it" : "no load");
   // Clock 0: the thread's CPU clock (the bound, checked); clock 1: wall clock (reported).
@@ -256,6 +269,7 @@ int main(int argc, char** argv) {
     int within = 0;       // overshoot <= max(worst1, worst_run)
     int begin_late = 0;   // begin() itself ended past the deadline
     int bad_reads = 0;    // the clock was not read before every step
+    int finished = 0;     // ended by the budget before the deadline (kOk)
   };
   std::vector<Row> rows[2];
   for (std::size_t c = 0; c < configs.size(); ++c) {
@@ -268,12 +282,13 @@ int main(int argc, char** argv) {
       std::vector<double> over;
       for (int i = 0; i < estimates; ++i) {
         lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
-        const uint64_t delay_ns = 2000000ull + (lcg >> 33) % 8000000ull;  // 2..10 ms
+        const uint64_t delay_ns =
+            2000000ull + (lcg >> 33) % (configs[c].delay_max_ns - 2000000ull);  // 2 ms .. delay_max
         const ViewRef& vr = views[std::size_t(i) % views.size()];
         ClockProbe probe;
         probe.read = read;
         hbeo::Budget b;
-        b.steps = 1000000;
+        b.steps = configs[c].budget;
         b.clock = probe_clock;
         b.clock_ctx = &probe;
         const uint64_t t0 = read();
@@ -281,12 +296,15 @@ int main(int argc, char** argv) {
         hbeo::Result r;
         const hbeo::Status s = est.estimate(vr.v, b, uint64_t(i + 1), &r);
         const uint64_t t1 = read();
-        if (s != hbeo::Status::kDeadline) {
+        // kOk: the budget (and completion phase) ended before the deadline.
+        if (s != hbeo::Status::kDeadline && !(s == hbeo::Status::kOk && configs[c].budget < 1000000)) {
           std::fprintf(stderr, "hbeo-time-bounds: estimate returned %s (%s)\n", hbeo::status_message(s),
                        est.message());
           return 1;
         }
-        if (probe.reads != r.steps_done + 1) ++row.bad_reads;
+        if (s == hbeo::Status::kOk) ++row.finished;
+        if (probe.reads != r.steps_done + r.completion_steps + (s == hbeo::Status::kDeadline ? 1 : 0))
+          ++row.bad_reads;
         // begin() is outside the deadline (the clock is read from the first
         // step on): when it ends past the deadline, count from its end.
         uint64_t from = b.deadline_ns;
@@ -316,13 +334,14 @@ int main(int argc, char** argv) {
   for (int clk = 0; clk < 2; ++clk) {
     std::printf("\n%s\n\n", title[clk]);
     std::printf("| configuration | estimates | overshoot median | overshoot p99 | overshoot max | worst step (1.) | "
-                "within deadline + worst step (1.) | worst step (2., clock reads) | begin() past deadline |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|\n");
+                "within deadline + worst step (1.) | worst step (2., clock reads) | begin() past deadline | "
+                "finished first |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t c = 0; c < configs.size(); ++c) {
       const Row& w = rows[clk][c];
-      std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d / %zu | %.1f µs | %d |\n", configs[c].name,
-                  w.over.n, w.over.median, w.over.p99, w.over.worst, w.worst1, w.within1, w.over.n, w.worst_run,
-                  w.begin_late);
+      std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d / %zu | %.1f µs | %d | %d |\n",
+                  configs[c].name, w.over.n, w.over.median, w.over.p99, w.over.worst, w.worst1, w.within1,
+                  w.over.n, w.worst_run, w.begin_late, w.finished);
       total[clk] += int(w.over.n);
       total_within[clk] += w.within;
       total_within1[clk] += w.within1;

@@ -343,6 +343,7 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   steps_ = 0;
   pruned_ = 0;
   n_top_ = 0;
+  completing_ = -1;
   mle_ = Candidate{};
   mle_.log_lik = kNegInf;
   mle_.log_post = kNegInf;
@@ -469,10 +470,11 @@ void Estimator::publish() {
   result_.status = has_pose ? Status::kOk : Status::kNoCandidate;
 }
 
-// Shape completion after the last step (Options::completion): every top
-// candidate's fit residual, then the top k re-ranked by it.
-void Estimator::complete_top() {
-  if (frame_.shape == nullptr || frame_.shape->occupied == 0 || n_top_ == 0) return;
+// Shape completion (Options::completion): a phase of its own after the last
+// sampling step, one top candidate per step() (its fit residual), in the
+// nearest-pose chain of completion_order; the last one re-ranks the top k.
+// The result keeps the posterior's order until the phase is done.
+CompletionInput Estimator::completion_input() {
   const ModelDesc& m = *model_;
   CompletionInput in;
   in.size = m.input;
@@ -493,25 +495,45 @@ void Estimator::complete_top() {
   in.n_free = labels + blocks;
   float* solve = buf<float>(kBufCompleteSolve);
   const std::size_t state_floats = k::complete_state_floats(m.shape_dim);
-  k::CompleteState state{solve, labels + 2 * blocks, labels + 3 * blocks, false};
-  in.state = &state;
+  completion_state_.sums = solve;
+  completion_state_.n_occ = labels + 2 * blocks;
+  completion_state_.n_free = labels + 3 * blocks;
+  in.state = &completion_state_;
   in.solve_scratch = solve + state_floats;
   in.solve_floats = plan_.bytes(kBufCompleteSolve) / sizeof(float) - state_floats;
-  k::complete_pixel_classes(frame_.crop_mask, m.input, buf<uint8_t>(kBufCompleteClasses));
-  int order[kMaxTopK];
-  completion_order(top_, n_top_, order);
-  for (int i = 0; i < n_top_; ++i) {
-    Candidate& c = top_[order[i]];
-    float R[9];
-    k::so3_exp(c.r_crop, R);
-    c.completion = completion_residual(completion_, in, R);
+  return in;
+}
+
+void Estimator::begin_completion() {
+  completing_ = -1;
+  if (frame_.shape == nullptr || frame_.shape->occupied == 0 || n_top_ == 0) return;
+  completion_state_ = k::CompleteState{};
+  k::complete_pixel_classes(frame_.crop_mask, model_->input, buf<uint8_t>(kBufCompleteClasses));
+  completion_order(top_, n_top_, completion_order_);
+  completing_ = 0;
+}
+
+void Estimator::complete_next(Candidate* done) {
+  const CompletionInput in = completion_input();
+  Candidate& c = top_[completion_order_[completing_]];
+  float R[9];
+  k::so3_exp(c.r_crop, R);
+  c.completion = completion_residual(completion_, in, R);
+  if (done != nullptr) *done = c;
+  result_.completion_steps = ++completing_;
+  if (completing_ == n_top_) {
+    completion_rerank(completion_, top_, n_top_);
+    publish();
   }
-  completion_rerank(completion_, top_, n_top_);
 }
 
 Status Estimator::step(Candidate* drawn) {
   if (!begun_) return fail(Status::kNotReady, "step: begin() has not succeeded");
-  if (steps_ >= budget_) return Status::kBudgetExhausted;
+  if (steps_ >= budget_) {
+    if (!completion_pending()) return Status::kBudgetExhausted;
+    complete_next(drawn);
+    return Status::kOk;
+  }
   Candidate c{};
   c.step = steps_;
   const ProposalContext ctx{&frame_.density, order_, point_r_, seed_};
@@ -531,7 +553,7 @@ Status Estimator::step(Candidate* drawn) {
   // Paper eq. 9: the MLE is the sample with the highest mixture density.
   if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
   ++steps_;
-  if (steps_ == budget_ && completion_.enabled) complete_top();
+  if (steps_ == budget_ && completion_.enabled) begin_completion();
   publish();
   if (drawn != nullptr) *drawn = c;
   return Status::kOk;
@@ -539,7 +561,7 @@ Status Estimator::step(Candidate* drawn) {
 
 Status Estimator::run(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
   if (!begun_) return fail(Status::kNotReady, "run: begin() has not succeeded");
-  while (steps_ < budget_) {
+  while (steps_ < budget_ || completion_pending()) {
     if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
       if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;
       return Status::kDeadline;

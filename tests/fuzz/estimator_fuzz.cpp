@@ -195,6 +195,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       check(est.result(), "after step");
     }
     if (est.result().steps_done != steps) fail("step", "steps_done differs from the steps run");
+    // The completion phase: one step per top candidate at most.
+    for (int i = 0; i < hbeo::kMaxTopK && est.options().completion; ++i) {
+      if (est.step() != Status::kOk) break;
+      check(est.result(), "after a completion step");
+    }
   }
   if (est.step() != Status::kBudgetExhausted && !(use_clock && s == Status::kDeadline))
     fail("step after the budget", "not kBudgetExhausted");

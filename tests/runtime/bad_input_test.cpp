@@ -534,12 +534,19 @@ TEST_CASE("bad input: call order", "[bad_input]") {
   require_no_pose(e.result(), Status::kBadDepth);
   table_row("step() after a failed begin() (NaN depth)", s, e.result(), e.message());
 
-  // Budget spent: kBudgetExhausted, the result still holds its pose.
+  // Budget spent (the default options: then the completion phase, one step
+  // per top candidate): kBudgetExhausted, the result still holds its pose.
+  REQUIRE(e.options().completion);
   REQUIRE(e.begin(good.view(), 1, 2) == Status::kOk);
   CHECK(e.result().status == Status::kNoCandidate);  // begun, no step yet
   REQUIRE(e.step() == Status::kOk);
   REQUIRE(e.step() == Status::kOk);
-  s = e.step();
+  int phase = 0;
+  while ((s = e.step()) == Status::kOk && phase <= hbeo::kMaxTopK) {
+    ++phase;
+    require_pose_ok(e.result());
+  }
+  CHECK(phase == e.result().n_top);
   CHECK(s == Status::kBudgetExhausted);
   CHECK(e.result().status == Status::kOk);
   require_pose_ok(e.result());
@@ -569,7 +576,7 @@ TEST_CASE("bad input: two interleaved estimators give the bits each gives alone"
   Frame f1, f2;
   REQUIRE(load_frame(kFrameNames[0], &f1));
   REQUIRE(load_frame(kFrameNames[3], &f2));
-  hbeo::Options o2;
+  hbeo::Options o2 = hbeo::Options::paper();
   o2.mirror_tta = true;
   o2.depth_residual = true;
   const int N = 12;
@@ -701,7 +708,7 @@ TEST_CASE("bad input: estimate() returns kOk only with a pose (fx = fy = 3e38)",
     CHECK((so != Status::kOk || r.status == Status::kOk));
     if (mode == 0) table_row("one pixel 1e30 m, orthographic fx = 100", so, r, ro.est.message());
   }
-  hbeo::Options op;
+  hbeo::Options op = hbeo::Options::paper();
   op.perspective = true;
   Rig rp(op);
   const Status sp = rp.est.estimate(huge.view(), hbeo::Budget{3}, 2, &r);

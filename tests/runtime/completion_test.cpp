@@ -162,3 +162,62 @@ TEST_CASE("completion golden runs on the committed frames") {
     CHECK(h == golden[f]);
   }
 }
+
+// The completion phase is part of the anytime loop: after the budget's
+// sampling steps, one step() per top candidate; the result keeps the
+// posterior's order until the last one, and a deadline inside the phase ends
+// it there (kDeadline, the posterior's answer).
+namespace {
+uint64_t count_reads(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
+}  // namespace
+
+TEST_CASE("completion phase: one step per top candidate, checked against the deadline") {
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m));
+  Frame fr;
+  REQUIRE(load_frame(kFrameNames[1], &fr));
+  const int N = 20;
+  hbeo::Estimator est;
+  REQUIRE(est.init(a.base, a.size, &m, completion_options()) == hbeo::Status::kOk);
+  hbeo::Result whole;
+  REQUIRE(est.estimate(fr.view(), hbeo::Budget{N}, 3, &whole) == hbeo::Status::kOk);
+  REQUIRE(whole.n_top == 16);
+  CHECK(whole.completion_steps == whole.n_top);
+
+  // Step by step: the sampling steps, then n_top completion steps.
+  REQUIRE(est.begin(fr.view(), 3, N) == hbeo::Status::kOk);
+  for (int i = 0; i < N; ++i) REQUIRE(est.step() == hbeo::Status::kOk);
+  const hbeo::Result posterior = est.result();
+  CHECK(posterior.status == hbeo::Status::kOk);
+  CHECK(posterior.completion_steps == 0);
+  for (int i = 0; i < posterior.n_top; ++i) CHECK(posterior.top[i].completion == -1.0f);
+  int phase = 0;
+  hbeo::Candidate c;
+  while (est.step(&c) == hbeo::Status::kOk) {
+    ++phase;
+    CHECK(c.completion >= 0.0f);
+    CHECK(est.result().completion_steps == phase);
+    if (phase < posterior.n_top) CHECK(hbeo::result_hash(est.result()) == hbeo::result_hash(posterior));
+    REQUIRE(phase <= hbeo::kMaxTopK);
+  }
+  CHECK(phase == posterior.n_top);
+  CHECK(hbeo::result_hash(est.result()) == hbeo::result_hash(whole));
+  CHECK(est.step() == hbeo::Status::kBudgetExhausted);
+
+  // A deadline after 3 completion steps: the clock is read before each.
+  for (int done : {0, 3, 15}) {
+    uint64_t reads = 0;
+    hbeo::Budget b{N};
+    b.clock = count_reads;
+    b.clock_ctx = &reads;
+    b.deadline_ns = uint64_t(N + done + 1);
+    hbeo::Result r;
+    INFO("completion steps before the deadline: " << done);
+    CHECK(est.estimate(fr.view(), b, 3, &r) == hbeo::Status::kDeadline);
+    CHECK(r.status == hbeo::Status::kDeadline);
+    CHECK(r.steps_done == N);
+    CHECK(r.completion_steps == done);
+    CHECK(std::memcmp(&r.map, &posterior.map, sizeof r.map) == 0);
+    CHECK(reads == uint64_t(N + done + 1));
+  }
+}

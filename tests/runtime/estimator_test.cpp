@@ -261,7 +261,7 @@ TEST_CASE("modes") {
       }
       // Weight 0: the MAP is the most likely sample, as in likelihood mode.
       if (w == 0.0f) {
-        hbeo::Options ol;
+        hbeo::Options ol = hbeo::Options::paper();
         ol.mode = hbeo::Mode::kLikelihood;
         Rig lik(ol);
         hbeo::Result l;
@@ -272,7 +272,7 @@ TEST_CASE("modes") {
       }
     }
     for (float bad : {-0.5f, std::nanf(""), INFINITY}) {
-      hbeo::Options q2;
+      hbeo::Options q2 = hbeo::Options::paper();
       q2.sdf_weight = bad;
       Arena arena(model::kArenaBytes);
       hbeo::Estimator est;
@@ -563,7 +563,7 @@ TEST_CASE("XNNPACK backend: same interface, network within tolerance of the refe
   // restored.
   hbeo::Options om = o;
   om.mirror_tta = true;
-  hbeo::Options rm;
+  hbeo::Options rm = hbeo::Options::paper();
   rm.mirror_tta = true;
   Arena a2(hbeo::arena_bytes(model::kModel, hbeo::Backend::kXnnpack) + 64);
   hbeo::Estimator xm;

@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "hbeo/kernels/adapter.h"
+#include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/gmm.h"
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/status.h"
@@ -50,6 +51,9 @@ struct Result {
   Status status = Status::kNotReady;  // kOk, or kDeadline (result still valid)
   int steps_done = 0;
   int steps_pruned = 0;        // steps whose candidate was not rendered (exact pruning)
+  // Completion-phase steps done (Options::completion, not in steps_done):
+  // the top k has been re-ranked when this equals n_top after the budget.
+  int completion_steps = 0;
   int budget = 0;
   Pose map;                    // highest ln posterior so far
   Pose mle;                    // highest ln p(r) so far
@@ -172,10 +176,15 @@ class Estimator {
                const kernels::VoxelGrid* known_shape = nullptr);
   // One candidate: drawn by the proposal, scored by the verifier. drawn (may
   // be null) receives it, whether or not it entered the top k.
-  // kBudgetExhausted once the budget is spent.
+  // With Options::completion, the budget's sampling steps are followed by
+  // the completion phase, one step per top candidate: it re-scores that
+  // candidate (drawn receives it, Candidate::completion set; steps_done does
+  // not count these) and the last one re-ranks the top k; until then result()
+  // keeps the posterior's order. kBudgetExhausted once both are done.
   Status step(Candidate* drawn = nullptr);
-  // Steps until the budget of begin() is spent or the caller's clock reaches
-  // deadline_ns (checked before every step, the first included; then
+  // Steps until the budget of begin() is spent (and the completion phase
+  // done) or the caller's clock reaches deadline_ns (checked before every
+  // step, the first and the completion phase's included; then
   // kDeadline, and result() holds the best so far, or kNoCandidate if no
   // step ran). kNoCandidate when the budget is spent and no candidate could
   // be scored: kOk always comes with a pose.
@@ -217,7 +226,10 @@ class Estimator {
   void score(Candidate* c);
   void insert_top(const Candidate& c);
   void publish();
-  void complete_top();
+  bool completion_pending() const { return completing_ >= 0 && completing_ < n_top_; }
+  CompletionInput completion_input();
+  void begin_completion();
+  void complete_next(Candidate* done);
   template <class T>
   T* buf(ArenaBuf b) const {
     return reinterpret_cast<T*>(arena_ + plan_.offset(b));
@@ -247,6 +259,10 @@ class Estimator {
   int steps_ = 0;
   int pruned_ = 0;
   int n_top_ = 0;
+  // Completion phase: the next of completion_order_ to re-score (-1: none).
+  int completing_ = -1;
+  int completion_order_[kMaxTopK] = {};
+  kernels::CompleteState completion_state_{};
   Candidate* top_ = nullptr;
   Candidate mle_{};
   Result result_{};
