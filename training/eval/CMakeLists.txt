@@ -6,7 +6,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_library(hbeo_training_eval_lib STATIC
-  stats.cpp angles.cpp evaluate.cpp aggregate.cpp report.cpp results_md.cpp run.cpp)
+  stats.cpp angles.cpp evaluate.cpp aggregate.cpp report.cpp results_md.cpp run.cpp
+  symmetry.cpp)
 target_include_directories(hbeo_training_eval_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hbeo_training_eval_lib
   PUBLIC hbeo_training_data hbeo_codegen_lib hbeo::runtime hbeo::kernels

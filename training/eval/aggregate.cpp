@@ -11,11 +11,17 @@
 
 namespace hbeo::eval {
 
+bool is_paper_class(const std::string& cls) {
+  return cls == "car" || cls == "airplane" || cls == "sofa" || cls == "chair";
+}
+
 namespace {
 
 using Views = std::vector<const ViewRecord*>;
 
-bool in_class(const ViewRecord* r, const std::string& c) { return c == "all" || r->cls == c; }
+bool in_class(const ViewRecord* r, const std::string& c) {
+  return c == "all" || r->cls == c || (c == kPaperClasses && is_paper_class(r->cls));
+}
 
 // The group keys of a record beside its class: its source, its family
 // ("class/family"); empty when the record names none.
@@ -109,28 +115,48 @@ Views collect_views(const std::vector<ViewRecord>& recs, TrackAggregate* a) {
     }
     rs.push_back(&r);
   }
+  const bool paper = std::any_of(a->classes.begin(), a->classes.end(), is_paper_class);
+  const bool other = !std::all_of(a->classes.begin(), a->classes.end(), is_paper_class);
+  if (paper && other) {
+    for (const auto& r : recs)
+      if (r.track == a->track && is_paper_class(r.cls)) {
+        a->views[kPaperClasses]++;
+        if (!r.ok) a->failed[kPaperClasses]++;
+      }
+    a->classes.push_back(kPaperClasses);
+  }
   a->classes.push_back("all");
   return rs;
 }
 
-// One table row: err(r) for every view where it is set (>= 0), per class,
-// and the median of time(r) over the views where that is set.
-template <class Err, class Time>
-void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Time time) {
+// One table row: err(r) for every view where it is set (>= 0), per class
+// (and sym(r), the symmetry-aware error, over the same views), and the
+// median of time(r) over the views where that is set.
+template <class Err, class Sym, class Time>
+void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Sym sym, Time time) {
   for (const auto& c : a->classes) {
-    std::vector<double> e;
-    std::vector<int> obj;
+    std::vector<double> e, es;
+    std::vector<int> obj, objs;
     for (auto* r : rs) {
       const double v = err(r);
       if (in_class(r, c) && v >= 0) {
         e.push_back(v);
         obj.push_back(r->object_index);
+        const double w = sym(r);
+        if (w >= 0) {
+          es.push_back(w);
+          objs.push_back(r->object_index);
+        }
       }
     }
     if (e.empty()) continue;
     Summary s = summarize(e);
     s.ci95_objects = ci95_clustered(e, obj);
     row.per_class[c] = s;
+    if (es.empty()) continue;
+    Summary ss = summarize(es);
+    ss.ci95_objects = ci95_clustered(es, objs);
+    row.sym_per_class[c] = ss;
   }
   {  // the same errors by source and by family
     std::vector<double> e;
@@ -158,9 +184,9 @@ void add_row(TrackAggregate* a, const Views& rs, Row row, Err err, Time time) {
 }
 
 void add_point(TrackAggregate* a, const Views& rs, const char* label, const char* key,
-               double ViewRecord::*err, double ViewRecord::*t) {
-  add_row(a, rs, Row{label, key, 0, {}, -1, {}, {}}, [&](const ViewRecord* r) { return r->*err; },
-          [&](const ViewRecord* r) { return r->*t; });
+               double ViewRecord::*err, double ViewRecord::*sym, double ViewRecord::*t) {
+  add_row(a, rs, Row{label, key, 0, {}, -1, {}, {}, {}}, [&](const ViewRecord* r) { return r->*err; },
+          [&](const ViewRecord* r) { return r->*sym; }, [&](const ViewRecord* r) { return r->*t; });
 }
 
 // A curve's answer after n steps (views that ran fewer steps are left out).
@@ -169,8 +195,9 @@ void add_curve(TrackAggregate* a, const Views& rs, int steps, const char* label,
   auto at = [&](const std::vector<float>& v) {
     return int(v.size()) >= n ? double(v[size_t(n - 1)]) : -1.0;
   };
-  add_row(a, rs, Row{label, curve_name(curve), n, {}, -1, {}, {}},
+  add_row(a, rs, Row{label, curve_name(curve), n, {}, -1, {}, {}, {}},
           [&](const ViewRecord* r) { return at(r->curve[curve]); },
+          [&](const ViewRecord* r) { return at(r->sym_curve[curve]); },
           [&](const ViewRecord* r) { return at(r->time[curve]); });
 }
 
@@ -190,13 +217,14 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
              "shape-completion re-ranking of the top 8 (beyond the paper)",
              kDefaultMap);
   add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
-            &ViewRecord::time_regression);
+            &ViewRecord::sym_err_regression, &ViewRecord::time_regression);
   add_curve(a, rs, steps, "Random Sample + Oracle", kUniformOracle, steps);
   add_curve(a, rs, steps, "Random Sample + SDF Error", kUniformSdf, steps);
   add_point(a, rs, "HBEO-MDN top mean (beyond the paper)", "mdn_top_mean",
-            &ViewRecord::err_mdn_mean, &ViewRecord::time_mdn_mean);
+            &ViewRecord::err_mdn_mean, &ViewRecord::sym_err_mdn_mean, &ViewRecord::time_mdn_mean);
   add_point(a, rs, "HBEO-MDN point estimate + test-time mirror (beyond the paper)",
-            "mdn_mirror_point", &ViewRecord::err_mdn_mean_mirror, &ViewRecord::time_mdn_mean_mirror);
+            "mdn_mirror_point", &ViewRecord::err_mdn_mean_mirror, &ViewRecord::sym_err_mdn_mean_mirror,
+            &ViewRecord::time_mdn_mean_mirror);
   curve_rows("Posterior + means first (beyond the paper)", kMeansFirstMap);
   curve_rows("Posterior + depth residual (beyond the paper)", kDepthResidualMap);
   curve_rows("Posterior + silhouette weight w (beyond the paper)", kSdfWeightMap);
@@ -271,10 +299,12 @@ void add_objects(TrackAggregate* a, const Views& rs, int steps) {
   for (auto* r : rs)
     if (int(r->curve[kPosteriorMap].size()) >= steps) by_object[r->object].push_back(r);
   // Errors of one curve at N = steps over the views that ran it.
-  auto errors_at = [&](const Views& v, int curve) {
+  auto errors_at = [&](const Views& v, int curve, bool sym = false) {
     std::vector<double> e;
-    for (auto* r : v)
-      if (int(r->curve[curve].size()) >= steps) e.push_back(r->curve[curve][size_t(steps - 1)]);
+    for (auto* r : v) {
+      const std::vector<float>& c = sym ? r->sym_curve[curve] : r->curve[curve];
+      if (int(c.size()) >= steps) e.push_back(c[size_t(steps - 1)]);
+    }
     return e;
   };
   auto mean_or_unset = [&](const std::vector<double>& e) { return e.empty() ? -1.0 : summarize(e).mean; };
@@ -293,6 +323,13 @@ void add_objects(TrackAggregate* a, const Views& rs, int steps) {
     o.posterior_flip = summarize(post, 90.0).gross_rate;
     o.known_shape_mean = mean_or_unset(errors_at(kv.second, kKnownShapeMap));
     o.mdn_oracle_mean = mean_or_unset(errors_at(kv.second, kMdnOracle));
+    o.sym = kv.second.front()->sym;
+    const std::vector<double> post_sym = errors_at(kv.second, kPosteriorMap, true);
+    if (!post_sym.empty()) {
+      const Summary ss = summarize(post_sym);
+      o.posterior_sym_mean = ss.mean;
+      o.posterior_sym_gross = ss.gross_rate;
+    }
     a->objects.push_back(o);
   }
   auto rank = [&](const std::string& c) {

@@ -194,8 +194,8 @@ void Evaluator::mark_failed(const Slot* s, ViewRecord* r) {
   r->ok = false;
 }
 
-void Evaluator::run_point(Slot* s, const View& v, ViewRecord* r, double* err, double* t,
-                          int pred) {
+void Evaluator::run_point(Slot* s, const View& v, ViewRecord* r, double* err, double* sym_err,
+                          double* t, int pred) {
   if (s->model == nullptr) return;
   Result res;
   const double t0 = cpu_now();
@@ -203,6 +203,9 @@ void Evaluator::run_point(Slot* s, const View& v, ViewRecord* r, double* err, do
   *t = cpu_now() - t0;
   if (!ok(st)) return mark_failed(s, r);
   *err = k::so3_geodesic_deg(res.map.R, r->R_true);
+  *sym_err = r->sym.group == SymGroup::kNone
+                 ? *err
+                 : std::min(*err, sym_geodesic_deg(res.map.R, r->R_true, r->sym.group));
   if (pred >= 0) {
     r->pred[pred] = view_angles_from_rotation(res.map.R);
     r->has_pred[pred] = true;
@@ -221,13 +224,19 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
   for (int c : {run.map_curve, run.mle_curve, run.oracle_curve})
     if (c >= 0) {
       r->curve[c].assign(size_t(N), -1.0f);
+      r->sym_curve[c].assign(size_t(N), -1.0f);
       r->time[c].assign(size_t(N), -1.0f);
     }
   const double t0 = cpu_now();
   Status st = s->est.begin(v, r->seed, N, known);
   double t = cpu_now() - t0;
   if (!ok(st)) return mark_failed(s, r);
-  float best_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
+  float best_oracle = 1e9f, best_sym_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
+  const SymGroup G = r->sym.group;
+  // The symmetry-aware error of a pose whose plain error is e (never above e).
+  auto sym_err = [&](const float R[9], float e) {
+    return G == SymGroup::kNone ? e : std::min(e, float(sym_geodesic_deg(R, Rt, G)));
+  };
   for (int i = 0; i < N; ++i) {
     Candidate drawn;
     const double a = cpu_now();
@@ -236,11 +245,15 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     if (!ok(st)) return mark_failed(s, r);
     const Result& res = s->est.result();
     if (run.map_curve >= 0) {
-      r->curve[run.map_curve][i] = k::so3_geodesic_deg(res.map.R, Rt);
+      const float e = k::so3_geodesic_deg(res.map.R, Rt);
+      r->curve[run.map_curve][i] = e;
+      r->sym_curve[run.map_curve][i] = sym_err(res.map.R, e);
       r->time[run.map_curve][i] = float(t);
     }
     if (run.mle_curve >= 0) {
-      r->curve[run.mle_curve][i] = k::so3_geodesic_deg(res.mle.R, Rt);
+      const float e = k::so3_geodesic_deg(res.mle.R, Rt);
+      r->curve[run.mle_curve][i] = e;
+      r->sym_curve[run.mle_curve][i] = sym_err(res.mle.R, e);
       r->time[run.mle_curve][i] = float(t);
       if (s->opt.mode == Mode::kPosterior) (*post_mle_step)[i] = res.mle_candidate.step;
       if (s->opt.mode == Mode::kLikelihood && (*post_mle_step)[i] >= 0 &&
@@ -252,12 +265,14 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
       crop_pose(res.ray_R, drawn.r_crop, Rc);
       const float e = k::so3_geodesic_deg(Rc, Rt);
       best_oracle = std::min(best_oracle, e);
+      if (run.oracle_curve >= 0) best_sym_oracle = std::min(best_sym_oracle, sym_err(Rc, e));
       if (e > worst) {
         worst = e;
         std::memcpy(worst_r, drawn.r_crop, sizeof worst_r);
       }
       if (run.oracle_curve >= 0) {
         r->curve[run.oracle_curve][i] = best_oracle;
+        r->sym_curve[run.oracle_curve][i] = best_sym_oracle;
         r->time[run.oracle_curve][i] = float(t);
       }
     }
@@ -320,9 +335,11 @@ void Evaluator::keep_figure(const Slot& s, const ViewRecord& r, float good, floa
 
 void Evaluator::run_view(const View& v, ViewRecord* r) {
   r->ok = true;
-  run_point(slots_[kSRegPoint], v, r, &r->err_regression, &r->time_regression, kPredRegression);
-  run_point(slots_[kSMdnPoint], v, r, &r->err_mdn_mean, &r->time_mdn_mean, -1);
-  run_point(slots_[kSMdnPointMirror], v, r, &r->err_mdn_mean_mirror, &r->time_mdn_mean_mirror, -1);
+  run_point(slots_[kSRegPoint], v, r, &r->err_regression, &r->sym_err_regression,
+            &r->time_regression, kPredRegression);
+  run_point(slots_[kSMdnPoint], v, r, &r->err_mdn_mean, &r->sym_err_mdn_mean, &r->time_mdn_mean, -1);
+  run_point(slots_[kSMdnPointMirror], v, r, &r->err_mdn_mean_mirror, &r->sym_err_mdn_mean_mirror,
+            &r->time_mdn_mean_mirror, -1);
   std::vector<int> post_mle_step(size_t(o_.steps), -1);
   for (const AnytimeRun& run : kAnytimeRuns) run_anytime(run, v, r, &post_mle_step);
 }
@@ -338,6 +355,7 @@ void Evaluator::view_loop(const char* track, uint64_t salt, int oi, const EvalOb
     r.track = track;
     r.object_index = oi;
     r.view = i;
+    r.sym = sym_;
     r.seed = mix(o_.seed, 0xE5A1ull + (track[0] == 's'), uint64_t(oi), uint64_t(i));
     data::SplitMix rng{mix(o_.seed, salt, uint64_t(oi), uint64_t(i))};
     for (int attempt = 0; attempt < 20; ++attempt) {
@@ -367,15 +385,20 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
   std::vector<uint8_t> cmask(crop.size());
   // The object's own voxels in the model's grid (the data pipeline's
   // voxelizer, as for the training targets): the known-shape rows.
+  // The same voxels give the object's rotation symmetry (symmetry.h) for
+  // the symmetry-aware errors.
   auto known = std::make_unique<k::VoxelGrid>();
   known_ = nullptr;
+  sym_ = Symmetry{};
   {
     std::vector<uint8_t> occ;
     data::VoxelStats vs;
     std::string verr;
-    if (data::voxelize_solid(obj.mesh, m.grid, &occ, &vs, &verr) &&
-        ok(k::voxel_grid_build_u8(occ.data(), m.grid, known.get())) && known->occupied > 0)
-      known_ = known.get();
+    if (data::voxelize_solid(obj.mesh, m.grid, &occ, &vs, &verr)) {
+      sym_ = detect_symmetry(occ, m.grid);
+      if (ok(k::voxel_grid_build_u8(occ.data(), m.grid, known.get())) && known->occupied > 0)
+        known_ = known.get();
+    }
   }
   if (o_.ortho) {
     data::OrthoRenderer ren;

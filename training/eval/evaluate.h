@@ -16,6 +16,7 @@
 #include "mesh.h"
 #include "sensor.h"
 #include "stats.h"
+#include "symmetry.h"
 
 namespace hbeo::eval {
 
@@ -94,6 +95,12 @@ struct ViewRecord {
   // Thread CPU seconds: begin() + N steps, index N - 1; point estimates one value.
   std::vector<float> time[kNumCurves];
   double time_regression = -1, time_mdn_mean = -1, time_mdn_mean_mirror = -1;
+  // The object's rotation symmetry (symmetry.h) and the symmetry-aware
+  // errors beside the plain ones: min over g in G of angle(R_est, R_true g),
+  // never above the plain error; equal to it for group none.
+  Symmetry sym;
+  double sym_err_regression = -1, sym_err_mdn_mean = -1, sym_err_mdn_mean_mirror = -1;
+  std::vector<float> sym_curve[kNumCurves];  // degrees, index N - 1
   Angles pred[kNumPred]{};
   bool has_pred[kNumPred] = {};
   int mle_mismatch = 0;  // steps where the likelihood run's MLE differs from the posterior run's
@@ -137,7 +144,8 @@ class Evaluator {
   void view_loop(const char* track, uint64_t salt, int object_index, const EvalObject& obj,
                  const ViewDraw& draw, std::vector<ViewRecord>* out);
   void run_view(const View& v, ViewRecord* r);
-  void run_point(Slot* s, const View& v, ViewRecord* r, double* err, double* t, int pred);
+  void run_point(Slot* s, const View& v, ViewRecord* r, double* err, double* sym_err, double* t,
+                 int pred);
   void run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
                    std::vector<int>* post_mle_step);
   void keep_figure(const Slot& s, const ViewRecord& r, float good, float worst,
@@ -149,6 +157,7 @@ class Evaluator {
   std::vector<Slot*> slots_;
   FigureExample fig_;
   const kernels::VoxelGrid* known_ = nullptr;  // the current object's voxels (known-shape rows)
+  Symmetry sym_;  // the current object's symmetry, detected from the same voxels
 };
 
 // Test objects of the manifest whose class is in classes (all if empty),
@@ -162,11 +171,13 @@ struct Row {
   std::string method;  // table label
   std::string key;     // JSON key
   int n_steps;         // 0 for point estimates
-  std::map<std::string, Summary> per_class;  // class -> summary; "all" too
+  std::map<std::string, Summary> per_class;  // class -> summary; "all" and "paper classes" too
   double runtime_median_s = -1;
   // The same errors grouped by the object's source and by its family (key
   // "class/family"); only records that name them.
   std::map<std::string, Summary> per_source, per_family;
+  // Per class (as per_class) the same views' symmetry-aware errors.
+  std::map<std::string, Summary> sym_per_class;
 };
 
 struct ChairBins {  // table 3
@@ -189,6 +200,8 @@ struct ObjectStats {
   double posterior_mean = 0, posterior_gross = 0;  // eq. 10: mean error, share > 15°
   double posterior_flip = 0;                       // share > 90°
   double known_shape_mean = -1, mdn_oracle_mean = -1;  // -1: the row was not run
+  Symmetry sym;                                        // detected from the object's voxels
+  double posterior_sym_mean = 0, posterior_sym_gross = 0;  // the symmetry-aware error of eq. 10
 };
 
 // One group of objects (a class, a source or a family) on one track: how
@@ -203,9 +216,16 @@ struct GroupStats {
   double unevaluated_size_lo_m = -1, unevaluated_size_hi_m = -1;
 };
 
+// The column of the paper's four classes together (car, airplane, sofa,
+// chair) beside "all": present when the track has a class of each kind.
+constexpr const char* kPaperClasses = "paper classes";
+bool is_paper_class(const std::string& cls);
+
 struct TrackAggregate {
   std::string track;
-  std::vector<std::string> classes;  // in first-seen order, then "all"
+  // In first-seen order, then "paper classes" (when the track has both
+  // paper and other classes), then "all".
+  std::vector<std::string> classes;
   std::map<std::string, int> views, failed;
   std::vector<Row> rows;
   std::map<std::string, std::vector<ChairBins>> bins;  // class -> rows (chair only by default)

@@ -20,6 +20,18 @@ using json = nlohmann::ordered_json;
 namespace {
 
 constexpr int kRecordNs[] = {1, 5, 10, 25, 50, 100};
+// The symmetry-aware errors in a record: at the N of the tables (5, 25, 100
+// and the run's steps), only for objects with a group other than none (for
+// those they equal the plain errors); keeps eval.json about as large.
+bool sym_record_n(int n, int steps) { return n == 5 || n == 25 || n == 100 || n == steps; }
+
+json symmetry_json(const Symmetry& s) {
+  json x{{"group", sym_group_name(s.group)}, {"detected", s.detected}};
+  if (s.detected)
+    x["iou"] = {{"up_180", s.iou_up180}, {"up_90", s.iou_up90}, {"up_min", s.iou_up_min},
+                {"front_180", s.iou_front180}, {"side_180", s.iou_side180}};
+  return x;
+}
 const double kDeg = 180.0 / data::kPi;
 
 json angles_json(const Angles& a) {
@@ -88,6 +100,7 @@ json aggregate_json(const TrackAggregate& a) {
     for (const auto& kv : r.per_class) jr["classes"][kv.first] = summary_json(kv.second);
     for (const auto& kv : r.per_source) jr["sources"][kv.first] = summary_json(kv.second);
     for (const auto& kv : r.per_family) jr["families"][kv.first] = summary_json(kv.second);
+    for (const auto& kv : r.sym_per_class) jr["sym_classes"][kv.first] = summary_json(kv.second);
     rows.push_back(jr);
   }
   t["rows"] = rows;
@@ -110,7 +123,10 @@ json aggregate_json(const TrackAggregate& a) {
                             {"posterior_gross_rate", o.posterior_gross},
                             {"posterior_over_90_rate", o.posterior_flip},
                             {"known_shape_mean_deg", o.known_shape_mean},
-                            {"mdn_oracle_mean_deg", o.mdn_oracle_mean}});
+                            {"mdn_oracle_mean_deg", o.mdn_oracle_mean},
+                            {"symmetry", symmetry_json(o.sym)},
+                            {"posterior_sym_mean_deg", o.posterior_sym_mean},
+                            {"posterior_sym_gross_rate", o.posterior_sym_gross}});
   // Per class, source and family: objects, views, metric sizes.
   auto groups = [](const std::vector<GroupStats>& gs) {
     json arr = json::array();
@@ -168,6 +184,19 @@ json record_json(const ViewRecord& r) {
   }
   x["error_deg"] = e;
   x["time_s"] = t;
+  x["sym_group"] = sym_group_name(r.sym.group);
+  if (r.sym.group != SymGroup::kNone) {
+    json se;
+    if (r.sym_err_regression >= 0) se["hbeo_regression"] = r.sym_err_regression;
+    if (r.sym_err_mdn_mean_mirror >= 0) se["mdn_mirror_point"] = r.sym_err_mdn_mean_mirror;
+    if (r.sym_err_mdn_mean >= 0) se["mdn_top_mean"] = r.sym_err_mdn_mean;
+    for (int c = 0; c < kNumCurves; ++c) {
+      const int steps = int(r.sym_curve[c].size());
+      for (int n = 1; n <= steps; ++n)
+        if (sym_record_n(n, steps)) se[curve_name(c)][std::to_string(n)] = r.sym_curve[c][size_t(n - 1)];
+    }
+    x["sym_error_deg"] = se;
+  }
   for (int p = 0; p < kNumPred; ++p)
     if (r.has_pred[p]) x["pred"][pred_name(p)] = angles_json(r.pred[p]);
   x["mle_mismatch_steps"] = r.mle_mismatch;
@@ -215,6 +244,9 @@ bool write_summary_json(const std::string& path, const std::vector<TrackAggregat
         x["views"] = kv.second.n;
         x["mean_deg"] = kv.second.mean;
         x["gross_rate"] = kv.second.gross_rate;
+        auto sy = row.sym_per_class.find(kv.first);
+        x["sym_mean_deg"] = sy == row.sym_per_class.end() ? json(nullptr) : json(sy->second.mean);
+        x["sym_gross_rate"] = sy == row.sym_per_class.end() ? json(nullptr) : json(sy->second.gross_rate);
         x["runtime_median_s"] = row.runtime_median_s;
         rows.push_back(x);
       }
@@ -251,7 +283,7 @@ bool plot_error_vs_n(const TrackAggregate& a, int steps, const std::string& data
                                  "#17becf", "#2ca02c", "#8c564b", "#e377c2"};
   std::vector<std::string> classes;
   for (const auto& c : a.classes)
-    if (c != "all" && a.curves.count(c)) classes.push_back(c);
+    if (c != "all" && c != kPaperClasses && a.curves.count(c)) classes.push_back(c);
   if (classes.empty()) {
     *error = "no curves for track " + a.track;
     return false;

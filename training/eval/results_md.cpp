@@ -2,6 +2,7 @@
 // docs/RESULTS.md between the eval markers, in its parts: the run, then per
 // track the paper's tables 1-3, the hardest objects and the figure notes,
 // then figure 2.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -214,6 +215,119 @@ void error_table_md(std::ostream& md, const TrackAggregate& a, int table) {
   md << "\n";
 }
 
+// The main rows' symmetry-aware mean error (table 0) or gross rate (table 1):
+// min over the object's symmetry group of the angle to R_true g, with the
+// plain figure beside it where the two differ.
+void sym_table_md(std::ostream& md, const TrackAggregate& a, int table) {
+  static const char* kKeys[] = {"posterior_map", "default", "known_default", "hbeo_regression",
+                                "uniform_oracle", "mdn_oracle"};
+  std::vector<const Row*> rows;
+  for (const auto& r : a.rows)
+    for (const char* k : kKeys)
+      if (r.key == k && !r.sym_per_class.empty()) rows.push_back(&r);
+  if (rows.empty()) return;
+  std::stable_sort(rows.begin(), rows.end(), [&](const Row* x, const Row* y) {
+    auto rank = [&](const std::string& k) {
+      for (size_t i = 0; i < sizeof kKeys / sizeof kKeys[0]; ++i)
+        if (k == kKeys[i]) return i;
+      return size_t(99);
+    };
+    return rank(x->key) < rank(y->key);
+  });
+  md << (table == 0 ? "**Symmetry-aware mean error (deg)**"
+                    : "**Symmetry-aware gross-error rate (> 15°)**")
+     << " (min over the object's rotation symmetry group G of the angle between the estimate and "
+        "R_true·g; the group of each object is detected from its voxels, see the symmetry table "
+        "below; *(plain …)*: the geodesic error of the tables above where it differs)\n\n";
+  md << "| Method | N |";
+  for (const auto& c : a.classes) md << " " << c << " |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < a.classes.size(); ++i) md << "---|";
+  md << "\n";
+  for (const Row* r : rows) {
+    md << "| " << r->method << " | " << (r->n_steps ? std::to_string(r->n_steps) : "—") << " |";
+    for (const auto& c : a.classes) {
+      auto it = r->sym_per_class.find(c);
+      auto pl = r->per_class.find(c);
+      if (it == r->sym_per_class.end()) {
+        md << " — |";
+        continue;
+      }
+      const Summary& s = it->second;
+      if (table == 0) {
+        md << " " << fmt("%.2f", s.mean);
+        if (!std::isnan(s.ci95)) md << " ± " << fmt("%.2f", s.ci95);
+        if (pl != r->per_class.end() && std::fabs(pl->second.mean - s.mean) >= 0.005)
+          md << fmt(" *(plain %.2f)*", pl->second.mean);
+      } else {
+        md << " " << fmt("%.1f %%", 100.0 * s.gross_rate);
+        if (pl != r->per_class.end() && std::fabs(pl->second.gross_rate - s.gross_rate) >= 0.0005)
+          md << fmt(" *(plain %.1f %%)*", 100.0 * pl->second.gross_rate);
+      }
+      md << " |";
+    }
+    md << "\n";
+  }
+  md << "\n";
+}
+
+// Each evaluated object's detected rotation symmetry (once for the run: it
+// depends on the object only) with the IoU values that decided it.
+void symmetry_md(std::ostream& md, const std::vector<TrackAggregate>& aggs) {
+  std::vector<const ObjectStats*> objs;
+  std::vector<std::string> classes;
+  for (const auto& a : aggs)
+    for (const auto& o : a.objects) {
+      if (std::any_of(objs.begin(), objs.end(), [&](const ObjectStats* x) { return x->object == o.object; }))
+        continue;
+      objs.push_back(&o);
+      if (std::find(classes.begin(), classes.end(), o.cls) == classes.end()) classes.push_back(o.cls);
+    }
+  if (objs.empty()) return;
+  md << "### Rotation symmetry of the evaluated objects\n\n"
+     << "Detected from each object's voxels (the known-shape rows' " << "grid, canonical frame: +Y up, "
+        "+X front): IoU of the occupancy with its copy turned 180° and 90° about up, the least IoU "
+        "over turns of " << kSymContinuousStepDeg << "°, " << 2 * kSymContinuousStepDeg << "°, …, 180° about up "
+        "(nearest-voxel resampling), and turned 180° about the front (X) and side (Z) axes. A turn is a "
+        "symmetry at IoU ≥ " << fmt("%.2f", kSymIouDiscrete) << " (quarter and half turns), continuous "
+        "about up when every sampled turn reaches " << fmt("%.2f", kSymIouContinuous)
+     << " (docs/eval.md, \"Symmetry-aware error\"). Groups per class:";
+  for (size_t ci = 0; ci < classes.size(); ++ci) {
+    std::map<std::string, int> n;
+    std::vector<std::string> order;
+    for (const auto* o : objs)
+      if (o->cls == classes[ci]) {
+        const std::string g = sym_group_name(o->sym.group);
+        if (!n.count(g)) order.push_back(g);
+        n[g]++;
+      }
+    md << (ci ? "; " : " ") << classes[ci] << ":";
+    for (size_t k = 0; k < order.size(); ++k) md << (k ? ", " : " ") << order[k] << " " << n[order[k]];
+  }
+  md << ".\n\n";
+  auto row = [&](const ObjectStats* o) {
+    const Symmetry& s = o->sym;
+    md << "| " << o->object << " | " << o->cls << " | " << sym_group_name(s.group) << " |";
+    for (double v : {s.iou_up180, s.iou_up90, s.iou_up_min, s.iou_front180, s.iou_side180})
+      md << " " << (s.detected ? fmt("%.2f", v) : std::string("—")) << " |";
+    md << "\n";
+  };
+  const char* head =
+      "| object | class | group | IoU 180° up | IoU 90° up | least IoU about up | IoU 180° front | IoU 180° side |\n"
+      "|---|---|---|---|---|---|---|---|\n";
+  int sym = 0;
+  for (const auto* o : objs) sym += o->sym.group != SymGroup::kNone;
+  if (sym > 0) {
+    md << "Objects with a symmetry:\n\n" << head;
+    for (const auto* o : objs)
+      if (o->sym.group != SymGroup::kNone) row(o);
+    md << "\n";
+  }
+  md << "<details><summary>Every object (" << objs.size() << ")</summary>\n\n" << head;
+  for (const auto* o : objs) row(o);
+  md << "\n</details>\n\n";
+}
+
 // Table 3 per bin set: discretised azimuth and elevation accuracy, ours and the paper's.
 void bins_tables_md(std::ostream& md, const TrackAggregate& a) {
   for (const auto& kv : a.bins) {
@@ -354,11 +468,14 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
     track_heading_md(md, a, info.options);
     error_table_md(md, a, 0);
     error_table_md(md, a, 1);
+    sym_table_md(md, a, 0);
+    sym_table_md(md, a, 1);
     bins_tables_md(md, a);
     hardest_objects_md(md, a, info.options.steps);
     groups_md(md, a, info.options.steps);
     track_notes_md(md, a, info.options, ti < figs.size() ? figs[ti] : std::string());
   }
+  symmetry_md(md, aggs);
   sdf_figure_md(md, fig, fig2);
   return md.str();
 }
