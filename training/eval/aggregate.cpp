@@ -211,9 +211,13 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   auto curve_rows = [&](const char* label, int curve) {
     for (int n : ns) add_curve(a, rs, steps, label, curve, n);
   };
+  // Rows with the completion phase: it re-ranks after the budget's last
+  // step, so only N = steps is their method (a run with a smaller budget
+  // would complete earlier).
+  auto final_row = [&](const char* label, int curve) { add_curve(a, rs, steps, label, curve, steps); };
   curve_rows("HBEO-MDN Likelihood", kLikelihood);
   curve_rows("HBEO-MDN Posterior", kPosteriorMap);
-  curve_rows("Default options: Posterior + test-time mirror + depth residual + perspective verifier + "
+  final_row("Default options: Posterior + test-time mirror + depth residual + perspective verifier + "
              "shape-completion re-ranking of the top 8 (beyond the paper)",
              kDefaultMap);
   add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
@@ -237,11 +241,11 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   curve_rows("Posterior + known shape + perspective verifier (beyond the paper)", kKnownPerspMap);
   curve_rows("Posterior + test-time mirror + depth residual + perspective verifier (beyond the paper)",
              kMirrorDepthPerspMap);
-  curve_rows("Posterior + shape-completion re-ranking of the top 16 (beyond the paper)",
+  final_row("Posterior + shape-completion re-ranking of the top 16 (beyond the paper)",
              kCompletionMap);
-  curve_rows("Posterior + test-time mirror + depth residual + shape-completion re-ranking (beyond the paper)",
+  final_row("Posterior + test-time mirror + depth residual + shape-completion re-ranking (beyond the paper)",
              kMirrorDepthCompletionMap);
-  curve_rows("Default options + known shape: the object's own voxels (beyond the paper)",
+  final_row("Default options + known shape: the object's own voxels (beyond the paper)",
              kKnownDefaultMap);
   add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
 }

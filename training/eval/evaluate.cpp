@@ -241,6 +241,13 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     Candidate drawn;
     const double a = cpu_now();
     st = s->est.step(&drawn);
+    // After the last sampling step, the completion phase (Options::completion,
+    // one step per top candidate) re-ranks the top k: N's answer is after it.
+    while (ok(st) && i == N - 1 && s->est.options().completion) {
+      st = s->est.step();
+      if (st == Status::kBudgetExhausted) st = Status::kOk;
+      if (st == Status::kOk && s->est.result().completion_steps == s->est.result().n_top) break;
+    }
     t += cpu_now() - a;
     if (!ok(st)) return mark_failed(s, r);
     const Result& res = s->est.result();
