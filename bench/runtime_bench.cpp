@@ -1,7 +1,8 @@
 // Runtime benchmarks, one thread, on the generated default model and the
 // committed sample frames (firmware_demo/frames):
 //   net/hbeo_ref, net/xnnpack      the network alone (reference kernels / XNNPACK)
-//   raycast/<kind>/32to64[/ref]    the step's raycaster (ref: the scalar walker)
+//   raycast/<kind>/32to64[/ref]    the step's raycaster (ref: the scalar walker);
+//                                  pinhole: pass 2 of pinhole_fitted alone
 //   step/posterior                 one anytime step: sample, raycast, SDF, score
 //   estimate/<mode>/N<steps>       a whole estimate (adapter, net, decode, steps)
 #include <benchmark/benchmark.h>
@@ -184,7 +185,7 @@ struct Rotations {
   }
 };
 
-enum class Cast { kOrtho, kOrthoSil, kPinholeFitted };
+enum class Cast { kOrtho, kOrthoSil, kPinholeFitted, kPinhole };
 
 void BM_raycast(benchmark::State& st, Cast cast, bool ref) {
   const k::VoxelGrid& grid = car32();
@@ -207,6 +208,12 @@ void BM_raycast(benchmark::State& st, Cast cast, bool ref) {
         (ref ? k::raycast_pinhole_fitted_scalar : k::raycast_pinhole_fitted)(grid, R, 64, 0.1f, crop, depth,
                                                                              sil, &fit);
         break;
+      case Cast::kPinhole: {  // a full 64x64 perspective render, the object filling the view
+        const float t[3] = {0.f, 0.f, 1.5f};
+        const k::Intrinsics K{64.f, 64.f, 32.f, 32.f};
+        (ref ? k::raycast_pinhole_scalar : k::raycast_pinhole)(grid, R, t, 1.0f, K, 64, 64, depth, sil);
+        break;
+      }
     }
     benchmark::DoNotOptimize(sil);
     benchmark::ClobberMemory();
@@ -223,6 +230,10 @@ BENCHMARK_CAPTURE(BM_raycast, pinhole_fitted, Cast::kPinholeFitted, false)
     ->Name("raycast/pinhole_fitted/32to64")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_raycast, pinhole_fitted_ref, Cast::kPinholeFitted, true)
     ->Name("raycast/pinhole_fitted/32to64/ref")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, pinhole, Cast::kPinhole, false)
+    ->Name("raycast/pinhole/32to64")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_raycast, pinhole_ref, Cast::kPinhole, true)
+    ->Name("raycast/pinhole/32to64/ref")->Unit(benchmark::kMicrosecond);
 
 void BM_step_posterior(benchmark::State& st, bool perspective, bool depth_residual) {
   static hbeo::Estimator est;

@@ -32,6 +32,8 @@ struct KernelTable {
   Status (*sdf_f32_u8)(const uint8_t*, int, int, float*, void*, std::size_t);
   float (*sdf_error_frobenius)(const float*, const float*, int);
   raycast_detail::OrthoSpanFn raycast_ortho_span;
+  raycast_detail::OrthoNearestFn raycast_ortho_nearest;
+  raycast_detail::PinholeSpanFn raycast_pinhole_span;
 };
 
 void fill_missing(KernelTable& t, const KernelTable& from) {
@@ -41,6 +43,8 @@ void fill_missing(KernelTable& t, const KernelTable& from) {
   if (t.sdf_f32_u8 == nullptr) t.sdf_f32_u8 = from.sdf_f32_u8;
   if (t.sdf_error_frobenius == nullptr) t.sdf_error_frobenius = from.sdf_error_frobenius;
   if (t.raycast_ortho_span == nullptr) t.raycast_ortho_span = from.raycast_ortho_span;
+  if (t.raycast_ortho_nearest == nullptr) t.raycast_ortho_nearest = from.raycast_ortho_nearest;
+  if (t.raycast_pinhole_span == nullptr) t.raycast_pinhole_span = from.raycast_pinhole_span;
 }
 
 bool cpu_baseline() { return true; }  // the architecture's baseline ISA
@@ -63,19 +67,21 @@ constexpr IsaRow kRows[] = {
 #if defined(HBEO_ARCH_X86)
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
-      sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2}},
+      sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_ortho_nearest__avx2,
+      raycast_pinhole_span__avx2}},
     {Isa::kSse2, cpu_baseline,  // x86-64's baseline
      {conv2d_f32__sse2, fc_f32__sse2, decode_s8_f32__sse2, sdf_f32_u8__sse2,
-      sdf_detail::error_frobenius__sse2, nullptr}},
+      sdf_detail::error_frobenius__sse2, nullptr, nullptr, nullptr}},
 #endif
 #if defined(HBEO_ARCH_ARM)
     {Isa::kNeon, cpu_baseline,  // aarch64's baseline
      {conv2d_f32__neon, fc_f32__neon, decode_s8_f32__neon, sdf_f32_u8__neon,
-      sdf_detail::error_frobenius__neon, nullptr}},
+      sdf_detail::error_frobenius__neon, nullptr, nullptr, nullptr}},
 #endif
     {Isa::kScalar, cpu_baseline,
      {conv2d_f32_ref, fc_f32_ref, decode_s8_f32_ref, sdf_f32_u8_ref,
-      sdf_detail::error_frobenius_ref, raycast_detail::ortho_span_scalar}},
+      sdf_detail::error_frobenius_ref, raycast_detail::ortho_span_scalar,
+      raycast_detail::ortho_nearest_scalar, raycast_detail::pinhole_span_scalar}},
 };
 constexpr int kNumRows = int(sizeof(kRows) / sizeof(kRows[0]));
 
@@ -171,6 +177,17 @@ void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::R
                         const float* o0, const float* o1, const float* o2, int n,
                         uint8_t* sil, float* depth) {
   active().kernels.raycast_ortho_span(T, D, o0, o1, o2, n, sil, depth);
+}
+
+float raycast_ortho_nearest(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
+                            const float* o0, const float* o1, const float* o2, int n,
+                            float bound) {
+  return active().kernels.raycast_ortho_nearest(T, D, o0, o1, o2, n, bound);
+}
+
+void raycast_pinhole_span(const raycast_detail::Tracer& T, const raycast_detail::PinholeRays& P,
+                          const float* a, float b, int n, uint8_t* sil, float* depth) {
+  active().kernels.raycast_pinhole_span(T, P, a, b, n, sil, depth);
 }
 
 }  // namespace hbeo::kernels

@@ -391,6 +391,111 @@ TEST_CASE("raycast: every variant equals the scalar walker bit for bit", "[rayca
   REQUIRE(persp > 1000);
 }
 
+// The dispatched pinhole render (the span kernel of every ISA) against the
+// scalar walker, bit for bit, over random shapes (all kinds, every g), poses
+// (axis-aligned ones too, where ray components are exactly 0), cameras (near
+// and far, inside the grid's box, wide and narrow, off-centre) and image
+// sizes with every tail length of an 8-ray packet, with and without depth.
+TEST_CASE("raycast_pinhole: every variant equals the scalar walker bit for bit", "[raycast]") {
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int grids[] = {4, 8, 12, 16, 20, 24, 28, 32, 32, 32, 36, 48, 64};
+  static VoxelGrid grid;
+  std::vector<uint8_t> sil_s, sil_v, sil_n;
+  std::vector<float> dep_s, dep_v;
+  long pixels = 0, hits = 0;
+  for (int it = 0; it < 1500; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    const int W = 1 + static_cast<int>(rng() % 96), H = 1 + static_cast<int>(rng() % 96);
+    auto occ = random_grid(rng, g);
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    if (it % 8 == 0) {
+      const float P[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 1, 1, 0, 0, 0, 1, 0},
+                             {0, -1, 0, 0, 0, -1, 1, 0, 0}, {-1, 0, 0, 0, 1, 0, 0, 0, -1}};
+      std::memcpy(R, P[rng() % 4], sizeof(R));
+    }
+    const float scale = 0.2f + 1.5f * U(rng);
+    float t[3] = {(U(rng) - 0.5f) * 0.8f, (U(rng) - 0.5f) * 0.8f, scale * (0.8f + 4.0f * U(rng))};
+    if (it % 10 == 3) t[2] = scale * 0.3f * (U(rng) - 0.5f);  // camera inside the box
+    if (it % 10 == 7) t[2] = -scale * U(rng);                 // object partly behind
+    const float f = (it % 5 == 0 ? 0.2f : 0.6f) + 2.0f * U(rng);
+    const Intrinsics K{W * f, H * f * (0.8f + 0.4f * U(rng)), W * (0.2f + 0.6f * U(rng)),
+                       H * (0.2f + 0.6f * U(rng))};
+    const int np = W * H;
+    sil_s.assign(np, 7); dep_s.assign(np, -7.f);
+    REQUIRE(raycast_pinhole_scalar(grid, R, t, scale, K, W, H, dep_s.data(), sil_s.data()) == Status::kOk);
+    pixels += np;
+    for (int i = 0; i < np; ++i) hits += sil_s[i];
+    for (Isa isa : isas()) {
+      INFO("isa " << isa_name(isa) << " g " << g << " W " << W << " H " << H << " it " << it);
+      REQUIRE(isa_force(isa));
+      sil_v.assign(np, 9); dep_v.assign(np, 9.f);
+      REQUIRE(raycast_pinhole(grid, R, t, scale, K, W, H, dep_v.data(), sil_v.data()) == Status::kOk);
+      REQUIRE(std::memcmp(sil_v.data(), sil_s.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep_s.data(), np * sizeof(float)) == 0);
+      sil_n.assign(np, 9);
+      REQUIRE(raycast_pinhole(grid, R, t, scale, K, W, H, nullptr, sil_n.data()) == Status::kOk);
+      REQUIRE(std::memcmp(sil_n.data(), sil_s.data(), np) == 0);
+    }
+    isa_force(isas().back());
+  }
+  WARN("pinhole variants: " << pixels << " pixels, " << hits << " hits");
+  REQUIRE(hits * 20 > pixels);
+}
+
+// The fitted perspective render's every exit, fast path against the scalar
+// three-pass form: status, fit and the bytes left in both buffers, also for
+// crops whose numbers make a pass refuse its camera (the scalar path then
+// returns with the previous pass's image) and for tiny or huge depths.
+TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "[raycast]") {
+  std::mt19937 rng(31337);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int grids[] = {4, 8, 16, 24, 32, 32, 48, 64};
+  static VoxelGrid grid;
+  const float d_means[] = {1.0f, 1e30f, 1e36f, 1e37f, 1e38f, 3e38f};
+  const float d_mins[] = {1.0f, 1e-30f, 1e-44f, 1e30f, 3e38f};
+  int statuses[8] = {};
+  for (int it = 0; it < 600; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    const int size = 1 + static_cast<int>(rng() % 70);
+    const float margin = (rng() % 4) * 0.07f;
+    auto occ = random_grid(rng, g);
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    const float dmin = it % 3 == 0 ? d_mins[rng() % 5] : 0.3f + 3.0f * U(rng);
+    const float dmean = it % 3 == 1 ? d_means[rng() % 6] : dmin + U(rng);
+    const PinholeCrop crop{dmin, dmean < dmin ? dmin : dmean, 0.05f + 2.0f * U(rng)};
+    const int np = size * size;
+    std::vector<uint8_t> sil_s(np, 7), sil_v;
+    std::vector<float> dep_s(np, -7.f), dep_v;
+    OrthoFit fit_s{}, fit_v{};
+    const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
+                                                    sil_s.data(), &fit_s);
+    ++statuses[static_cast<int>(ss) & 7];
+    for (Isa isa : isas()) {
+      INFO("isa " << isa_name(isa) << " g " << g << " size " << size << " it " << it << " crop "
+                  << crop.d_min << " " << crop.d_mean << " " << crop.metric_width);
+      REQUIRE(isa_force(isa));
+      sil_v.assign(np, 7); dep_v.assign(np, -7.f);
+      fit_v = OrthoFit{};
+      REQUIRE(raycast_pinhole_fitted(grid, R, size, margin, crop, dep_v.data(), sil_v.data(), &fit_v) == ss);
+      REQUIRE(std::memcmp(&fit_v, &fit_s, sizeof(fit_v)) == 0);
+      REQUIRE(std::memcmp(sil_v.data(), sil_s.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep_s.data(), np * sizeof(float)) == 0);
+    }
+    isa_force(isas().back());
+  }
+  WARN("fitted exits by status: ok " << statuses[static_cast<int>(Status::kOk) & 7] << ", empty "
+                                     << statuses[static_cast<int>(Status::kEmptyMask) & 7]
+                                     << ", invalid "
+                                     << statuses[static_cast<int>(Status::kInvalidArgument) & 7]);
+  REQUIRE(statuses[static_cast<int>(Status::kInvalidArgument) & 7] > 0);
+  REQUIRE(statuses[static_cast<int>(Status::kEmptyMask) & 7] > 0);
+}
+
 TEST_CASE("raycast: error codes", "[raycast]") {
   static VoxelGrid grid;
   std::vector<uint8_t> occ(32 * 32 * 32, 0);

@@ -81,38 +81,66 @@ void ortho_span_scalar(const Tracer& T, const RayDir& D, const float* o0,
   }
 }
 
+float ortho_nearest_scalar(const Tracer& T, const RayDir& D, const float* o0,
+                           const float* o1, const float* o2, int n, float bound) {
+  for (int i = 0; i < n; ++i) {
+    const float o[3] = {o0[i], o1[i], o2[i]};
+    float t = 0.0f;
+    if (trace(T, o, D, -kInf, &t) && t < bound) bound = t;
+  }
+  return bound;
+}
+
 }  // namespace raycast_detail
 
 namespace {
 
-// raycast_ortho_fitted with the span kernel given: the setup (box, fit, the
-// rays' origins) is one code for every variant, so only the walk differs.
-Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float margin,
-                    float* depth, uint8_t* silhouette, OrthoFit* fit, OrthoSpanFn span) {
-  if (!R || !silhouette || !grid_valid(grid)) return Status::kInvalidArgument;
+// The set-up of a fitted orthographic render (box, fit, the rays' direction
+// and the per-column parts of their origins): one code for every variant and
+// for the render and its nearest-hit form, so only the walk differs.
+struct OrthoSetup {
+  Tracer T;
+  OrthoFit f;
+  RayDir D;
+  float R[9];
+  float gf, by0, by1;
+  int size, u_lo, u_hi;
+  // x R_row0 per column, one array per axis (so the origin loops vectorise).
+  alignas(32) float ux[3][kRaycastMaxCrop];
+};
+
+Status ortho_setup(const VoxelGrid& grid, const float R[9], int size, float margin,
+                   OrthoSetup* S) {
+  if (!R || !grid_valid(grid)) return Status::kInvalidArgument;
   if (size <= 0 || !finitef(margin) || margin < 0.0f || margin > kMaxMargin ||
       !rotation_finite(R))
     return Status::kInvalidArgument;
   if (size > kRaycastMaxCrop) return Status::kSizeTooLarge;
-  Tracer T;
+  Tracer& T = S->T;
   if (!occupied_box(grid, &T.box)) return Status::kEmptyMask;
   tracer_init(grid, &T);
   const int g = grid.g;
   const float h = 1.0f / static_cast<float>(g);
+  for (int i = 0; i < 9; ++i) S->R[i] = R[i];
+  S->size = size;
 
   // Projected box: a row's projection is monotone in x, so its extremes sit
-  // at the row's first and last occupied voxel.
+  // at the row's first and last occupied voxel. project_row's three products
+  // per axis come from tables (the same products, so the same sums).
+  float pr[6][kMaxGrid];  // pr[k][i] = R[k] * voxel_centre(i, g)
+  for (int i = 0; i < g; ++i) {
+    const float c = voxel_centre(i, g);
+    for (int k = 0; k < 6; ++k) pr[k][i] = R[k] * c;
+  }
   float xmin = kInf, xmax = -kInf, ymin = kInf, ymax = -kInf;
   for (int z = T.box.lo[2]; z <= T.box.hi[2]; ++z) {
-    const float cz = voxel_centre(z, g);
     for (int y = T.box.lo[1]; y <= T.box.hi[1]; ++y) {
       const uint64_t r = grid.rows[z * g + y];
       if (!r) continue;
-      const float cy = voxel_centre(y, g);
-      const float c0 = voxel_centre(__builtin_ctzll(r), g);
-      const float c1 = voxel_centre(63 - __builtin_clzll(r), g);
-      const float px0 = project_row(R, c0, cy, cz), px1 = project_row(R, c1, cy, cz);
-      const float py0 = project_row(R + 3, c0, cy, cz), py1 = project_row(R + 3, c1, cy, cz);
+      const int x0 = __builtin_ctzll(r), x1 = 63 - __builtin_clzll(r);
+      // project_row(R, c(x), c(y), c(z)) and project_row(R + 3, ...).
+      const float px0 = pr[0][x0] + pr[1][y] + pr[2][z], px1 = pr[0][x1] + pr[1][y] + pr[2][z];
+      const float py0 = pr[3][x0] + pr[4][y] + pr[5][z], py1 = pr[3][x1] + pr[4][y] + pr[5][z];
       xmin = minf(xmin, minf(px0, px1));
       xmax = maxf(xmax, maxf(px0, px1));
       ymin = minf(ymin, minf(py0, py1));
@@ -120,52 +148,117 @@ Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float mar
     }
   }
   const float ex = cube_half_extent(R, h), ey = cube_half_extent(R + 3, h);
-  OrthoFit f;
+  OrthoFit& f = S->f;
   fit_from_box(xmin - ex, xmax + ex, ymin - ey, ymax + ey, margin, &f);
-  if (fit) *fit = f;
 
   // Ray of pixel (u, v): o_obj = x R_row0 + y R_row1 (R^T of a camera point
   // on z = 0), direction R_row2; voxel coords p_v = (p_obj + 0.5) g.
   const float gf = static_cast<float>(g);
+  S->gf = gf;
   const float dv[3] = {R[6] * gf, R[7] * gf, R[8] * gf};
-  RayDir D;
-  make_dir(dv, &D);
+  make_dir(dv, &S->D);
   // Pixels outside the projected box (the margin) cannot hit: not traced.
-  const float bx0 = xmin - ex, bx1 = xmax + ex, by0 = ymin - ey, by1 = ymax + ey;
-  // x R_row0 per column, one array per axis (so the origin loops vectorise).
-  alignas(32) float ux[3][kRaycastMaxCrop];
+  const float bx0 = xmin - ex, bx1 = xmax + ex;
+  S->by0 = ymin - ey;
+  S->by1 = ymax + ey;
   int u_lo = size, u_hi = -1;
   for (int u = 0; u < size; ++u) {
     const float x = crop_coord(f, 0, u, size);
-    ux[0][u] = x * R[0]; ux[1][u] = x * R[1]; ux[2][u] = x * R[2];
+    S->ux[0][u] = x * R[0]; S->ux[1][u] = x * R[1]; S->ux[2][u] = x * R[2];
     if (x >= bx0 && x <= bx1) {
       if (u < u_lo) u_lo = u;
       u_hi = u;
     }
   }
+  S->u_lo = u_lo;
+  S->u_hi = u_hi;
+  return Status::kOk;
+}
+
+// The origins of row v's traced rays (u_lo..u_hi); false when the row lies
+// outside the projected box (nothing traced).
+inline bool ortho_row(const OrthoSetup& S, int v, float* o0, float* o1, float* o2) {
+  const float y = crop_coord(S.f, 1, v, S.size);
+  if (!(y >= S.by0 && y <= S.by1)) return false;
+  const float* R = S.R;
+  const float vy[3] = {y * R[3], y * R[4], y * R[5]};
+  const float gf = S.gf;
+  for (int u = S.u_lo; u <= S.u_hi; ++u) {
+    o0[u] = (S.ux[0][u] + vy[0] + 0.5f) * gf;
+    o1[u] = (S.ux[1][u] + vy[1] + 0.5f) * gf;
+    o2[u] = (S.ux[2][u] + vy[2] + 0.5f) * gf;
+  }
+  return true;
+}
+
+// raycast_ortho_fitted with the span kernel given.
+Status ortho_fitted(const VoxelGrid& grid, const float R[9], int size, float margin,
+                    float* depth, uint8_t* silhouette, OrthoFit* fit, OrthoSpanFn span) {
+  if (!silhouette) return Status::kInvalidArgument;
+  OrthoSetup S;
+  const Status s = ortho_setup(grid, R, size, margin, &S);
+  if (s != Status::kOk) return s;
+  if (fit) *fit = S.f;
   std::memset(silhouette, 0, static_cast<size_t>(size) * size);
   if (depth)
     for (int i = 0; i < size * size; ++i) depth[i] = 0.0f;
+  const int u_lo = S.u_lo, u_hi = S.u_hi;
+  if (u_lo > u_hi) return Status::kOk;
   alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
   for (int v = 0; v < size; ++v) {
-    const float y = crop_coord(f, 1, v, size);
-    if (!(y >= by0 && y <= by1)) continue;
-    const float vy[3] = {y * R[3], y * R[4], y * R[5]};
+    if (!ortho_row(S, v, o0, o1, o2)) continue;
     uint8_t* srow = silhouette + static_cast<size_t>(v) * size;
     float* drow = depth ? depth + static_cast<size_t>(v) * size : nullptr;
-    for (int u = u_lo; u <= u_hi; ++u) {
-      o0[u] = (ux[0][u] + vy[0] + 0.5f) * gf;
-      o1[u] = (ux[1][u] + vy[1] + 0.5f) * gf;
-      o2[u] = (ux[2][u] + vy[2] + 0.5f) * gf;
-    }
-    if (u_lo <= u_hi)
-      span(T, D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1, srow + u_lo,
-           drow ? drow + u_lo : nullptr);
+    span(S.T, S.D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1, srow + u_lo,
+         drow ? drow + u_lo : nullptr);
   }
   return Status::kOk;
 }
 
 }  // namespace
+
+namespace raycast_detail {
+
+Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, float margin,
+                            OrthoFit* fit, float* z_near, Box* box) {
+  OrthoSetup S;
+  const Status s = ortho_setup(grid, R, size, margin, &S);
+  if (s != Status::kOk) return s;
+  if (fit) *fit = S.f;
+  if (box) *box = S.T.box;
+  float best = __builtin_inff();
+  const int u_lo = S.u_lo, u_hi = S.u_hi;
+  if (u_lo <= u_hi) {
+    alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
+    // Every 4th ray of every 4th row first, for a bound close to the minimum
+    // (hits of real rays, so exact); then every row, each ray only while one
+    // of its hits could still be below the bound.
+    alignas(32) float q0[kRaycastMaxCrop / 4 + 1], q1[kRaycastMaxCrop / 4 + 1],
+        q2[kRaycastMaxCrop / 4 + 1];
+    for (int v = 1; v < size; v += 4) {
+      const float y = crop_coord(S.f, 1, v, size);
+      if (!(y >= S.by0 && y <= S.by1)) continue;
+      // ortho_row's origins, of these columns only.
+      const float vy[3] = {y * R[3], y * R[4], y * R[5]};
+      int n = 0;
+      for (int u = u_lo + 1; u <= u_hi; u += 4, ++n) {
+        q0[n] = (S.ux[0][u] + vy[0] + 0.5f) * S.gf;
+        q1[n] = (S.ux[1][u] + vy[1] + 0.5f) * S.gf;
+        q2[n] = (S.ux[2][u] + vy[2] + 0.5f) * S.gf;
+      }
+      if (n > 0) best = raycast_ortho_nearest(S.T, S.D, q0, q1, q2, n, best);
+    }
+    for (int v = 0; v < size; ++v) {
+      if (!ortho_row(S, v, o0, o1, o2)) continue;
+      best = raycast_ortho_nearest(S.T, S.D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1,
+                                   best);
+    }
+  }
+  *z_near = best;
+  return Status::kOk;
+}
+
+}  // namespace raycast_detail
 
 Status raycast_ortho_fitted(const VoxelGrid& grid, const float R[9], int size,
                             float margin, float* depth, uint8_t* silhouette,
@@ -179,36 +272,60 @@ Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int 
   return ortho_fitted(grid, R, size, margin, depth, silhouette, fit, ortho_span_scalar);
 }
 
+namespace raycast_detail {
+
+void pinhole_span_scalar(const Tracer& T, const PinholeRays& P, const float* a, float b, int n,
+                         uint8_t* sil, float* depth) {
+  for (int i = 0; i < n; ++i) {
+    float d[3];
+    pinhole_dir(P, a[i], b, d);
+    RayDir D;
+    make_dir(d, &D);
+    float t = 0.0f;
+    const bool hit = trace(T, P.o, D, 0.0f, &t);
+    sil[i] = hit ? 1 : 0;
+    if (depth) depth[i] = hit ? t : 0.0f;
+  }
+}
+
+}  // namespace raycast_detail
+
 namespace {
 
-// Per-render constants of a pinhole render: the walker's, the camera centre
-// in voxel coordinates, the pixel range that can hit, and each column's a.
+// Per-render constants of a pinhole render: the walker's, the rays (camera
+// centre in voxel coordinates), the pixel range that can hit, and each
+// column's a.
 struct PinholeSetup {
   Tracer T;
-  const float* R;
-  float o[3];
-  float is, gf, b_cy, b_fy;
+  PinholeRays P;
+  float b_cy, b_fy;
   int u0, u1, v0, v1;
-  float col_a[kRaycastMaxDim];
+  alignas(32) float col_a[kRaycastMaxDim];
 };
 
-// False for an empty grid (nothing to trace).
+// False for an empty grid (nothing to trace). occ: the grid's occupied box
+// when the caller has it, else null.
 bool pinhole_setup(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
-                   const Intrinsics& K, int width, int height, PinholeSetup* S) {
+                   const Intrinsics& K, int width, int height, const Box* occ,
+                   PinholeSetup* S) {
   Tracer& T = S->T;
-  if (!occupied_box(grid, &T.box)) return false;
+  if (occ)
+    T.box = *occ;
+  else if (!occupied_box(grid, &T.box))
+    return false;
   tracer_init(grid, &T);
-  S->R = R;
+  PinholeRays& P = S->P;
+  for (int i = 0; i < 9; ++i) P.R[i] = R[i];
   const float gf = static_cast<float>(grid.g);
   const float is = 1.0f / scale;
-  S->gf = gf;
-  S->is = is;
+  P.gf = gf;
+  P.is = is;
   S->b_cy = K.cy;
   S->b_fy = K.fy;
   // p_obj(l) = R^T (l (a, b, 1) - t) / scale; the parameter l is z_cam.
   for (int a = 0; a < 3; ++a) {
     const float rt = R[a] * t[0] + R[3 + a] * t[1] + R[6 + a] * t[2];
-    S->o[a] = (-rt * is + 0.5f) * gf;
+    P.o[a] = (-rt * is + 0.5f) * gf;
   }
   // Only pixels inside the projection of the occupied box (one pixel of
   // slack) can hit; when a corner is not in front of the camera, trace all.
@@ -253,16 +370,37 @@ inline float pinhole_row_b(const PinholeSetup& S, int v) {
   return (static_cast<float>(v) + 0.5f - S.b_cy) / S.b_fy;
 }
 
-// The ray of pixel (u, v), b = pinhole_row_b(v): hit and its z_cam.
-inline bool pinhole_ray(const PinholeSetup& S, int u, float b, float* th) {
-  const float* R = S.R;
-  const float a = S.col_a[u];
-  float d[3];
-  for (int k = 0; k < 3; ++k)
-    d[k] = (R[k] * a + R[3 + k] * b + R[6 + k]) * S.is * S.gf;
-  RayDir D;
-  make_dir(d, &D);
-  return trace(S.T, S.o, D, 0.0f, th);
+// raycast_pinhole with the span kernel given (and the occupied box, or null).
+Status pinhole_render(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
+                      const Intrinsics& K, int width, int height, float* depth,
+                      uint8_t* silhouette, const Box* occ, PinholeSpanFn span) {
+  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
+  if (args != Status::kOk) return args;
+  // Zeros for every pixel; the span writes the traced ones itself.
+  auto clear = [&](size_t from, size_t count) {
+    std::memset(silhouette + from, 0, count);
+    if (depth)
+      for (size_t i = from; i < from + count; ++i) depth[i] = 0.0f;
+  };
+  const size_t n = static_cast<size_t>(width) * height;
+  PinholeSetup S;
+  // An empty grid renders as an empty image, not an error.
+  if (!pinhole_setup(grid, R, t, scale, K, width, height, occ, &S) || S.u0 > S.u1 ||
+      S.v0 > S.v1) {
+    clear(0, n);
+    return Status::kOk;
+  }
+  const size_t w = static_cast<size_t>(width);
+  clear(0, static_cast<size_t>(S.v0) * w);
+  for (int v = S.v0; v <= S.v1; ++v) {
+    const size_t row = static_cast<size_t>(v) * w;
+    clear(row, static_cast<size_t>(S.u0));
+    span(S.T, S.P, S.col_a + S.u0, pinhole_row_b(S, v), S.u1 - S.u0 + 1, silhouette + row + S.u0,
+         depth ? depth + row + S.u0 : nullptr);
+    clear(row + S.u1 + 1, w - 1 - static_cast<size_t>(S.u1));
+  }
+  clear(static_cast<size_t>(S.v1 + 1) * w, n - static_cast<size_t>(S.v1 + 1) * w);
+  return Status::kOk;
 }
 
 }  // namespace
@@ -271,55 +409,61 @@ Status raycast_pinhole(const VoxelGrid& grid, const float R[9],
                        const float t[3], float scale, const Intrinsics& K,
                        int width, int height, float* depth,
                        uint8_t* silhouette) {
-  const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, silhouette);
-  if (args != Status::kOk) return args;
-  const size_t n = static_cast<size_t>(width) * height;
-  std::memset(silhouette, 0, n);
-  if (depth)
-    for (size_t i = 0; i < n; ++i) depth[i] = 0.0f;
-  PinholeSetup S;
-  // An empty grid renders as an empty image, not an error.
-  if (!pinhole_setup(grid, R, t, scale, K, width, height, &S)) return Status::kOk;
-  for (int v = S.v0; v <= S.v1; ++v) {
-    const float b = pinhole_row_b(S, v);
-    uint8_t* srow = silhouette + static_cast<size_t>(v) * width;
-    float* drow = depth ? depth + static_cast<size_t>(v) * width : nullptr;
-    for (int u = S.u0; u <= S.u1; ++u) {
-      float th = 0.0f;
-      if (pinhole_ray(S, u, b, &th)) {
-        srow[u] = 1;
-        if (drow) drow[u] = th;
-      }
-    }
-  }
-  return Status::kOk;
+  return pinhole_render(grid, R, t, scale, K, width, height, depth, silhouette, nullptr,
+                        raycast_pinhole_span);
+}
+
+Status raycast_pinhole_scalar(const VoxelGrid& grid, const float R[9], const float t[3],
+                              float scale, const Intrinsics& K, int width, int height,
+                              float* depth, uint8_t* silhouette) {
+  return pinhole_render(grid, R, t, scale, K, width, height, depth, silhouette, nullptr,
+                        pinhole_span_scalar);
 }
 
 namespace raycast_detail {
 
+Status pinhole_render_box(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
+                          const Intrinsics& K, int width, int height, float* depth,
+                          uint8_t* silhouette, const Box& occ) {
+  return pinhole_render(grid, R, t, scale, K, width, height, depth, silhouette, &occ,
+                        raycast_pinhole_span);
+}
+
 // The bounding box of raycast_pinhole's silhouette, tracing only what
 // decides it: rows from the top and from the bottom until one hits, then in
 // every row between only the columns left of and right of the box so far.
+// Rays go through the dispatched span eight at a time; a packet may trace a
+// few rays past the first hit, which changes nothing (each ray's answer is
+// its own).
 Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const float t[3],
                               float scale, const Intrinsics& K, int width, int height,
-                              int box[4]) {
+                              const Box* occ, int box[4]) {
   static uint8_t dummy;
   const Status args = check_pinhole_args(grid, R, t, scale, K, width, height, &dummy);
   if (args != Status::kOk) return args;
   int x0 = width, x1 = -1, y0 = height, y1 = -1;
   box[0] = x0; box[1] = y0; box[2] = x1; box[3] = y1;
   PinholeSetup S;
-  if (!pinhole_setup(grid, R, t, scale, K, width, height, &S)) return Status::kOk;
-  float th;
+  if (!pinhole_setup(grid, R, t, scale, K, width, height, occ, &S)) return Status::kOk;
+  constexpr int kPacket = 8;
+  uint8_t hit[kPacket];
   // Leftmost hit of the row of b in [a, e], or e + 1.
   auto first_hit = [&](float b, int a, int e) {
-    for (int u = a; u <= e; ++u)
-      if (pinhole_ray(S, u, b, &th)) return u;
+    for (int u = a; u <= e; u += kPacket) {
+      const int n = e - u + 1 < kPacket ? e - u + 1 : kPacket;
+      raycast_pinhole_span(S.T, S.P, S.col_a + u, b, n, hit, nullptr);
+      for (int i = 0; i < n; ++i)
+        if (hit[i]) return u + i;
+    }
     return e + 1;
   };
   auto last_hit = [&](float b, int a, int e) {  // rightmost, or a - 1
-    for (int u = e; u >= a; --u)
-      if (pinhole_ray(S, u, b, &th)) return u;
+    for (int u = e; u >= a; u -= kPacket) {
+      const int n = u - a + 1 < kPacket ? u - a + 1 : kPacket;
+      raycast_pinhole_span(S.T, S.P, S.col_a + (u - n + 1), b, n, hit, nullptr);
+      for (int i = n - 1; i >= 0; --i)
+        if (hit[i]) return u - n + 1 + i;
+    }
     return a - 1;
   };
   // A row that holds a hit: its leftmost and rightmost widen the box.
@@ -341,8 +485,29 @@ Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const flo
       y1 = v;
       break;
     }
-  for (int v = y0 + 1; v < y1; ++v) {
+  // The rows between, from the middle outwards: the widest rows usually come
+  // first, so fewer columns are left to trace in the others (the box is the
+  // same in any order: each row can only widen it to its own extreme hits).
+  const int mid = (y0 + y1) / 2;
+  for (int k = 0; k < 2 * (y1 - y0); ++k) {
+    const int v = (k & 1) ? mid + 1 + k / 2 : mid - k / 2;
+    if (v <= y0 || v >= y1) continue;
     const float b = pinhole_row_b(S, v);
+    const int nl = x0 - S.u0, nr = S.u1 - x1;  // columns left and right of the box
+    if (nl > 0 && nr > 0 && nl + nr <= kPacket) {  // both sides in one packet
+      float a[kPacket];
+      for (int i = 0; i < nl; ++i) a[i] = S.col_a[S.u0 + i];
+      for (int i = 0; i < nr; ++i) a[nl + i] = S.col_a[x1 + 1 + i];
+      raycast_pinhole_span(S.T, S.P, a, b, nl + nr, hit, nullptr);
+      int l = x0, r = x1;
+      for (int i = nl - 1; i >= 0; --i)
+        if (hit[i]) l = S.u0 + i;
+      for (int i = 0; i < nr; ++i)
+        if (hit[nl + i]) r = x1 + 1 + i;
+      x0 = l;
+      x1 = r;
+      continue;
+    }
     const int l = first_hit(b, S.u0, x0 - 1);
     if (l < x0) x0 = l;
     const int r = last_hit(b, x1 + 1, S.u1);

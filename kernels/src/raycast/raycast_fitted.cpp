@@ -1,6 +1,6 @@
 // raycast_pinhole_fitted: the perspective counterpart of raycast_ortho_fitted
-// (raycast.h (c)), and today's three-pass form of it (_scalar), its
-// reference. Scalar float ops in a fixed order, no FMA.
+// (raycast.h (c)), and today's three-pass form of it (_scalar, every pass the
+// scalar walker), its reference. Scalar float ops in a fixed order, no FMA.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -14,18 +14,15 @@ namespace {
 
 bool positive_finite(float x) { return x > 0.0f && x < __builtin_inff(); }
 
-// The crop's virtual pinhole camera after the orthographic pass: the object
-// moved so its nearest visible point sits at the input's nearest depth and
-// its box centre on the optical axis; focal length size * d_mean / width.
-// False when the pass has no hit or no usable fit.
+// The crop's virtual pinhole camera after the orthographic pass, whose
+// nearest hit has camera z z_near (+inf: no hit): the object moved so its
+// nearest visible point sits at the input's nearest depth and its box centre
+// on the optical axis; focal length size * d_mean / width. False when the
+// pass has no hit or no usable fit.
 // (refit_to_box below maps pass 1's silhouette box onto the crop with the
 // adapter's rule: square side max(w, h) * (1 + 2 margin), centred.)
-bool place_crop_camera(const float* depth, const uint8_t* silhouette, int size,
-                       const PinholeCrop& crop, const OrthoFit& fit, float t[3], Intrinsics* K) {
-  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
-  float z_near = __builtin_inff();
-  for (size_t p = 0; p < px; ++p)
-    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
+bool place_crop_camera(float z_near, int size, const PinholeCrop& crop, const OrthoFit& fit,
+                       float t[3], Intrinsics* K) {
   if (!(z_near < __builtin_inff()) || !positive_finite(fit.side)) return false;
   const float units_per_m = fit.side / crop.metric_width;
   t[0] = -fit.center[0];
@@ -35,6 +32,15 @@ bool place_crop_camera(const float* depth, const uint8_t* silhouette, int size,
   const float c = 0.5f * static_cast<float>(size);
   *K = Intrinsics{f, f, c, c};
   return true;
+}
+
+// The nearest depth of a rendered image's hits, +inf when there is none.
+float nearest_hit(const float* depth, const uint8_t* silhouette, int size) {
+  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
+  float z_near = __builtin_inff();
+  for (size_t p = 0; p < px; ++p)
+    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
+  return z_near;
 }
 
 Intrinsics refit_to_box(const Intrinsics& K, int x0, int y0, int x1, int y1, int size,
@@ -51,8 +57,13 @@ Intrinsics refit_to_box(const Intrinsics& K, int x0, int y0, int x1, int y1, int
 }  // namespace
 
 // Same bits as raycast_pinhole_fitted_scalar, for less work: the ortho pass
-// through the dispatched span kernel, and pass 1 reduced to the silhouette's
-// bounding box (all it decides), so only pass 2 renders every pixel.
+// reduced to its fit and its nearest hit (all the passes after it use, and
+// the dispatched walk stops each ray once it cannot beat the nearest so far),
+// pass 1 reduced to the silhouette's bounding box (all it decides), and
+// pass 2 through the dispatched span kernel; the occupied box found once.
+// Where the scalar path returns with an earlier pass's image in the buffers,
+// that image is rendered here too (rare: no hit, or crop values that make a
+// camera the checks refuse).
 Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
                               float margin, const PinholeCrop& crop, float* depth,
                               uint8_t* silhouette, OrthoFit* fit) {
@@ -60,26 +71,35 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
   if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
       !positive_finite(crop.metric_width))
     return Status::kInvalidArgument;
-  Status s = raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
+  float z_near;
+  raycast_detail::Box occ;
+  Status s = raycast_detail::ortho_fitted_nearest(grid, R, size, margin, fit, &z_near, &occ);
   if (s != Status::kOk) return s;
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
+  auto with_ortho_image = [&](Status st) {
+    raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
+    return st;
+  };
   float t[3];
   Intrinsics K;
-  if (!place_crop_camera(depth, silhouette, size, crop, *fit, t, &K)) return Status::kEmptyMask;
+  if (!place_crop_camera(z_near, size, crop, *fit, t, &K)) return with_ortho_image(Status::kEmptyMask);
   // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
   int box[4];
-  s = raycast_detail::pinhole_silhouette_box(grid, R, t, 1.0f, K, size, size, box);
-  if (s != Status::kOk) return s;
+  s = raycast_detail::pinhole_silhouette_box(grid, R, t, 1.0f, K, size, size, &occ, box);
+  if (s != Status::kOk) return with_ortho_image(s);
   const int x0 = box[0], y0 = box[1], x1 = box[2], y1 = box[3];
   if (x1 < 0) {  // the scalar path's buffers hold pass 1's empty render here
     std::memset(silhouette, 0, px);
     for (size_t p = 0; p < px; ++p) depth[p] = 0.0f;
     return Status::kEmptyMask;
   }
-  K = refit_to_box(K, x0, y0, x1, y1, size, margin);
+  const Intrinsics K2 = refit_to_box(K, x0, y0, x1, y1, size, margin);
   // Pass 2: the same view scaled and shifted onto the crop.
-  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
-  if (s != Status::kOk) return s;
+  s = raycast_detail::pinhole_render_box(grid, R, t, 1.0f, K2, size, size, depth, silhouette, occ);
+  if (s != Status::kOk) {  // refused before it wrote: pass 1's image stays
+    raycast_detail::pinhole_render_box(grid, R, t, 1.0f, K, size, size, depth, silhouette, occ);
+    return s;
+  }
   for (size_t p = 0; p < px; ++p)
     if (silhouette[p] != 0) return Status::kOk;
   return Status::kEmptyMask;
@@ -97,9 +117,10 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
   float t[3];
   Intrinsics K;
-  if (!place_crop_camera(depth, silhouette, size, crop, *fit, t, &K)) return Status::kEmptyMask;
+  if (!place_crop_camera(nearest_hit(depth, silhouette, size), size, crop, *fit, t, &K))
+    return Status::kEmptyMask;
   // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
-  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+  s = raycast_pinhole_scalar(grid, R, t, 1.0f, K, size, size, depth, silhouette);
   if (s != Status::kOk) return s;
   int x0 = size, y0 = size, x1 = -1, y1 = -1;
   for (int y = 0; y < size; ++y)
@@ -113,7 +134,7 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
   if (x1 < 0) return Status::kEmptyMask;
   K = refit_to_box(K, x0, y0, x1, y1, size, margin);
   // Pass 2: the same view scaled and shifted onto the crop.
-  s = raycast_pinhole(grid, R, t, 1.0f, K, size, size, depth, silhouette);
+  s = raycast_pinhole_scalar(grid, R, t, 1.0f, K, size, size, depth, silhouette);
   if (s != Status::kOk) return s;
   for (size_t p = 0; p < px; ++p)
     if (silhouette[p] != 0) return Status::kOk;

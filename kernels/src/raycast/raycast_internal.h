@@ -1,8 +1,8 @@
 // The raycaster's walker (raycast.h), shared by the scalar path and its ISA
 // variants (raycast__<isa>.cpp): the occupied box, the per-render constants,
 // the scalar trace of one ray, and the span kernel that the dispatch table
-// picks. Every variant of the span kernel must give the bits of
-// ortho_span_scalar.
+// picks. Every variant of a span kernel must give the bits of its _scalar
+// form.
 #pragma once
 #include <cstdint>
 
@@ -31,20 +31,32 @@ struct Box {
 
 inline bool occupied_box(const VoxelGrid& grid, Box* b) {
   const int g = grid.g;
-  uint64_t any = 0;
-  int ylo = g, yhi = -1, zlo = g, zhi = -1;
+  // Per z plane the OR of its rows (is it empty?) and per y the OR over all
+  // planes; two loops the compiler vectorises instead of a branch per row.
+  uint64_t col[kMaxGrid];
+  for (int y = 0; y < g; ++y) col[y] = 0;
+  int zlo = g, zhi = -1;
   for (int z = 0; z < g; ++z) {
+    const uint64_t* r = grid.rows + z * g;
+    uint64_t plane = 0;
     for (int y = 0; y < g; ++y) {
-      const uint64_t r = grid.rows[z * g + y];
-      if (!r) continue;
-      any |= r;
-      if (y < ylo) ylo = y;
-      if (y > yhi) yhi = y;
-      if (z < zlo) zlo = z;
-      if (z > zhi) zhi = z;
+      col[y] |= r[y];
+      plane |= r[y];
+    }
+    if (plane) {
+      if (zlo == g) zlo = z;
+      zhi = z;
     }
   }
-  if (!any) return false;
+  if (zhi < 0) return false;
+  uint64_t any = 0;
+  int ylo = g, yhi = -1;
+  for (int y = 0; y < g; ++y) {
+    if (!col[y]) continue;
+    any |= col[y];
+    if (ylo == g) ylo = y;
+    yhi = y;
+  }
   b->lo[0] = __builtin_ctzll(any);
   b->hi[0] = 63 - __builtin_clzll(any);
   b->lo[1] = ylo; b->hi[1] = yhi;
@@ -182,12 +194,56 @@ void ortho_span_scalar(const Tracer& T, const RayDir& D, const float* o0,
                        const float* o1, const float* o2, int n, uint8_t* sil,
                        float* depth);
 
+// The nearest hit of a span of parallel rays: min(bound, every hit's t below
+// it), the t trace() gives (hits at t >= bound cannot lower the minimum, so a
+// variant may stop a ray as soon as none of its later hits can be below).
+using OrthoNearestFn = float (*)(const Tracer& T, const RayDir& D, const float* o0,
+                                 const float* o1, const float* o2, int n, float bound);
+
+float ortho_nearest_scalar(const Tracer& T, const RayDir& D, const float* o0,
+                           const float* o1, const float* o2, int n, float bound);
+
+// Rays of a pinhole render from one camera centre o (voxel coordinates): the
+// ray of (a, b) = ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy) has direction
+// (R_col0 a + R_col1 b + R_col2) / scale * g, so its parameter is z_cam.
+struct PinholeRays {
+  float o[3];
+  float R[9];
+  float is, gf;  // 1 / scale, g
+};
+
+inline void pinhole_dir(const PinholeRays& P, float a, float b, float d[3]) {
+  for (int k = 0; k < 3; ++k) d[k] = (P.R[k] * a + P.R[3 + k] * b + P.R[6 + k]) * P.is * P.gf;
+}
+
+// One row of pinhole rays: ray i has a = a[i] and the row's b, traced over
+// t in [0, +inf). sil[i] = 1 on a hit, else 0; depth (may be null) = the
+// hit's t (z_cam), else 0.
+using PinholeSpanFn = void (*)(const Tracer& T, const PinholeRays& P, const float* a, float b,
+                               int n, uint8_t* sil, float* depth);
+
+// The scalar span: pinhole_dir, make_dir and trace() per ray, in order.
+void pinhole_span_scalar(const Tracer& T, const PinholeRays& P, const float* a, float b, int n,
+                         uint8_t* sil, float* depth);
+
+// The orthographic fitted render's fit and the nearest camera z of its hits
+// (+inf: no hit), without the image: raycast_ortho_fitted's checks and
+// statuses; *z_near is the minimum of the depth it renders over the hits.
+// box (may be null): the grid's occupied box.
+Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, float margin,
+                            OrthoFit* fit, float* z_near, Box* box);
+
 // The bounding box {x0, y0, x1, y1} of the silhouette raycast_pinhole would
 // render with these arguments (x1 = -1: no hit), from the pixels that decide
-// it only; the same argument checks.
+// it only; the same argument checks. occ: the grid's occupied box, or null.
 Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const float t[3],
                               float scale, const Intrinsics& K, int width, int height,
-                              int box[4]);
+                              const Box* occ, int box[4]);
+
+// raycast_pinhole given the grid's occupied box (the same bits).
+Status pinhole_render_box(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
+                          const Intrinsics& K, int width, int height, float* depth,
+                          uint8_t* silhouette, const Box& occ);
 
 }  // namespace hbeo::kernels::raycast_detail
 
@@ -199,4 +255,14 @@ void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::R
 void raycast_ortho_span__avx2(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
                               const float* o0, const float* o1, const float* o2, int n,
                               uint8_t* sil, float* depth);
+float raycast_ortho_nearest(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
+                            const float* o0, const float* o1, const float* o2, int n, float bound);
+float raycast_ortho_nearest__avx2(const raycast_detail::Tracer& T,
+                                  const raycast_detail::RayDir& D, const float* o0,
+                                  const float* o1, const float* o2, int n, float bound);
+void raycast_pinhole_span(const raycast_detail::Tracer& T, const raycast_detail::PinholeRays& P,
+                          const float* a, float b, int n, uint8_t* sil, float* depth);
+void raycast_pinhole_span__avx2(const raycast_detail::Tracer& T,
+                                const raycast_detail::PinholeRays& P, const float* a, float b,
+                                int n, uint8_t* sil, float* depth);
 }  // namespace hbeo::kernels

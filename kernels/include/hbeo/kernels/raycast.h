@@ -107,10 +107,13 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
 // Today's scalar walker, kept as the reference of the dispatched paths above
 // (every ISA variant gives its bits exactly) and as their benchmark baseline:
 // the same setup, then trace() per ray; the fitted perspective render with
-// all three full passes.
+// all three full passes, each rendered by the scalar walker.
 Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
                                    float margin, float* depth, uint8_t* silhouette,
                                    OrthoFit* fit);
+Status raycast_pinhole_scalar(const VoxelGrid& grid, const float R[9], const float t[3],
+                              float scale, const Intrinsics& K, int width, int height,
+                              float* depth, uint8_t* silhouette);
 Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
                                      float margin, const PinholeCrop& crop, float* depth,
                                      uint8_t* silhouette, OrthoFit* fit);
