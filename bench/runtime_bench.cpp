@@ -7,6 +7,7 @@
 //   estimate/<mode>/N<steps>       a whole estimate (adapter, net, decode, steps)
 #include <benchmark/benchmark.h>
 
+#include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "hbeo/estimator.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/raycast.h"
+#include "thread_pool.h"
 #if defined(HBEO_HAVE_XNNPACK)
 #include "hbeo/kernels/xnn_backend.h"
 #endif
@@ -258,10 +260,18 @@ BENCHMARK_CAPTURE(BM_step_posterior, perspective, true, false)
 BENCHMARK_CAPTURE(BM_step_posterior, depth_residual, false, true)
     ->Name("step/posterior_depth_residual")->Unit(benchmark::kMicrosecond);
 
-// Estimates over the four frames in turn with options o, budget steps.
+// Estimates over the four frames in turn with options o, budget steps (in
+// an arena of the options' worker count).
 void run_estimates(benchmark::State& st, const hbeo::Options& o, int steps) {
   static hbeo::Estimator est;
-  if (!frames().ok || est.init(g_arena, sizeof g_arena, &model::kModel, o) != hbeo::Status::kOk) {
+  const std::size_t bytes = hbeo::arena_bytes(model::kModel, o.backend, o.workers);
+  static std::vector<uint8_t> big;
+  uint8_t* arena = g_arena;
+  if (bytes > sizeof g_arena) {
+    big.assign(bytes + 64, 0);
+    arena = big.data() + (64 - reinterpret_cast<std::uintptr_t>(big.data()) % 64) % 64;
+  }
+  if (!frames().ok || est.init(arena, bytes, &model::kModel, o) != hbeo::Status::kOk) {
     st.SkipWithError("setup failed");
     return;
   }
@@ -309,6 +319,29 @@ BENCHMARK_CAPTURE(BM_estimate_default, N100, 100, true)
 // The same without the perspective verifier: what an orthographic view costs.
 BENCHMARK_CAPTURE(BM_estimate_default, ortho_N100, 100, false)
     ->Name("estimate/default_ortho_verifier/N100")->Unit(benchmark::kMillisecond);
+// Parallel steps (Options::workers) through a caller's thread pool
+// (bench/thread_pool.h): the same result bits as one worker; wall time,
+// since the work is spread over threads.
+void BM_estimate_workers(benchmark::State& st, bool defaults, int workers) {
+  static hbeo::bench::ThreadPool* pool = nullptr;
+  if (pool == nullptr || pool->workers() != workers) {
+    delete pool;
+    pool = new hbeo::bench::ThreadPool(workers);
+  }
+  hbeo::Options o = defaults ? hbeo::Options() : hbeo::Options::paper();
+  o.workers = workers;
+  o.parallel_for = &hbeo::bench::ThreadPool::parallel_for;
+  o.parallel_ctx = pool;
+  run_estimates(st, o, 100);
+}
+BENCHMARK_CAPTURE(BM_estimate_workers, posterior_N100_w1, false, 1)
+    ->Name("estimate/posterior/N100/workers:1")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_estimate_workers, posterior_N100_w2, false, 2)
+    ->Name("estimate/posterior/N100/workers:2")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_estimate_workers, default_N100_w1, true, 1)
+    ->Name("estimate/default/N100/workers:1")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_estimate_workers, default_N100_w2, true, 2)
+    ->Name("estimate/default/N100/workers:2")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_estimate, point, hbeo::Mode::kPointEstimate, 1)
     ->Name("estimate/point")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_estimate, point_mirror, hbeo::Mode::kPointEstimate, 1, true)

@@ -50,9 +50,10 @@ void place_all(ArenaPlan* p) {
 
 }  // namespace
 
-Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
+Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers) {
   if (p == nullptr) return Status::kInvalidArgument;
   *p = ArenaPlan{};
+  if (workers < 1 || workers > kMaxWorkers) return Status::kInvalidArgument;
   const char* why = nullptr;
   Status s = validate_model(&m, &why);
   if (!ok(s)) return s;
@@ -72,9 +73,10 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   def(kBufCropDepth, "crop depth", px * f, kPhaseAdapt, steps);
   def(kBufCropMask, "crop mask", px, kPhaseAdapt, steps);
   def(kBufHead, "head outputs", std::size_t(model_head_outputs(m)) * f, kPhaseLayer0 + L - 1, steps);
-  // Written after the mirrored pass, read until the density is built.
+  // Written after the mirrored pass; the density, the class probabilities
+  // (candidate reset) and FrameState::head_mirror read it after decode.
   def(kBufHeadMirror, "head outputs, mirrored pass", std::size_t(model_head_outputs(m)) * f,
-      kPhaseLayer0, p->phase_decode);
+      kPhaseLayer0, steps);
   def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, p->phase_decode);
   def(kBufOccupancyMirror, "decoded occupancy, mirrored pass", vox * f, p->phase_decode,
       p->phase_decode);
@@ -88,6 +90,12 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   def(kBufCandSdf, "candidate SDF", px * f, steps, steps);
   def(kBufResidual, "depth residual", px * f, steps, steps);
   def(kBufResidualSort, "depth residual, median copy", px * f, steps, steps);
+  // Workers 1.. each get the five candidate buffers and an SDF scratch of
+  // their own (worker 0 uses the ones above).
+  p->workers = workers;
+  p->worker_bytes = up(px) + 4 * up(px * f) + up(kernels::sdf_scratch_bytes(m.input, m.input));
+  if (workers > 1)
+    def(kBufWorkers, "step scratch, workers 1..", std::size_t(workers - 1) * p->worker_bytes, steps, steps);
   // Shape completion (Options::completion): the model's Gram is built at
   // init and read by every estimate's completion, after the last step.
   if (m.shape_dim <= kernels::kCompleteMaxDim && m.grid % 2 == 0) {
@@ -118,9 +126,9 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p) {
   return Status::kOk;
 }
 
-std::size_t arena_bytes(const ModelDesc& m, Backend backend) {
+std::size_t arena_bytes(const ModelDesc& m, Backend backend, int workers) {
   ArenaPlan p;
-  return ok(plan_arena(m, backend, &p)) ? p.total : 0;
+  return ok(plan_arena(m, backend, &p, workers)) ? p.total : 0;
 }
 
 }  // namespace hbeo

@@ -10,6 +10,7 @@
 #include "hbeo/kernels/adapter.h"
 #include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/nn.h"
+#include "hbeo/kernels/sdf.h"
 #include "hbeo/kernels/so3.h"
 #include "runtime_internal.h"
 
@@ -140,10 +141,14 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
     return fail(Status::kInvalidArgument, "init: unknown backend");
   if (options.backend == Backend::kXnnpack && detail::xnn_net_bytes(m) == 0)
     return fail(Status::kBackendError, "init: this build has no XNNPACK backend");
-  if (!ok(plan_arena(m, options.backend, &plan_)))
+  if (options.workers < 1 || options.workers > kMaxWorkers)
+    return fail(Status::kInvalidArgument, "init: workers out of 1..kMaxWorkers");
+  if (options.workers > 1 && options.parallel_for == nullptr)
+    return fail(Status::kInvalidArgument, "init: workers > 1 needs a parallel_for");
+  if (!ok(plan_arena(m, options.backend, &plan_, options.workers)))
     return fail(Status::kBadModel, "init: arena planning failed");
   if (arena_size < plan_.total)
-    return fail(Status::kScratchTooSmall, "init: arena smaller than arena_bytes(model)");
+    return fail(Status::kScratchTooSmall, "init: arena smaller than arena_bytes(model, backend, workers)");
 
   arena_ = static_cast<uint8_t*>(arena);
   model_ = model;
@@ -389,7 +394,44 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
 
 // Renders the candidate and adds the verifier's terms to its ln posterior;
 // a candidate that cannot be rendered gets e_R = inf and ln posterior -inf.
-void Estimator::score(Candidate* c) {
+Estimator::StepScratch Estimator::step_scratch(int worker) const {
+  if (worker == 0)
+    return StepScratch{buf<uint8_t>(kBufSilhouette), buf<float>(kBufCandDepth), buf<float>(kBufCandSdf),
+                       buf<float>(kBufResidual),     buf<float>(kBufResidualSort), buf<void>(kBufSdfScratch),
+                       plan_.bytes(kBufSdfScratch)};
+  const std::size_t px = std::size_t(model_->input) * model_->input;
+  auto up = [](std::size_t x) { return (x + 63) / 64 * 64; };
+  uint8_t* b = arena_ + plan_.offset(kBufWorkers) + std::size_t(worker - 1) * plan_.worker_bytes;
+  StepScratch w;
+  w.silhouette = b;
+  b += up(px);
+  float* fl[4];
+  for (float*& q : fl) {
+    q = reinterpret_cast<float*>(b);
+    b += up(px * sizeof(float));
+  }
+  w.depth = fl[0];
+  w.sdf = fl[1];
+  w.residual = fl[2];
+  w.residual_sort = fl[3];
+  w.sdf_scratch = b;
+  w.sdf_scratch_bytes = k::sdf_scratch_bytes(model_->input, model_->input);
+  return w;
+}
+
+// Step `step`'s candidate: drawn by the proposal, with its density.
+void Estimator::draw(int step, Candidate* c) const {
+  *c = Candidate{};
+  c->step = step;
+  const ProposalContext ctx{&frame_.density, order_, point_r_, seed_};
+  propose(proposal_, ctx, step, c->r_crop);
+  // Paper eq. 3; a regression head has no density (constant 0).
+  c->log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c->r_crop) : 0.0f;
+  if (!(c->log_lik == c->log_lik)) c->log_lik = kNegInf;
+}
+
+// Renders and scores c in one worker's scratch; reads only the frame.
+void Estimator::score(Candidate* c, int worker) {
   const Verifier& v = verifier_;
   c->e_r = -1.0f;
   c->log_post = v.prior_only ? 0.0f : c->log_lik;
@@ -399,12 +441,13 @@ void Estimator::score(Candidate* c) {
   float R[9];
   k::so3_exp(c->r_crop, R);
   const CropCamera& cam = frame_.camera;
+  const StepScratch w = step_scratch(worker);
   RenderTargets t;
-  t.silhouette = buf<uint8_t>(kBufSilhouette);
-  t.depth = v.needs_depth || cam.perspective ? buf<float>(kBufCandDepth) : nullptr;
-  t.sdf = v.needs_sdf ? buf<float>(kBufCandSdf) : nullptr;
-  t.scratch = buf<void>(kBufSdfScratch);
-  t.scratch_bytes = plan_.bytes(kBufSdfScratch);
+  t.silhouette = w.silhouette;
+  t.depth = v.needs_depth || cam.perspective ? w.depth : nullptr;
+  t.sdf = v.needs_sdf ? w.sdf : nullptr;
+  t.scratch = w.sdf_scratch;
+  t.scratch_bytes = w.sdf_scratch_bytes;
   ScoreInput in;
   if (!ok(render_candidate(*frame_.shape, R, cam, t, &in.fit))) {
     c->e_r = __builtin_inff();
@@ -420,9 +463,20 @@ void Estimator::score(Candidate* c) {
   in.silhouette = t.silhouette;
   in.depth = t.depth;
   in.sdf = t.sdf;
-  in.scratch[0] = buf<float>(kBufResidual);
-  in.scratch[1] = buf<float>(kBufResidualSort);
+  in.scratch[0] = w.residual;
+  in.scratch[1] = w.residual_sort;
   verify(v, in, c);
+  if (!(c->log_post == c->log_post)) c->log_post = kNegInf;
+}
+
+// A drawn (and scored or pruned) candidate joins the state, in step order.
+void Estimator::commit(const Candidate& c) {
+  insert_top(c);
+  // Paper eq. 9: the MLE is the sample with the highest mixture density.
+  if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
+  ++steps_;
+  if (steps_ == budget_ && completion_.enabled) begin_completion();
+  publish();
 }
 
 // Exact pruning: a candidate whose ln posterior cannot beat the k-th best
@@ -534,33 +588,74 @@ Status Estimator::step(Candidate* drawn) {
     complete_next(drawn);
     return Status::kOk;
   }
-  Candidate c{};
-  c.step = steps_;
-  const ProposalContext ctx{&frame_.density, order_, point_r_, seed_};
-  propose(proposal_, ctx, steps_, c.r_crop);
-  // Paper eq. 3; a regression head has no density (constant 0).
-  c.log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c.r_crop) : 0.0f;
-  if (!(c.log_lik == c.log_lik)) c.log_lik = kNegInf;
+  Candidate c;
+  draw(steps_, &c);
   if (prunable(c)) {
     c.e_r = -1.0f;
     c.log_post = kNegInf;
     ++pruned_;
   } else {
-    score(&c);
+    score(&c, 0);
   }
-  if (!(c.log_post == c.log_post)) c.log_post = kNegInf;
-  insert_top(c);
-  // Paper eq. 9: the MLE is the sample with the highest mixture density.
-  if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
-  ++steps_;
-  if (steps_ == budget_ && completion_.enabled) begin_completion();
-  publish();
+  commit(c);
   if (drawn != nullptr) *drawn = c;
+  return Status::kOk;
+}
+
+// Parallel steps: up to `workers` candidates at a time. Each is drawn and
+// its pruning decided against the state before the batch (a candidate
+// prunable then is prunable later, since the k-th best only rises; one the
+// serial loop would prune may be scored here, which changes no answer), the
+// batch is scored through the caller's parallel_for, one worker's scratch
+// each, and committed in step order: the same top k, MAP and MLE bits as
+// step() by step(). The clock is read before every batch.
+namespace {
+struct ScoreJob {
+  Estimator* est;
+  Candidate* batch;
+  const bool* skip;
+};
+}  // namespace
+
+void Estimator::score_task(void* job, int index, int worker) {
+  ScoreJob* j = static_cast<ScoreJob*>(job);
+  if (!j->skip[index]) j->est->score(&j->batch[index], worker);
+}
+
+Status Estimator::run_parallel(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
+  Candidate batch[kMaxWorkers];
+  bool skip[kMaxWorkers];
+  while (steps_ < budget_) {
+    if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
+      if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;
+      return Status::kDeadline;
+    }
+    const int n = budget_ - steps_ < opt_.workers ? budget_ - steps_ : opt_.workers;
+    const int first = steps_;
+    for (int i = 0; i < n; ++i) {
+      draw(first + i, &batch[i]);
+      skip[i] = prunable(batch[i]);
+      if (skip[i]) {
+        batch[i].e_r = -1.0f;
+        batch[i].log_post = kNegInf;
+      }
+    }
+    ScoreJob job{this, batch, skip};
+    opt_.parallel_for(opt_.parallel_ctx, n, &Estimator::score_task, &job);
+    for (int i = 0; i < n; ++i) {
+      pruned_ += skip[i] ? 1 : 0;
+      commit(batch[i]);
+    }
+  }
   return Status::kOk;
 }
 
 Status Estimator::run(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
   if (!begun_) return fail(Status::kNotReady, "run: begin() has not succeeded");
+  if (opt_.workers > 1 && steps_ < budget_) {
+    const Status s = run_parallel(clock, clock_ctx, deadline_ns);
+    if (s == Status::kDeadline) return s;
+  }
   while (steps_ < budget_ || completion_pending()) {
     if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
       if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;

@@ -44,10 +44,18 @@ INDIRECT_TITLE = "__indirect_call"
 # analysed function of that prototype's type (return and parameter types,
 # namespaces ignored); "same-type": every analysed function of the caller's
 # own type, as for a dispatcher that forwards its arguments through the
-# kernel table; "clock": the caller's ClockFn at --clock-budget bytes.
+# kernel table; "clock": the caller's ClockFn at --clock-budget bytes;
+# ("hook", regex): the caller's function (ParallelFor) at --clock-budget bytes,
+# which calls back the functions the regex names. Every entry whose caller
+# matches applies (run_parallel calls both the clock and the parallel-for).
 INDIRECT = [
     ("ClockFn: the caller's deadline clock",
      r"^hbeo::Status hbeo::Estimator::run\(", "clock"),
+    ("ClockFn: the caller's deadline clock (parallel steps)",
+     r"^hbeo::Status hbeo::Estimator::run_parallel\(", "clock"),
+    ("ParallelFor: the caller's parallel-for, which calls score_task",
+     r"^hbeo::Status hbeo::Estimator::run_parallel\(",
+     ("hook", r"hbeo::Estimator::score_task\(")),
     ("TermFn: verifier terms (pipeline.h), every function of that type",
      r"^void hbeo::verify\(",
      ("type", "void f(const ScoreTerm&, const ScoreInput&, Candidate*)")),
@@ -132,24 +140,30 @@ def main():
     resolved = {}  # caller title -> [(what, target title)]
     for src in sites:
         name = label.get(src, src)
-        entry = next((e for e in INDIRECT if re.search(e[1], f"{name}@{where.get(src, '')}")), None)
-        if entry is None:
+        entries = [e for e in INDIRECT if re.search(e[1], f"{name}@{where.get(src, '')}")]
+        if not entries:
             continue  # reported below if reachable
-        what, _, targets = entry
-        if targets == "clock":
-            pseudo = f"<{what}: budget {a.clock_budget} bytes>"
-            size[pseudo], label[pseudo] = a.clock_budget, pseudo
-            resolved[src] = [(what, pseudo)]
-            continue
-        if targets == "same-type" or isinstance(targets, tuple):
-            sig = signature(name if targets == "same-type" else targets[1])
-            found = [t for t in size if t != src and signature(label.get(t, "")) == sig]
-        else:
-            found = [t for t in size if t != src and re.search(targets, label.get(t, ""))]
-        if not found:
-            problems.append(f"indirect-call table entry '{what}' matches no function "
-                            f"(called from {name}); update INDIRECT in {sys.argv[0]}")
-        resolved[src] = [(what, t) for t in found]
+        for what, _, targets in entries:
+            if targets == "clock" or (isinstance(targets, tuple) and targets[0] == "hook"):
+                pseudo = f"<{what}: budget {a.clock_budget} bytes>"
+                size[pseudo], label[pseudo] = a.clock_budget, pseudo
+                resolved.setdefault(src, []).append((what, pseudo))
+                if targets != "clock":
+                    back = [t for t in size if re.search(targets[1], label.get(t, ""))]
+                    if not back:
+                        problems.append(f"indirect-call table entry '{what}' calls back no function; "
+                                        f"update INDIRECT in {sys.argv[0]}")
+                    edges.setdefault(pseudo, set()).update(back)
+                continue
+            if targets == "same-type" or isinstance(targets, tuple):
+                sig = signature(name if targets == "same-type" else targets[1])
+                found = [t for t in size if t != src and signature(label.get(t, "")) == sig]
+            else:
+                found = [t for t in size if t != src and re.search(targets, label.get(t, ""))]
+            if not found:
+                problems.append(f"indirect-call table entry '{what}' matches no function "
+                                f"(called from {name}); update INDIRECT in {sys.argv[0]}")
+            resolved.setdefault(src, []).extend((what, t) for t in found)
 
     memo, external, recursion, unresolved = {}, set(), set(), set()
 

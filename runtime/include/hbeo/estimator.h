@@ -107,6 +107,7 @@ enum ArenaBuf : uint8_t {
   kBufCompleteLabels,  // shape completion: occupied / free counts per coarse block
   kBufCompleteClasses, // shape completion: the crop's pixel classes (u8)
   kBufCompleteSolve,   // shape completion: the solve's matrices
+  kBufWorkers,         // step scratch of workers 1 .. workers - 1 (Options::workers)
   kBufBackend,         // XNNPACK operators and buffers (Backend::kXnnpack)
   kBufLayer0,          // output of network layer i (the last layer writes kBufHead)
   kArenaBufs = kBufLayer0 + kMaxLayers - 1
@@ -121,16 +122,20 @@ struct ArenaBuffer {
 struct ArenaPlan {
   ArenaBuffer buf[kArenaBufs];
   int phase_decode = 0, phase_input = 0, phase_steps = 0;
+  int workers = 1;
+  std::size_t worker_bytes = 0;  // one extra worker's share of kBufWorkers
   std::size_t total = 0;  // bytes from the arena start to the end of the last buffer
   std::size_t offset(ArenaBuf b) const { return buf[b].offset; }
   std::size_t bytes(ArenaBuf b) const { return buf[b].bytes; }
 };
 
 // Plans the arena for a model: every buffer that any Options of this backend
-// may use (so one arena size serves every option). codegen's kArenaBytes is
-// plan.total for Backend::kReference. kBadModel for an invalid model.
-Status plan_arena(const ModelDesc& model, Backend backend, ArenaPlan* plan);
-std::size_t arena_bytes(const ModelDesc& model, Backend backend = Backend::kReference);
+// and worker count may use (so one arena size serves every option).
+// codegen's kArenaBytes is plan.total for Backend::kReference and one worker.
+// kBadModel for an invalid model, kInvalidArgument for workers outside
+// 1..kMaxWorkers.
+Status plan_arena(const ModelDesc& model, Backend backend, ArenaPlan* plan, int workers = 1);
+std::size_t arena_bytes(const ModelDesc& model, Backend backend = Backend::kReference, int workers = 1);
 
 // What the last begin() computed, read-only: the network's input and outputs,
 // the pose density and the verifier's shape and camera. For tools that draw an
@@ -222,8 +227,20 @@ class Estimator {
   void build_density();
   Status prepare_input_sdf();
   void reset_candidates(uint64_t seed, int budget_steps);
+  // The buffers one worker renders and scores a candidate in.
+  struct StepScratch {
+    uint8_t* silhouette;
+    float *depth, *sdf, *residual, *residual_sort;
+    void* sdf_scratch;
+    std::size_t sdf_scratch_bytes;
+  };
+  StepScratch step_scratch(int worker) const;
+  void draw(int step, Candidate* c) const;
   bool prunable(const Candidate& c) const;
-  void score(Candidate* c);
+  void score(Candidate* c, int worker);
+  void commit(const Candidate& c);
+  Status run_parallel(ClockFn clock, void* clock_ctx, uint64_t deadline_ns);
+  static void score_task(void* job, int index, int worker);
   void insert_top(const Candidate& c);
   void publish();
   bool completion_pending() const { return completing_ >= 0 && completing_ < n_top_; }

@@ -17,6 +17,15 @@
 namespace hbeo {
 
 constexpr int kMaxTopK = 16;
+constexpr int kMaxWorkers = 8;
+
+// A caller's parallel-for, the way XNNPACK takes a pthreadpool: the runtime
+// starts no thread of its own. It must call task(task_ctx, i, worker) exactly
+// once for every i in [0, n), with worker in [0, Options::workers) and no two
+// calls with the same worker at the same time, and return when all are done.
+// A serial loop (worker 0 for every i) is a valid implementation.
+using ParallelTask = void (*)(void* task_ctx, int index, int worker);
+using ParallelFor = void (*)(void* ctx, int n, ParallelTask task, void* task_ctx);
 
 enum class Mode : uint8_t {
   kPosterior = 0,      // paper eq. 10 (MAP): ln p(r) - ln(e_R^4 + eps)
@@ -84,6 +93,15 @@ struct Options {
   bool completion = true;
   float completion_lambda = 0.1f;  // val: 0.1 best of 0.03 .. 1 (docs/runtime.md)
   float completion_weight = 0.0f;
+
+  // --- parallel steps (Estimator::run; docs/runtime.md "Parallel steps") ---
+  // run() renders and scores `workers` candidates at a time through
+  // parallel_for (each worker with its own scratch: the arena must hold
+  // arena_bytes(model, backend, workers)) and merges them in step order, so
+  // the result bits are the same for every worker count. step() stays serial.
+  int workers = 1;  // 1..kMaxWorkers; > 1 needs parallel_for
+  ParallelFor parallel_for = nullptr;
+  void* parallel_ctx = nullptr;
 
   // The paper's configuration: Posterior (eq. 10) with the orthographic
   // silhouette prior alone, one network pass, no re-ranking.
