@@ -1,7 +1,10 @@
 // hbeo-arena-plan: prints the default model's arena plan (estimator.h) as a
 // markdown table, every buffer with its bytes, offset and lifetime; the
 // table in docs/runtime.md ("Memory layout") is its output.
+//   hbeo-arena-plan [x] [--workers W]    x: the XNNPACK backend's plan
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 
 #include "default_model.h"
 #include "hbeo/estimator.h"
@@ -21,12 +24,23 @@ const char* phase_name(const hbeo::ArenaPlan& p, int ph, char* buf, int n) {
 
 int main(int argc, char** argv) {
   namespace model = hbeo::models::default_model;
-  const bool xnn = argc > 1 && argv[1][0] == 'x';
+  bool xnn = false;
+  int workers = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "x") == 0) {
+      xnn = true;
+    } else if (std::strcmp(argv[i], "--workers") == 0 && i + 1 < argc) {
+      workers = std::atoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: hbeo-arena-plan [x] [--workers W]\n");
+      return 2;
+    }
+  }
   hbeo::ArenaPlan p;
   if (!hbeo::ok(hbeo::plan_arena(model::kModel, xnn ? hbeo::Backend::kXnnpack
-                                                   : hbeo::Backend::kReference, &p))) {
+                                                   : hbeo::Backend::kReference, &p, workers))) {
     std::fprintf(stderr, "hbeo-arena-plan: plan_arena failed%s\n",
-                 xnn ? " (a build without XNNPACK?)" : "");
+                 xnn ? " (a build without XNNPACK?)" : " (workers outside 1..8?)");
     return 1;
   }
   std::printf("| buffer | bytes | offset | lives from | to |\n|---|---:|---:|---|---|\n");

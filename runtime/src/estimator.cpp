@@ -623,8 +623,8 @@ void Estimator::score_task(void* job, int index, int worker) {
 }
 
 Status Estimator::run_parallel(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
-  Candidate batch[kMaxWorkers];
-  bool skip[kMaxWorkers];
+  Candidate* batch = batch_;  // members, not on the stack (the stack bound)
+  bool* skip = batch_skip_;
   while (steps_ < budget_) {
     if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
       if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;

@@ -19,12 +19,14 @@ import os
 import re
 import sys
 
-# Default bound: the measured worst case plus about 2 KiB, rounded to a whole
-# KiB. Measured 2026-12-18 at 2f99336 (GCC 12, Release, indirect calls
-# included): 8 200 bytes on x86-64, 7 504 on aarch64 (5 104 / 5 168 before
-# the AVX2 raycaster's ortho_fitted frame of 6.4 KiB). docs/runtime.md,
+# Default bound: the measured worst case plus about 1.5 KiB, rounded to a
+# whole KiB. Measured 2026-12-18 (GCC 12, Release, indirect calls included,
+# the caller's parallel-for and clock at their budgets): 9 680 bytes on
+# x86-64, 9 776 on aarch64, on the parallel-steps path through the pinhole
+# render's orthographic pass (ortho_fitted_nearest, 6.7 KiB); 8 200 / 7 504
+# before the parallel steps and the fast perspective path. docs/runtime.md,
 # "Memory layout".
-DEFAULT_LIMIT = 10240
+DEFAULT_LIMIT = 11264
 
 # The caller's deadline clock (Budget::clock / Estimator::run's ClockFn,
 # estimator.h) is not in the analysed code; it may use this much stack
@@ -65,6 +67,9 @@ INDIRECT = [
     ("OrthoSpanFn: raycast span kernels, every function of that type",
      r"\(.*OrthoSpanFn[,)]",
      ("type", "void f(const Tracer&, const RayDir&, const float*, const float*, const float*, int, uint8_t*, float*)")),
+    ("PinholeSpanFn: pinhole span kernels, every function of that type",
+     r"\(.*PinholeSpanFn[,)]",
+     ("type", "void f(const Tracer&, const PinholeRays&, const float*, float, int, uint8_t*, float*)")),
     ("ISA rows: cpu_has probes (dispatch.cpp)",
      r"hbeo::kernels::(\{anonymous\}::\w+\(|isa_available\(|isa_force\().*@.*kernels/src/dispatch\.cpp$",
      r"hbeo::kernels::\{anonymous\}::cpu_\w+\(\)$"),

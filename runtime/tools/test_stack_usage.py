@@ -84,6 +84,17 @@ def main():
     ci = graph(node("step", STEP, 100, "dynamic"))
     rc, out = run(ci, "--limit", "100000")
     check("dynamic frame fails", rc == 1 and "unbounded dynamic" in out, out)
+    # The caller's parallel-for: its budget, then the task it calls back and
+    # the task's callees; run_parallel's clock read as well.
+    RUNP = "hbeo::Status hbeo::Estimator::run_parallel(hbeo::ClockFn, void*, uint64_t)"
+    TASK = "static void hbeo::Estimator::score_task(void*, int, int)"
+    # run 40 + run_parallel 64 + max(clock 500, hook 500 + task 8 + deep 3000)
+    ci = graph(node("run", RUN, 40), node("runp", RUNP, 64), node("task", TASK, 8),
+               node("deep", "void deep()", 3000), INDIRECT, edge("run", "runp"),
+               edge("runp", "__indirect_call", "fake.cpp:7:1"), edge("task", "deep"))
+    rc, out = run(ci, "--limit", "100000", "--clock-budget", "500")
+    check("parallel-for budget and its callback counted", rc == 0 and "worst case: 3612 bytes" in out
+          and "ParallelFor" in out and "deep" in out.split("worst path")[1], out)
     # The default limit rejects a frame far above today's worst case (the old
     # 64 KiB limit would have passed it).
     ci = graph(node("step", STEP, 16384))

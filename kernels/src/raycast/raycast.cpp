@@ -232,9 +232,11 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
     alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
     // Every 4th ray of every 4th row first, for a bound close to the minimum
     // (hits of real rays, so exact); then every row, each ray only while one
-    // of its hits could still be below the bound.
-    alignas(32) float q0[kRaycastMaxCrop / 4 + 1], q1[kRaycastMaxCrop / 4 + 1],
-        q2[kRaycastMaxCrop / 4 + 1];
+    // of its hits could still be below the bound. The sparse pass's origins
+    // use the rows' buffers (a smaller frame: the stack bound, check-stack).
+    float* q0 = o0;
+    float* q1 = o1;
+    float* q2 = o2;
     for (int v = 1; v < size; v += 4) {
       const float y = crop_coord(S.f, 1, v, size);
       if (!(y >= S.by0 && y <= S.by1)) continue;

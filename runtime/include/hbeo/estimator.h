@@ -280,6 +280,9 @@ class Estimator {
   int completing_ = -1;
   int completion_order_[kMaxTopK] = {};
   kernels::CompleteState completion_state_{};
+  // Parallel steps: the batch being scored (run_parallel).
+  Candidate batch_[kMaxWorkers] = {};
+  bool batch_skip_[kMaxWorkers] = {};
   Candidate* top_ = nullptr;
   Candidate mle_{};
   Result result_{};
