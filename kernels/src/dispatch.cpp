@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "complete/complete_internal.h"
 #include "hbeo/kernels/decode.h"
 #include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/nn.h"
@@ -34,6 +35,10 @@ struct KernelTable {
   raycast_detail::OrthoSpanFn raycast_ortho_span;
   raycast_detail::OrthoNearestFn raycast_ortho_nearest;
   raycast_detail::PinholeSpanFn raycast_pinhole_span;
+  void (*complete_rank_update)(int, int, const float*, const float*, const uint8_t*, float*);
+  void (*complete_block_line)(const CompleteModel&, int, int, float*, float*);
+  Status (*complete_label)(const float*, const uint8_t*, int, int, const float*,
+                           const CompleteAlign&, CompleteLabels*, float*);
 };
 
 void fill_missing(KernelTable& t, const KernelTable& from) {
@@ -45,6 +50,9 @@ void fill_missing(KernelTable& t, const KernelTable& from) {
   if (t.raycast_ortho_span == nullptr) t.raycast_ortho_span = from.raycast_ortho_span;
   if (t.raycast_ortho_nearest == nullptr) t.raycast_ortho_nearest = from.raycast_ortho_nearest;
   if (t.raycast_pinhole_span == nullptr) t.raycast_pinhole_span = from.raycast_pinhole_span;
+  if (t.complete_rank_update == nullptr) t.complete_rank_update = from.complete_rank_update;
+  if (t.complete_block_line == nullptr) t.complete_block_line = from.complete_block_line;
+  if (t.complete_label == nullptr) t.complete_label = from.complete_label;
 }
 
 bool cpu_baseline() { return true; }  // the architecture's baseline ISA
@@ -68,20 +76,24 @@ constexpr IsaRow kRows[] = {
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
       sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_ortho_nearest__avx2,
-      raycast_pinhole_span__avx2}},
+      raycast_pinhole_span__avx2, complete_rank_update__avx2, complete_block_line__avx2,
+      complete_label__avx2}},
     {Isa::kSse2, cpu_baseline,  // x86-64's baseline
      {conv2d_f32__sse2, fc_f32__sse2, decode_s8_f32__sse2, sdf_f32_u8__sse2,
-      sdf_detail::error_frobenius__sse2, nullptr, nullptr, nullptr}},
+      sdf_detail::error_frobenius__sse2, nullptr, nullptr, nullptr, complete_rank_update__sse2, nullptr,
+      nullptr}},
 #endif
 #if defined(HBEO_ARCH_ARM)
     {Isa::kNeon, cpu_baseline,  // aarch64's baseline
      {conv2d_f32__neon, fc_f32__neon, decode_s8_f32__neon, sdf_f32_u8__neon,
-      sdf_detail::error_frobenius__neon, nullptr, nullptr, nullptr}},
+      sdf_detail::error_frobenius__neon, nullptr, nullptr, nullptr, complete_rank_update__neon, nullptr,
+      nullptr}},
 #endif
     {Isa::kScalar, cpu_baseline,
      {conv2d_f32_ref, fc_f32_ref, decode_s8_f32_ref, sdf_f32_u8_ref,
       sdf_detail::error_frobenius_ref, raycast_detail::ortho_span_scalar,
-      raycast_detail::ortho_nearest_scalar, raycast_detail::pinhole_span_scalar}},
+      raycast_detail::ortho_nearest_scalar, raycast_detail::pinhole_span_scalar, complete_rank_update_ref,
+      complete_block_line_ref, complete_label_ref8}},
 };
 constexpr int kNumRows = int(sizeof(kRows) / sizeof(kRows[0]));
 
@@ -188,6 +200,21 @@ float raycast_ortho_nearest(const raycast_detail::Tracer& T, const raycast_detai
 void raycast_pinhole_span(const raycast_detail::Tracer& T, const raycast_detail::PinholeRays& P,
                           const float* a, float b, int n, uint8_t* sil, float* depth) {
   active().kernels.raycast_pinhole_span(T, P, a, b, n, sil, depth);
+}
+
+void complete_rank_update(int d, int n, const float* AW, const float* W, const uint8_t* idx,
+                          float* A) {
+  active().kernels.complete_rank_update(d, n, AW, W, idx, A);
+}
+
+void complete_block_line(const CompleteModel& m, int by, int bz, float* w, float* mean) {
+  active().kernels.complete_block_line(m, by, bz, w, mean);
+}
+
+Status complete_label(const float* crop_depth, const uint8_t* cls, int size, int g,
+                      const float R[9], const CompleteAlign& a, CompleteLabels* out,
+                      float* scratch) {
+  return active().kernels.complete_label(crop_depth, cls, size, g, R, a, out, scratch);
 }
 
 }  // namespace hbeo::kernels

@@ -134,7 +134,10 @@ float completion_residual(const Completion& c, const CompletionInput& in, const 
   k::CompleteLabels lab;
   lab.n_occ = in.n_occ;
   lab.n_free = in.n_free;
-  if (!ok(k::complete_label(in.in_depth, in.classes, in.size, m.grid, R, a, &lab))) return kInf;
+  // The alignment's median scratch is free again: the labels' surface table.
+  if (!ok(k::complete_label(in.in_depth, in.classes, in.size, m.grid, R, a, &lab,
+                            in.align_scratch)))
+    return kInf;
   const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
   k::CompleteFit f;
   if (!ok(k::complete_solve_next(cm, *static_cast<const k::CompleteGram*>(in.gram), lab, in.prior,

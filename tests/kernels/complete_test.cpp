@@ -325,3 +325,184 @@ TEST_CASE("complete_solve_next reuses the sums across candidates") {
     CHECK(next.res_occ == Approx(fresh.res_occ).epsilon(1e-3).margin(1e-5));
   }
 }
+
+// ---------------------------------------------------------------------------
+// The fast paths against the scalar references, bit for bit, on every ISA
+// this build and CPU run (the dispatch table's rows): the batched, tiled
+// solve (complete_solve, complete_solve_next) against complete_solve_ref /
+// complete_solve_next_ref, and the table-driven labels against
+// complete_label_ref, over many random inputs.
+
+#include <cstring>
+
+#include "hbeo/kernels/isa.h"
+
+namespace {
+
+std::vector<Isa> isas() {
+  std::vector<Isa> v;
+  for (Isa i : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon})
+    if (isa_available(i)) v.push_back(i);
+  return v;
+}
+
+struct IsaRestore {
+  Isa was = isa_active();
+  ~IsaRestore() { isa_force(was); }
+};
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
+}
+bool same_fit(const CompleteFit& a, const CompleteFit& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Next labels of a chain: a fresh random set, the last one with a few
+// blocks changed, whole lines changed, or one block per line changed.
+void next_labels(std::mt19937& rng, int g, int d, int kind, Problem* p) {
+  const int gc = g / 2, nb = gc * gc * gc;
+  auto set = [&](int b) {
+    p->n_occ[b] = uint8_t(rng() % 4);
+    p->n_free[b] = uint8_t(rng() % (9 - p->n_occ[b]));
+  };
+  if (kind == 0) {
+    Problem q = random_problem(rng, g, d);
+    p->n_occ = q.n_occ;
+    p->n_free = q.n_free;
+  } else if (kind == 1) {
+    for (int i = 0; i < 1 + int(rng() % 60); ++i) set(int(rng() % nb));
+  } else if (kind == 2) {
+    for (int i = 0; i < 1 + int(rng() % 6); ++i) {
+      const int line = int(rng() % (gc * gc));
+      for (int bx = 0; bx < gc; ++bx) set(line * gc + bx);
+    }
+  } else {
+    for (int line = 0; line < gc * gc; ++line)
+      if (rng() % 3 == 0) set(line * gc + int(rng() % gc));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("complete_solve and complete_solve_next give the reference's bits on every ISA") {
+  IsaRestore restore;
+  const int gs[] = {4, 8, 16, 32};
+  const int ds[] = {1, 3, 7, 8, 16, 24, 40, 64};
+  for (Isa isa : isas()) {
+    REQUIRE(isa_force(isa));
+    std::mt19937 rng(1234);
+    for (int trial = 0; trial < 40; ++trial) {
+      const int g = gs[trial % 4];
+      const int d = ds[(trial / 4 + trial) % 8];
+      Problem base = random_problem(rng, g, d);
+      if (trial % 5 == 0) base.mean.clear();  // a model without a mean
+      CompleteModel m = base.model();
+      if (base.mean.empty()) m.mean = nullptr;
+      CompleteGram gram;
+      REQUIRE(complete_gram(m, &gram, gram_scratch()) == Status::kOk);
+      const int nb = (g / 2) * (g / 2) * (g / 2);
+      const float lambda = trial % 2 ? 0.1f : 2.0f;
+      // One-shot solve.
+      {
+        CompleteLabels lab = labels_of(base);
+        std::vector<float> s1(complete_solve_scratch_floats(d)), s2(s1.size());
+        std::vector<float> c1(d), c2(d);
+        CompleteFit f1, f2;
+        const Status a = complete_solve(m, gram, lab, base.prior.data(), lambda, s1.data(),
+                                        s1.size(), c1.data(), &f1);
+        const Status b = complete_solve_ref(m, gram, lab, base.prior.data(), lambda, s2.data(),
+                                            s2.size(), c2.data(), &f2);
+        INFO(isa_name(isa) << " trial " << trial << " g " << g << " d " << d);
+        REQUIRE(a == b);
+        if (a == Status::kOk) {
+          CHECK(same_bits(c1, c2));
+          CHECK(same_fit(f1, f2));
+        }
+      }
+      // A chain of candidates: the states must stay identical too.
+      std::vector<float> sum_f(complete_state_floats(d)), sum_r(sum_f.size());
+      std::vector<uint8_t> of(nb), ff(nb), orr(nb), fr(nb);
+      CompleteState sf{sum_f.data(), of.data(), ff.data(), false};
+      CompleteState sr{sum_r.data(), orr.data(), fr.data(), false};
+      std::vector<float> wf(complete_work_floats(d)), wr(wf.size());
+      Problem p = base;
+      for (int c = 0; c < 8; ++c) {
+        if (c > 0) next_labels(rng, g, d, int(rng() % 4), &p);
+        CompleteLabels lab = labels_of(p);
+        std::vector<float> c1(d), c2(d);
+        CompleteFit f1, f2;
+        const Status a = complete_solve_next(m, gram, lab, base.prior.data(), lambda, &sf,
+                                             wf.data(), wf.size(), c1.data(), &f1);
+        const Status b = complete_solve_next_ref(m, gram, lab, base.prior.data(), lambda, &sr,
+                                                 wr.data(), wr.size(), c2.data(), &f2);
+        INFO(isa_name(isa) << " trial " << trial << " g " << g << " d " << d << " candidate " << c);
+        REQUIRE(a == b);
+        CHECK(same_bits(sum_f, sum_r));
+        CHECK(same_bits(of, orr));
+        CHECK(same_bits(ff, fr));
+        if (a == Status::kOk) {
+          CHECK(same_bits(c1, c2));
+          CHECK(same_fit(f1, f2));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("complete_label with a scratch gives the reference's labels on every ISA") {
+  IsaRestore restore;
+  const int gs[] = {4, 8, 16, 32, 48, 64};
+  const int sizes[] = {1, 5, 16, 64};
+  for (Isa isa : isas()) {
+    REQUIRE(isa_force(isa));
+    std::mt19937 rng(99);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    for (int trial = 0; trial < 120; ++trial) {
+      const int g = gs[trial % 6];
+      const int S = sizes[(trial / 6) % 4];
+      std::vector<float> depth(size_t(S) * S);
+      std::vector<uint8_t> mask(depth.size()), cls(depth.size());
+      // A blob mask with depths; a few pixels with odd depths.
+      const float cx = S * u01(rng), cy = S * u01(rng), rad = S * (0.2f + 0.5f * u01(rng));
+      for (int v = 0; v < S; ++v)
+        for (int u = 0; u < S; ++u) {
+          const float dx = u + 0.5f - cx, dy = v + 0.5f - cy;
+          const size_t px = size_t(v) * S + u;
+          mask[px] = dx * dx + dy * dy < rad * rad || rng() % 17 == 0;
+          depth[px] = mask[px] ? 0.6f * u01(rng) : -1.0f;
+          if (rng() % 97 == 0) depth[px] = 0.0f;
+        }
+      complete_pixel_classes(mask.data(), S, cls.data());
+      float R[9];
+      if (trial % 7 == 0) {  // axis-aligned: voxel centres on pixel edges
+        const float I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        std::memcpy(R, I, sizeof R);
+      } else {
+        const float r[3] = {3.0f * (u01(rng) - 0.5f), 3.0f * (u01(rng) - 0.5f),
+                            3.0f * (u01(rng) - 0.5f)};
+        so3_exp(r, R);
+      }
+      CompleteAlign a;
+      a.center[0] = trial % 7 == 0 ? 0.0f : 0.2f * (u01(rng) - 0.5f);
+      a.center[1] = trial % 7 == 0 ? 0.0f : 0.2f * (u01(rng) - 0.5f);
+      a.side = trial % 7 == 0 ? 1.0f : 0.7f + 0.8f * u01(rng);
+      a.z0 = trial % 7 == 0 ? -0.5f : -0.8f + 0.6f * u01(rng);
+      const int gc = g / 2, nb = gc * gc * gc;
+      std::vector<uint8_t> o1(nb, 77), f1(nb, 77), o2(nb, 55), f2(nb, 55);
+      std::vector<float> scratch(depth.size());
+      CompleteLabels l1, l2;
+      l1.n_occ = o1.data();
+      l1.n_free = f1.data();
+      l2.n_occ = o2.data();
+      l2.n_free = f2.data();
+      REQUIRE(complete_label(depth.data(), cls.data(), S, g, R, a, &l1, scratch.data()) == Status::kOk);
+      REQUIRE(complete_label_ref(depth.data(), cls.data(), S, g, R, a, &l2) == Status::kOk);
+      INFO(isa_name(isa) << " trial " << trial << " g " << g << " size " << S);
+      CHECK(same_bits(o1, o2));
+      CHECK(same_bits(f1, f2));
+      CHECK(l1.occupied == l2.occupied);
+      CHECK(l1.free == l2.free);
+      CHECK(l1.unknown == l2.unknown);
+    }
+  }
+}

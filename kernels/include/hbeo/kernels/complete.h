@@ -26,7 +26,11 @@
 //   mask pixel: dz < -0.5 free; 0.25 <= dz <= 1.5 occupied; else unknown
 //
 // Plain scalar float ops in a fixed order, no FMA (the model Gram in double,
-// rounded once): the same bits on every build.
+// rounded once): the same bits on every build. The solves and the labels
+// with a scratch run the dispatched kernels (isa.h: batched rank-n updates
+// of the Gram in register tiles, vectorised block sums and labels); the
+// *_ref entry points are the scalar reference they are tested against, bit
+// for bit.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -96,6 +100,16 @@ struct CompleteLabels {
 };
 Status complete_label(const float* crop_depth, const uint8_t* classes, int size, int g,
                       const float R[9], const CompleteAlign& align, CompleteLabels* out);
+// The same labels through the dispatched kernel: scratch (size^2 floats, or
+// null for the reference's walk) holds the crop's observed surface per
+// pixel for this alignment, so a voxel costs one table read. R must be a
+// rotation (finite); other arguments as above.
+Status complete_label(const float* crop_depth, const uint8_t* classes, int size, int g,
+                      const float R[9], const CompleteAlign& align, CompleteLabels* out,
+                      float* scratch);
+// The scalar reference of both (what complete_label without a scratch runs).
+Status complete_label_ref(const float* crop_depth, const uint8_t* classes, int size, int g,
+                          const float R[9], const CompleteAlign& align, CompleteLabels* out);
 
 struct CompleteFit {
   float res_occ = 0;   // mean squared residual over the occupied labels
@@ -128,6 +142,11 @@ constexpr std::size_t complete_solve_scratch_floats(int d) {
 Status complete_solve(const CompleteModel& m, const CompleteGram& gram, const CompleteLabels& lab,
                       const float* prior, float lambda, float* scratch, std::size_t scratch_floats,
                       float* coeff, CompleteFit* out);
+// The scalar reference (block by block, one rank-1 update each): the same bits.
+Status complete_solve_ref(const CompleteModel& m, const CompleteGram& gram,
+                          const CompleteLabels& lab, const float* prior, float lambda,
+                          float* scratch, std::size_t scratch_floats, float* coeff,
+                          CompleteFit* out);
 
 // The same solve for a sequence of candidates (the Gram reused across
 // them): the state holds the previous call's sums and labels, so a call
@@ -146,5 +165,11 @@ Status complete_solve_next(const CompleteModel& m, const CompleteGram& gram,
                            const CompleteLabels& lab, const float* prior, float lambda,
                            CompleteState* state, float* scratch, std::size_t scratch_floats,
                            float* coeff, CompleteFit* out);
+// The scalar reference: the same bits, the same state (either may continue
+// a sequence the other began).
+Status complete_solve_next_ref(const CompleteModel& m, const CompleteGram& gram,
+                               const CompleteLabels& lab, const float* prior, float lambda,
+                               CompleteState* state, float* scratch, std::size_t scratch_floats,
+                               float* coeff, CompleteFit* out);
 
 }  // namespace hbeo::kernels
