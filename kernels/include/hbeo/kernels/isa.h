@@ -1,5 +1,7 @@
 // Which SIMD variant the dispatched kernels run (conv2d_f32, fc_f32,
-// decode_s8_f32, sdf_f32_u8, sdf_error_frobenius). One dispatch point for
+// decode_s8_f32, sdf_f32_u8, sdf_error_frobenius, the raycaster's span
+// kernels, the shape completion's rank update, block sums and labels).
+// One dispatch point for
 // every family, XNNPACK "configs" style: kernels/src/dispatch.cpp lists the
 // variants this architecture builds, best first, and fills one table of
 // kernels from the chosen one; a kernel it lacks comes from the next one
