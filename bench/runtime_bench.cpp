@@ -17,6 +17,7 @@
 #include "hbeo/estimator.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/raycast.h"
+#include "bench_frames.h"
 #include "thread_pool.h"
 #if defined(HBEO_HAVE_XNNPACK)
 #include "hbeo/kernels/xnn_backend.h"
@@ -29,29 +30,7 @@ namespace k = hbeo::kernels;
 
 alignas(64) uint8_t g_arena[model::kArenaBytes];
 
-struct Frames {
-  std::vector<uint16_t> depth[4];
-  std::vector<uint8_t> mask[4];
-  hbeo::View view[4];
-  bool ok = true;
-  Frames() {
-    const char* names[] = {"airplane_az120_el30", "car_az40_el20", "chair_az200_el25", "sofa_az300_el15"};
-    const std::size_t cap = std::size_t(hbeo::demo::kFrameMaxW) * hbeo::demo::kFrameMaxH;
-    for (int i = 0; i < 4; ++i) {
-      depth[i].assign(cap, 0);
-      mask[i].assign(cap, 0);
-      hbeo::demo::FrameHeader h;
-      std::string p = std::string(HBEO_FRAMES_DIR) + "/" + names[i] + ".hbf";
-      ok = ok && hbeo::demo::read_frame(p.c_str(), &h, depth[i].data(), mask[i].data(), cap);
-      view[i] = hbeo::demo::frame_view(h, depth[i].data(), mask[i].data());
-    }
-  }
-};
-
-const Frames& frames() {
-  static Frames f;
-  return f;
-}
+using hbeo::bench::frames;
 
 // Largest activation of the default network, for the ping-pong buffers.
 std::size_t max_act() {
