@@ -18,7 +18,9 @@
 //   u32 seed
 //   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
-//                 bit3 Options::completion
+//                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
+//                 serial hook that runs each batch backwards on scattered
+//                 workers; run() only)
 //   [4 x f32]     prior_eps, sdf_weight, depth_residual_weight,
 //                 depth_residual_clip (raw bits; mode bit7 only)
 //   [6 x u8]      x0 y0 z0 x1 y1 z1 of the box (kflags bit0 only)
@@ -99,6 +101,13 @@ struct FreeDeleter {
 
 uint64_t count_clock(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
 
+// A valid ParallelFor: every index once, last first, workers scattered.
+void reverse_for(void* ctx, int n, hbeo::ParallelTask task, void* task_ctx) {
+  const int W = *static_cast<int*>(ctx);
+  for (int i = n - 1; i >= 0; --i) task(task_ctx, i, (i * 5 + 3) % W);
+}
+int g_workers = 1;
+
 k::VoxelGrid g_shape;  // 34 KiB: static, not on the fuzzer's stack
 
 }  // namespace
@@ -121,6 +130,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const uint64_t seed = rd.u32();
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
+  g_workers = 1 + ((kflags >> 4) & 3);
+  opt.workers = g_workers;
+  opt.parallel_for = g_workers > 1 ? &reverse_for : nullptr;
+  opt.parallel_ctx = &g_workers;
   if (mflags & 128) {
     opt.prior_eps = rd.f32();
     opt.sdf_weight = rd.f32();
@@ -153,7 +166,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
 
   g_ctx = Context{&opt, &view, budget, seed, known != nullptr};
 
-  std::size_t bytes = hbeo::arena_bytes(model::kModel, opt.backend);
+  std::size_t bytes = hbeo::arena_bytes(model::kModel, opt.backend, opt.workers);
   const bool no_backend = bytes == 0;  // XNNPACK not built
   if (no_backend) bytes = model::kArenaBytes;
   void* raw = nullptr;
