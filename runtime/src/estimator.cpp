@@ -392,8 +392,8 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   return Status::kOk;
 }
 
-// Renders the candidate and adds the verifier's terms to its ln posterior;
-// a candidate that cannot be rendered gets e_R = inf and ln posterior -inf.
+// The candidate buffers of one worker: worker 0's are the plan's own, the
+// others' are slices of kBufWorkers (arena.cpp lays them out the same way).
 Estimator::StepScratch Estimator::step_scratch(int worker) const {
   if (worker == 0)
     return StepScratch{buf<uint8_t>(kBufSilhouette), buf<float>(kBufCandDepth), buf<float>(kBufCandSdf),
@@ -430,7 +430,10 @@ void Estimator::draw(int step, Candidate* c) const {
   if (!(c->log_lik == c->log_lik)) c->log_lik = kNegInf;
 }
 
-// Renders and scores c in one worker's scratch; reads only the frame.
+// Renders the candidate in one worker's scratch and adds the verifier's
+// terms to its ln posterior (reads only the frame, so workers may run it at
+// once); a candidate that cannot be rendered gets e_R = inf and ln
+// posterior -inf.
 void Estimator::score(Candidate* c, int worker) {
   const Verifier& v = verifier_;
   c->e_r = -1.0f;
