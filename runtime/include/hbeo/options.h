@@ -45,7 +45,7 @@ struct Options {
   // The first K steps are the mixture's component means, highest weight first.
   bool means_first = false;
   // Test-time mirroring (posterior, likelihood and point-estimate modes, mdn
-  // head): a second network pass on the column-mirrored crop, which sees the
+  // head; init drops it otherwise): a second network pass on the column-mirrored crop, which sees the
   // object mirrored across its lateral plane at pose F R M. The pose density
   // is the equal mix of both passes' mixtures (the mirrored one read through
   // r -> log(F exp(r) M), with that map's Jacobian); odd steps sample the
@@ -87,9 +87,10 @@ struct Options {
   // the top k: with completion_weight 0 by the residual alone, otherwise
   // ln posterior -= completion_weight * residual. Runs only in the modes that
   // render (posterior, uniform) with a model whose shape dimension is at most
-  // 64 and whose grid is even; otherwise it is skipped (every
-  // Candidate::completion stays -1). Not run when a deadline ends the steps
-  // early.
+  // 64 and whose grid is even; otherwise init drops it (every
+  // Candidate::completion stays -1). It is a phase of the anytime loop: one
+  // step() per top candidate after the budget's sampling steps; a deadline
+  // before or inside it leaves the posterior's order (Result::completion_steps).
   bool completion = true;
   float completion_lambda = 0.1f;  // val: 0.1 best of 0.03 .. 1 (docs/runtime.md)
   float completion_weight = 0.0f;
