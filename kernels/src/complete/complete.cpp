@@ -98,6 +98,13 @@ void complete_block_line_ref(const CompleteModel& m, int by, int bz, float* w, f
       w[std::size_t(bx) * d + j] = float(s) * sc;
     }
   }
+  complete_block_line_mean(m, by, bz, mean);
+}
+
+void complete_block_line_mean(const CompleteModel& m, int by, int bz, float* mean) {
+  const int g = m.g, gc = g / 2;
+  const std::size_t v0 = (std::size_t(2 * bz) * g + std::size_t(2 * by)) * g;
+  const std::size_t gg = std::size_t(g) * g;
   const std::size_t off[8] = {0, 1, std::size_t(g), std::size_t(g) + 1, gg, gg + 1, gg + g, gg + g + 1};
   for (int bx = 0; bx < gc; ++bx) {
     float mu = 0.0f;

@@ -104,17 +104,7 @@ void complete_block_line__avx2(const CompleteModel& m, int by, int bz, float* w,
       for (int b = 0; b < 16; ++b) w[std::size_t(bx0 + b) * d + j] = float(s[b]) * sc;
     }
   }
-  const int gc = g / 2;
-  const std::size_t off[8] = {0, 1, std::size_t(g), std::size_t(g) + 1, gg, gg + 1, gg + g, gg + g + 1};
-  for (int bx = 0; bx < gc; ++bx) {
-    float mu = 0.0f;
-    if (m.mean != nullptr) {
-      const float* p = m.mean + v0 + std::size_t(2 * bx);
-      for (int c = 0; c < 8; ++c) mu = mu + p[off[c]];
-      mu = mu * 0.125f;
-    }
-    mean[bx] = mu;
-  }
+  complete_block_line_mean(m, by, bz, mean);
 }
 
 // Labels, 8 voxels (x) per vector, the 4 fine rows of a block row together

@@ -35,6 +35,8 @@ void complete_rank_update__neon(int d, int n, const float* AW, const float* W, c
 // of its 8 fine means (0 without a mean), for bx in 0..g/2.
 void complete_block_line(const CompleteModel& m, int by, int bz, float* w, float* mean);
 void complete_block_line_ref(const CompleteModel& m, int by, int bz, float* w, float* mean);
+// The mean part of complete_block_line: mean[bx] of the block row (by, bz).
+void complete_block_line_mean(const CompleteModel& m, int by, int bz, float* mean);
 void complete_block_line__avx2(const CompleteModel& m, int by, int bz, float* w, float* mean);
 
 // complete_label's kernel (complete.h); table: null (the reference's direct
