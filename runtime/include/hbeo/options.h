@@ -4,8 +4,8 @@
 // The estimator composes its parts from these fields once, at init
 // (docs/runtime.md, "Structure"): the fields choose units, they are not read
 // again in the anytime loop. The defaults (Options()) are the most accurate
-// configuration measured on the validation split whose N = 100 estimate costs
-// at most twice the paper's (docs/runtime.md, "Choosing a configuration"):
+// configuration measured on the validation split (docs/runtime.md, "Choosing
+// a configuration"; their cost against the paper's is in docs/RESULTS.md):
 // the posterior with test-time mirroring, the depth residual, the
 // perspective verifier on pinhole views and shape-completion re-ranking of
 // the top k. Presets:
