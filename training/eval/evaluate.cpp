@@ -462,30 +462,42 @@ bool Evaluator::evaluate_object(const EvalObject& obj, int oi, std::vector<ViewR
   return true;
 }
 
+std::string manifest_dir(const std::string& manifest) {
+  const size_t slash = manifest.find_last_of('/');
+  return slash == std::string::npos ? "." : manifest.substr(0, slash);
+}
+
+bool load_object(const data::ManifestEntry& e, const std::string& cache, const std::string& base,
+                 EvalObject* o, std::string* error) {
+  o->name = e.name;
+  o->cls = e.cls;
+  o->source = e.source;
+  o->family = e.family;
+  float metric[3];
+  double ext[3];
+  if (!data::load_entry_mesh(e, cache, base, &o->mesh, metric, error) ||
+      !data::normalize_canonical(&o->mesh, ext, error))
+    return false;
+  o->metric_scale = std::max({double(metric[0]), double(metric[1]), double(metric[2])});
+  return true;
+}
+
 bool load_test_objects(const std::string& manifest, const std::string& cache, data::Split split,
                        const std::vector<std::string>& classes, std::vector<EvalObject>* out,
                        std::vector<std::string>* skipped, std::string* error) {
   std::vector<data::ManifestEntry> entries;
   if (!data::read_manifest(manifest, &entries, error)) return false;
-  std::string base = manifest;
-  const size_t slash = base.find_last_of('/');
-  base = slash == std::string::npos ? "." : base.substr(0, slash);
+  const std::string base = manifest_dir(manifest);
   const std::set<std::string> want(classes.begin(), classes.end());
   for (const auto& e : entries) {
     if (e.split != split) continue;
     if (!want.empty() && !want.count(e.cls)) continue;
     EvalObject o;
-    o.name = e.name;
-    o.cls = e.cls;
-    float metric[3];
     std::string err;
-    double ext[3];
-    if (!data::load_entry_mesh(e, cache, base, &o.mesh, metric, &err) ||
-        !data::normalize_canonical(&o.mesh, ext, &err)) {
+    if (!load_object(e, cache, base, &o, &err)) {
       skipped->push_back(e.name + ": " + err);
       continue;
     }
-    o.metric_scale = std::max({double(metric[0]), double(metric[1]), double(metric[2])});
     out->push_back(std::move(o));
   }
   return true;

@@ -160,6 +160,15 @@ class Evaluator {
   Symmetry sym_;  // the current object's symmetry, detected from the same voxels
 };
 
+// The directory a manifest's relative paths start from ("." for a bare name).
+std::string manifest_dir(const std::string& manifest);
+
+// One manifest row's mesh, loaded (from the package cache where the row names
+// a package) and normalised to the canonical frame, with its name, class,
+// source, family and metric scale; false with a message when it cannot be.
+bool load_object(const data::ManifestEntry& e, const std::string& cache, const std::string& base,
+                 EvalObject* o, std::string* error);
+
 // Test objects of the manifest whose class is in classes (all if empty),
 // loaded and normalised. Objects that fail to load are listed in *skipped.
 bool load_test_objects(const std::string& manifest, const std::string& cache, data::Split split,

@@ -56,8 +56,7 @@ bool load_eval_objects(const std::string& manifest, const std::string& cache, da
       if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
     if (!data::resolve_classes(&entries, known, &out->notes, error)) return false;
   }
-  const size_t slash = manifest.find_last_of('/');
-  const std::string base = slash == std::string::npos ? "." : manifest.substr(0, slash);
+  const std::string base = manifest_dir(manifest);
   const std::set<std::string> want(classes.begin(), classes.end());
   std::map<std::string, int> other;
   for (const auto& e : entries) {
@@ -67,19 +66,11 @@ bool load_eval_objects(const std::string& manifest, const std::string& cache, da
       continue;
     }
     EvalObject o;
-    o.name = e.name;
-    o.cls = e.cls;
-    o.source = e.source;
-    o.family = e.family;
-    float metric[3];
-    double ext[3];
     std::string err;
-    if (!data::load_entry_mesh(e, cache, base, &o.mesh, metric, &err) ||
-        !data::normalize_canonical(&o.mesh, ext, &err)) {
+    if (!load_object(e, cache, base, &o, &err)) {
       out->skipped.push_back(e.name + ": " + err);
       continue;
     }
-    o.metric_scale = std::max({double(metric[0]), double(metric[1]), double(metric[2])});
     std::string warning;
     out->sizes.push_back(data::size_report(e, o.metric_scale, &warning));
     if (!warning.empty()) out->warnings.push_back(warning);

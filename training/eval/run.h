@@ -23,13 +23,14 @@ struct RunConfig {
   RunInfo info;
 };
 
-// The objects hbeo-eval evaluates: load_test_objects (evaluate.h) with the
-// manifest's classes checked when classes is given (against classes and the
-// standard ones, data::resolve_classes: an unknown class is an error naming
-// the row, another case is read as the known spelling with a note), the
-// objects' source and family kept, and one line per object with its metric
-// size (data::size_report), with a warning where that is implausible for
-// its class. Rows of the split whose class is not evaluated are counted in a note.
+// The objects hbeo-eval evaluates: as load_test_objects (evaluate.h; both
+// load each row with load_object), with the manifest's classes checked when
+// classes is given (against classes and the standard ones,
+// data::resolve_classes: an unknown class is an error naming the row, another
+// case is read as the known spelling with a note), and one line per object
+// with its metric size (data::size_report), with a warning where that is
+// implausible for its class. Rows of the split whose class is not evaluated
+// are counted in a note.
 struct LoadedObjects {
   std::vector<EvalObject> objects;
   std::vector<std::string> skipped, notes, sizes, warnings;
