@@ -5,8 +5,8 @@
 // min/add/mul on it are exact and the result equals the reference's bit for
 // bit whatever the search order. The row pass is therefore not the reference's
 // lower envelope but a vectorised exact minimum over a pruned window: with
-// lanes across x, D(x) = min_i (x-i)^2 + g(i)^2, searched outwards from each
-// block of lanes until no farther column can beat the lanes' current best.
+// lanes across x, D(x) = min_i (x-i)^2 + g(i)^2, searched by growing offset
+// |x-i| from each lane until no farther column can beat the lanes' best.
 #pragma once
 #include <cstring>
 
@@ -14,35 +14,86 @@
 
 namespace hbeo::kernels::sdf_detail {
 
-// min_i (x-i)^2 + f[i] for the L lanes x = x0.., searching outwards from the
-// block: once every lane's best d <= r^2, no i at distance >= r can win. d
-// starts at f(x), the i = x candidate.
+// Sentinel for columns outside the row: above every value the row pass sees
+// (f <= (w+h)^2 <= 2^18, every d <= f(x)), and k^2 + kSentinel < 2^24 for
+// every offset k the search reaches (k < w + L), so sums stay exact.
+constexpr float kSentinel = 4194304.0f;  // 2^22
+
+// k^2 as floats for every offset the row search can reach (k < kSdfMaxDim + 8).
+struct SquareTable {
+  float v[kSdfMaxDim + 16];
+  constexpr SquareTable() : v() {
+    for (int k = 0; k < kSdfMaxDim + 16; ++k) v[k] = float(k * k);
+  }
+};
+constexpr SquareTable kSquares{};
+
+// Row pass of one row, one side: d = min_k k^2 + min(f(x-k), f(x+k)) for the
+// L lanes x = x0.., by offset k = 1, 2, ... with unaligned loads (lane j
+// reads x0+j-k and x0+j+k). d starts at f(x), the k = 0 candidate. b points
+// at column x0 of a copy of the row with kSentinel in the L columns either
+// side of [0, w); m is a lower bound on f over the row.
+//
+// Stopping rule: before offset k every candidate still unseen has offset
+// k' >= k, so it is >= k^2 + m; once every lane has d <= k^2 + m none can
+// lower any lane. Left columns are all seen once k >= x0 + L (lane L-1 read
+// column x0+L-1-k < 0), right ones once k >= w - x0 (lane 0 read x0+k >= w);
+// the loops below then search the other side alone and stop at its end. The
+// loops test every second offset, so they may read one offset past a side's
+// end: all reads stay within the sentinels (x0+j-k >= -L, x0+j+k <= w+L-1),
+// which give k^2 + kSentinel and never win. Every value is an integer below
+// 2^24, so min/add are exact and d is the exact minimum, the reference's
+// value, whatever the order of the search.
 template <class V>
-typename V::reg row_min(const float* f, int w, int x0, typename V::reg d) {
+typename V::reg row_min(const float* b, int x0, int w, typename V::reg d, float m) {
   using T = typename V::reg;
   constexpr int L = V::kLanes;
-  const T one = V::set1(1.0f);
-  // Lane offsets x - i kept as running vectors: no int-to-float per candidate.
-  T dx = V::iota();
-  const int in_hi = x0 + L - 1 < w - 1 ? x0 + L - 1 : w - 1;
-  for (int i = x0; i <= in_hi; ++i) {
-    d = V::min(d, V::add(V::mul(dx, dx), V::set1(f[i])));
-    dx = V::sub(dx, one);
+  const T mv = V::set1(m);
+  const float* sq = kSquares.v;
+  const int left_end = x0 + L, right_end = w - x0;
+  const int both_end = left_end < right_end ? left_end : right_end;
+  // Two offsets per test; the second may pass a side's end by one, where its
+  // reads are all sentinels (columns -L..-1 or w..w+L-1).
+  int k = 1;
+  for (; k < both_end; k += 2) {
+    const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+    if (V::all_le(d, V::add(k0, mv))) return d;
+    d = V::min(d, V::add(k0, V::min(V::loadu(b - k), V::loadu(b + k))));
+    d = V::min(d, V::add(k1, V::min(V::loadu(b - k - 1), V::loadu(b + k + 1))));
   }
-  T dl = V::add(V::iota(), one);  // x - (x0 - r) at r = 1
-  T dr = dx;                      // x - (x0 + L - 1 + r) at r = 1
-  T rf = one;
-  for (int r = 1;; ++r) {
-    const int left = x0 - r, right = x0 + L - 1 + r;
-    if (left < 0 && right > w - 1) break;
-    if (V::all_le(d, V::mul(rf, rf))) break;
-    if (left >= 0) d = V::min(d, V::add(V::mul(dl, dl), V::set1(f[left])));
-    if (right <= w - 1) d = V::min(d, V::add(V::mul(dr, dr), V::set1(f[right])));
-    dl = V::add(dl, one);
-    dr = V::sub(dr, one);
-    rf = V::add(rf, one);
+  if (left_end > right_end) {
+    for (; k < left_end; k += 2) {
+      const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+      if (V::all_le(d, V::add(k0, mv))) return d;
+      d = V::min(d, V::add(k0, V::loadu(b - k)));
+      d = V::min(d, V::add(k1, V::loadu(b - k - 1)));
+    }
+  } else {
+    for (; k < right_end; k += 2) {
+      const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+      if (V::all_le(d, V::add(k0, mv))) return d;
+      d = V::min(d, V::add(k0, V::loadu(b + k)));
+      d = V::min(d, V::add(k1, V::loadu(b + k + 1)));
+    }
   }
   return d;
+}
+
+// Copies plane row f into buf (kSentinel on the pad lanes past w) and returns
+// the row's minimum of f over [0, w).
+template <class V>
+float prepare_row(const float* f, int w, int ws, float* buf) {
+  using T = typename V::reg;
+  constexpr int L = V::kLanes;
+  const T sent = V::set1(kSentinel);
+  T mn = sent;
+  for (int x = 0; x < ws; x += L) {
+    T v = V::load(f + x);
+    if (x + L > w) v = V::select(V::first_lanes(w - x), v, sent);
+    V::store(buf + x, v);
+    mn = V::min(mn, v);
+  }
+  return -V::hmax(V::neg(mn));
 }
 
 template <class V>
@@ -93,10 +144,18 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
     }
   }
 
-  // Row pass and the sign, one block of L pixels at a time.
+  // Row pass and the sign, one block of L pixels at a time. Each side's row
+  // goes through a sentinel-padded buffer in the reference's row space (its
+  // 3*kSdfMaxDim int32, unused here: 2*(ws + 2L) <= 544 floats).
+  float* buf_obj = p_bg + std::size_t(ws) * std::size_t(h) + L;
+  float* buf_bg = buf_obj + ws + 2 * L;
+  for (int i = -L; i < 0; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
+  for (int i = ws; i < ws + L; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
   for (int y = 0; y < h; ++y) {
     const float* f_obj = p_obj + y * ws;
     const float* f_bg = p_bg + y * ws;
+    const float m_obj = prepare_row<V>(f_obj, w, ws, buf_obj);
+    const float m_bg = prepare_row<V>(f_bg, w, ws, buf_bg);
     float* orow = out + y * w;
     for (int x0 = 0; x0 < w; x0 += L) {
       const T fo = V::load(f_obj + x0);  // > 0 exactly on background lanes
@@ -104,8 +163,8 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
       const T is_bg = V::gt(fo, zero);
       // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
       // and never holds the search open.
-      const T d_out = V::hmax(fo) > 0.0f ? row_min<V>(f_obj, w, x0, fo) : fo;
-      const T d_in = V::hmax(fb) > 0.0f ? row_min<V>(f_bg, w, x0, fb) : fb;
+      const T d_out = V::all_le(fo, zero) ? fo : row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
+      const T d_in = V::all_le(fb, zero) ? fb : row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
       // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
       // exact, so a sign flip gives the reference's bits.
       const T s = V::sqrt(V::select(is_bg, d_out, d_in));
