@@ -44,8 +44,11 @@ constexpr SquareTable kSquares{};
 // which give k^2 + kSentinel and never win. Every value is an integer below
 // 2^24, so min/add are exact and d is the exact minimum, the reference's
 // value, whatever the order of the search.
+// Inlined into its two call sites: most searches end within a few offsets, so
+// the call and its setup were a visible share of the row pass.
 template <class V>
-typename V::reg row_min(const float* b, int x0, int w, typename V::reg d, float m) {
+__attribute__((always_inline)) inline typename V::reg row_min(const float* b, int x0, int w,
+                                                              typename V::reg d, float m) {
   using T = typename V::reg;
   constexpr int L = V::kLanes;
   const T mv = V::set1(m);
@@ -58,8 +61,9 @@ typename V::reg row_min(const float* b, int x0, int w, typename V::reg d, float 
   for (; k < both_end; k += 2) {
     const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
     if (V::all_le(d, V::add(k0, mv))) return d;
-    d = V::min(d, V::add(k0, V::min(V::loadu(b - k), V::loadu(b + k))));
-    d = V::min(d, V::add(k1, V::min(V::loadu(b - k - 1), V::loadu(b + k + 1))));
+    const T c0 = V::add(k0, V::min(V::loadu(b - k), V::loadu(b + k)));
+    const T c1 = V::add(k1, V::min(V::loadu(b - k - 1), V::loadu(b + k + 1)));
+    d = V::min(d, V::min(c0, c1));
   }
   if (left_end > right_end) {
     for (; k < left_end; k += 2) {
@@ -87,9 +91,14 @@ float prepare_row(const float* f, int w, int ws, float* buf) {
   constexpr int L = V::kLanes;
   const T sent = V::set1(kSentinel);
   T mn = sent;
-  for (int x = 0; x < ws; x += L) {
-    T v = V::load(f + x);
-    if (x + L > w) v = V::select(V::first_lanes(w - x), v, sent);
+  const int full = w / L * L;
+  for (int x = 0; x < full; x += L) {
+    const T v = V::load(f + x);
+    V::store(buf + x, v);
+    mn = V::min(mn, v);
+  }
+  for (int x = full; x < ws; x += L) {
+    const T v = V::select(V::first_lanes(w - x), V::load(f + x), sent);
     V::store(buf + x, v);
     mn = V::min(mn, v);
   }
@@ -154,8 +163,8 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
   for (int y = 0; y < h; ++y) {
     const float* f_obj = p_obj + y * ws;
     const float* f_bg = p_bg + y * ws;
-    const float m_obj = prepare_row<V>(f_obj, w, ws, buf_obj);
-    const float m_bg = prepare_row<V>(f_bg, w, ws, buf_bg);
+    // Each side's buffer is filled when the row first needs it.
+    float m_obj = -1.0f, m_bg = -1.0f;
     float* orow = out + y * w;
     for (int x0 = 0; x0 < w; x0 += L) {
       const T fo = V::load(f_obj + x0);  // > 0 exactly on background lanes
@@ -163,11 +172,19 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
       const T is_bg = V::gt(fo, zero);
       // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
       // and never holds the search open.
-      const T d_out = V::all_le(fo, zero) ? fo : row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
-      const T d_in = V::all_le(fb, zero) ? fb : row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
+      T d_out = fo, d_in = fb;
+      if (!V::all_le(fo, zero)) {
+        if (m_obj < 0.0f) m_obj = prepare_row<V>(f_obj, w, ws, buf_obj);
+        d_out = row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
+      }
+      if (!V::all_le(fb, zero)) {
+        if (m_bg < 0.0f) m_bg = prepare_row<V>(f_bg, w, ws, buf_bg);
+        d_in = row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
+      }
       // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
-      // exact, so a sign flip gives the reference's bits.
-      const T s = V::sqrt(V::select(is_bg, d_out, d_in));
+      // exact, so a sign flip gives the reference's bits. One of d_out, d_in
+      // is 0 on every lane, so their sum is exact and is the other one.
+      const T s = V::sqrt(V::add(d_out, d_in));
       const T v = V::select(is_bg, s, V::neg(s));
       if (x0 + L <= w) {
         V::storeu(orow + x0, v);
