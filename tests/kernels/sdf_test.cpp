@@ -214,6 +214,153 @@ TEST_CASE("sdf_f32_u8 on the crop size and the bound", "[sdf]") {
   }
 }
 
+namespace {
+
+// Masks that make the row search run long, stop at once, or exhaust one side
+// first: single pixels (often at a corner), far-apart pixels, 1-pixel lines in
+// every direction, small and large convex blobs, non-convex shapes (rings, U
+// shapes, combs), one background pixel in a full image, sparse and dense
+// noise. Sizes 2..kSdfMaxDim, biased to the multiples of 8 and their
+// neighbours.
+Case stop_rule_case(std::mt19937& rng, int t) {
+  static const int kDims[] = {2, 3, 5, 7, 8, 9, 15, 16, 17, 31, 33, 63, 64, 65, 100, 127, 128, 129,
+                              200, 255, kSdfMaxDim};
+  const int n_dims = int(sizeof(kDims) / sizeof(kDims[0]));
+  // Mostly up to 129 (the row search is exercised by any size); every 8th
+  // case up to kSdfMaxDim.
+  const int n_pick = t % 8 == 0 ? n_dims : 18;
+  auto dim = [&] {
+    return rng() % 3 == 0 ? 2 + int(rng() % (n_pick == n_dims ? kSdfMaxDim - 1 : 128))
+                          : kDims[rng() % n_pick];
+  };
+  Case c;
+  c.w = dim();
+  c.h = dim();
+  const int w = c.w, h = c.h;
+  c.mask.assign(std::size_t(w) * h, 0);
+  const uint8_t on = uint8_t(1 + rng() % 255);
+  auto set = [&](int x, int y, uint8_t v) {
+    if (x >= 0 && x < w && y >= 0 && y < h) c.mask[std::size_t(y) * w + x] = v;
+  };
+  auto rx = [&] { return int(rng() % w); };
+  auto ry = [&] { return int(rng() % h); };
+  const int kind = t % 12;
+  if (kind == 0) {  // one pixel, at a corner half the time
+    const bool corner = rng() & 1;
+    set(corner ? (rng() & 1 ? 0 : w - 1) : rx(), corner ? (rng() & 1 ? 0 : h - 1) : ry(), on);
+  } else if (kind == 1) {  // a few pixels far apart
+    const int n = 2 + int(rng() % 3);
+    for (int k = 0; k < n; ++k) set(rx(), ry(), on);
+  } else if (kind == 2) {  // 1-pixel lines: horizontal, vertical, diagonal
+    const int n = 1 + int(rng() % 3);
+    for (int k = 0; k < n; ++k) {
+      const int dir = int(rng() % 4), x0 = rx(), y0 = ry(), len = 1 + int(rng() % (w + h));
+      for (int s = 0; s < len; ++s) {
+        const int dx = dir == 0 ? s : (dir == 1 ? 0 : s), dy = dir == 0 ? 0 : (dir == 3 ? -s : s);
+        set(x0 + dx, y0 + dy, on);
+      }
+    }
+  } else if (kind == 3 || kind == 4) {  // a convex blob: ellipse or rectangle, small or large
+    const bool small = kind == 3;
+    const float cx = float(rx()), cy = float(ry());
+    const float ax = 0.5f + float(rng() % (small ? 4 : w + 1)) / 2;
+    const float ay = 0.5f + float(rng() % (small ? 4 : h + 1)) / 2;
+    const bool rect = rng() & 1;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float dx = (float(x) - cx) / ax, dy = (float(y) - cy) / ay;
+        if (rect ? (dx >= -1 && dx <= 1 && dy >= -1 && dy <= 1) : dx * dx + dy * dy <= 1.0f)
+          set(x, y, on);
+      }
+  } else if (kind == 5) {  // a ring
+    const float cx = float(rx()), cy = float(ry());
+    const float r1 = 1.0f + float(rng() % (w + h)) / 3, r0 = r1 * float(rng() % 90) / 100;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float dx = float(x) - cx, dy = float(y) - cy, r2 = dx * dx + dy * dy;
+        if (r2 <= r1 * r1 && r2 >= r0 * r0) set(x, y, on);
+      }
+  } else if (kind == 6) {  // a U shape (or its rotation) with a thin or thick wall
+    const int x0 = rx(), y0 = ry(), x1 = x0 + int(rng() % w), y1 = y0 + int(rng() % h);
+    const int t_wall = 1 + int(rng() % 4);
+    const int open = int(rng() % 4);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const bool l = x < x0 + t_wall, r = x > x1 - t_wall, top = y < y0 + t_wall,
+                   bot = y > y1 - t_wall;
+        const bool wall = (l && open != 0) || (r && open != 1) || (top && open != 2) ||
+                          (bot && open != 3);
+        if (wall) set(x, y, on);
+      }
+  } else if (kind == 7) {  // a comb: bars with gaps, across x or across y
+    const bool across_x = rng() & 1;
+    const int period = 2 + int(rng() % 9), width = 1 + int(rng() % (period - 1));
+    const int len = int(rng() % (across_x ? h : w)) + 1;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const int along = across_x ? x : y, other = across_x ? y : x;
+        if (along % period < width && other < len) set(x, y, on);
+      }
+  } else if (kind == 8) {  // one background pixel (or a few) in a full image
+    std::fill(c.mask.begin(), c.mask.end(), on);
+    const int n = 1 + int(rng() % 2);
+    for (int k = 0; k < n; ++k) set(rx(), ry(), 0);
+  } else if (kind == 9) {  // sparse or dense noise
+    std::bernoulli_distribution b(rng() & 1 ? 0.01 : 0.995);
+    for (auto& v : c.mask) v = b(rng) ? on : 0;
+  } else if (kind == 10) {  // two blobs of either side: object with a hole, blob beside it
+    const float cx = float(rx()), cy = float(ry()), r = 1.0f + float(rng() % (w + h)) / 4;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const float dx = float(x) - cx, dy = float(y) - cy;
+        if (dx * dx + dy * dy <= r * r) set(x, y, on);
+      }
+    const int hx = rx(), hy = ry(), hr = int(rng() % 3);
+    for (int y = hy - hr; y <= hy + hr; ++y)
+      for (int x = hx - hr; x <= hx + hr; ++x) set(x, y, 0);
+    set(rx(), ry(), on);
+  } else {  // the shared generator's kinds, at these sizes
+    Case r = random_case(rng, 40);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) set(x, y, r.mask[std::size_t(y % r.h) * r.w + (x % r.w)]);
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("sdf_f32_u8: every variant bit-identical on masks that stress the row search",
+          "[sdf]") {
+  std::mt19937 rng(20261218);
+  int compared = 0;
+  for (int t = 0; t < 480; ++t) {
+    const Case c = stop_rule_case(rng, t);
+    auto scratch = scratch_for(c.w, c.h);
+    std::vector<float> ref(c.mask.size(), 0.0f);
+    const Status st =
+        sdf_f32_u8_ref(c.mask.data(), c.w, c.h, ref.data(), scratch.data(), scratch.size());
+    INFO("case " << t << " kind " << t % 12 << " " << c.w << "x" << c.h);
+    if (st != Status::kOk) {
+      REQUIRE((st == Status::kEmptyMask || st == Status::kDegenerateMask));
+      continue;
+    }
+    for (Isa isa : kAllIsa) {
+      if (!isa_available(isa)) continue;
+      INFO("isa " << isa_name(isa));
+      // Dirty scratch: the row buffers and sentinels must not rely on it.
+      std::fill(scratch.begin(), scratch.end(), uint8_t(0x5A + t));
+      std::vector<float> got(c.mask.size() + 1, -777.0f);
+      REQUIRE(variant(isa)(c.mask.data(), c.w, c.h, got.data(), scratch.data(),
+                           scratch.size()) == Status::kOk);
+      CHECK(got.back() == -777.0f);
+      got.pop_back();
+      REQUIRE(same_bits(got, ref));
+      ++compared;
+    }
+  }
+  CHECK(compared > 400);
+}
+
 TEST_CASE("sdf error codes", "[sdf]") {
   const int w = 9, h = 7;
   std::vector<uint8_t> m(w * h, 0);
