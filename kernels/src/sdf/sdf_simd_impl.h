@@ -44,6 +44,7 @@ constexpr SquareTable kSquares{};
 // which give k^2 + kSentinel and never win. Every value is an integer below
 // 2^24, so min/add are exact and d is the exact minimum, the reference's
 // value, whatever the order of the search.
+//
 // Inlined into its two call sites: most searches end within a few offsets, so
 // the call and its setup were a visible share of the row pass.
 template <class V>
@@ -83,28 +84,6 @@ __attribute__((always_inline)) inline typename V::reg row_min(const float* b, in
   return d;
 }
 
-// Copies plane row f into buf (kSentinel on the pad lanes past w) and returns
-// the row's minimum of f over [0, w).
-template <class V>
-float prepare_row(const float* f, int w, int ws, float* buf) {
-  using T = typename V::reg;
-  constexpr int L = V::kLanes;
-  const T sent = V::set1(kSentinel);
-  T mn = sent;
-  const int full = w / L * L;
-  for (int x = 0; x < full; x += L) {
-    const T v = V::load(f + x);
-    V::store(buf + x, v);
-    mn = V::min(mn, v);
-  }
-  for (int x = full; x < ws; x += L) {
-    const T v = V::select(V::first_lanes(w - x), V::load(f + x), sent);
-    V::store(buf + x, v);
-    mn = V::min(mn, v);
-  }
-  return -V::hmax(V::neg(mn));
-}
-
 template <class V>
 Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
                 std::size_t scratch_len) {
@@ -116,71 +95,87 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
   if (st != Status::kOk) return st;
 
   const int ws = padded_stride(w);
-  float* p_obj = reinterpret_cast<float*>(align_scratch(scratch));  // g_obj^2
-  float* p_bg = p_obj + std::size_t(ws) * std::size_t(h);           // g_bg^2
+  float* p_obj = reinterpret_cast<float*>(align_scratch(scratch));  // g_obj
+  float* p_bg = p_obj + std::size_t(ws) * std::size_t(h);           // g_bg
   const T inf = V::set1(float(w + h));  // as in the reference: never wins
   const T one = V::set1(1.0f);
   const T zero = V::set1(0.0f);
 
-  // Column pass, lanes across x. Pad lanes end as 0 in both planes, which the
-  // row pass reads as "neither side" and never stores.
+  // Column pass, top-down half: the distance to the nearest object (g_obj)
+  // and background (g_bg) pixel above or at (x, y), capped at inf, row by row
+  // so that the blocks of a row are independent.
+  auto is_obj_at = [&](const uint8_t* row, int x0) {
+    if (x0 + L <= w) return V::mask_nonzero_u8(row + x0);
+    uint8_t tmp[L] = {};
+    if (x0 < w) std::memcpy(tmp, row + x0, std::size_t(w - x0));
+    return V::mask_nonzero_u8(tmp);
+  };
   for (int x0 = 0; x0 < ws; x0 += L) {
-    const int valid = w - x0 < L ? w - x0 : L;
-    const T lane_ok = V::first_lanes(valid);
-    T g_obj = inf, g_bg = inf;
-    for (int y = 0; y < h; ++y) {
-      const uint8_t* row = mask + y * w + x0;
-      T is_obj;
-      if (valid == L) {
-        is_obj = V::mask_nonzero_u8(row);
-      } else {
-        uint8_t tmp[L] = {};
-        if (valid > 0) std::memcpy(tmp, row, std::size_t(valid));
-        is_obj = V::mask_nonzero_u8(tmp);
-      }
-      g_obj = V::andnot(is_obj, V::min(V::add(g_obj, one), inf));
-      g_bg = V::and_(is_obj, V::min(V::add(g_bg, one), inf));
-      V::store(p_obj + y * ws + x0, g_obj);
-      V::store(p_bg + y * ws + x0, g_bg);
-    }
-    g_obj = inf;
-    g_bg = inf;
-    for (int y = h - 1; y >= 0; --y) {
-      g_obj = V::min(V::load(p_obj + y * ws + x0), V::add(g_obj, one));
-      g_bg = V::min(V::load(p_bg + y * ws + x0), V::add(g_bg, one));
-      V::store(p_obj + y * ws + x0, V::and_(lane_ok, V::mul(g_obj, g_obj)));
-      V::store(p_bg + y * ws + x0, V::and_(lane_ok, V::mul(g_bg, g_bg)));
+    const T is_obj = is_obj_at(mask, x0);
+    V::store(p_obj + x0, V::andnot(is_obj, inf));
+    V::store(p_bg + x0, V::and_(is_obj, inf));
+  }
+  for (int y = 1; y < h; ++y) {
+    const uint8_t* row = mask + y * w;
+    float* go = p_obj + y * ws;
+    float* gb = p_bg + y * ws;
+    for (int x0 = 0; x0 < ws; x0 += L) {
+      const T is_obj = is_obj_at(row, x0);
+      V::store(go + x0, V::andnot(is_obj, V::min(V::add(V::load(go - ws + x0), one), inf)));
+      V::store(gb + x0, V::and_(is_obj, V::min(V::add(V::load(gb - ws + x0), one), inf)));
     }
   }
 
-  // Row pass and the sign, one block of L pixels at a time. Each side's row
-  // goes through a sentinel-padded buffer in the reference's row space (its
-  // 3*kSdfMaxDim int32, unused here: 2*(ws + 2L) <= 544 floats).
+  // Bottom-up: the column pass's other half, one row at a time, then that
+  // row's pass and sign. Row y's final g (min of the top-down value and row
+  // y+1's g plus 1) goes back into the plane for row y-1, and its square into
+  // a sentinel-padded buffer per side in the reference's row space (its
+  // 3*kSdfMaxDim int32, unused here: 2*(ws + 2L) <= 544 floats), kSentinel on
+  // the pad lanes past w.
   float* buf_obj = p_bg + std::size_t(ws) * std::size_t(h) + L;
   float* buf_bg = buf_obj + ws + 2 * L;
   for (int i = -L; i < 0; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
   for (int i = ws; i < ws + L; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
-  for (int y = 0; y < h; ++y) {
-    const float* f_obj = p_obj + y * ws;
-    const float* f_bg = p_bg + y * ws;
-    // Each side's buffer is filled when the row first needs it.
-    float m_obj = -1.0f, m_bg = -1.0f;
+  const T sent = V::set1(kSentinel);
+  const int full = w / L * L;  // blocks before this one have no pad lanes
+  for (int y = h - 1; y >= 0; --y) {
+    float* go = p_obj + y * ws;
+    float* gb = p_bg + y * ws;
+    T mn_obj = sent, mn_bg = sent;
+    for (int x0 = 0; x0 < ws; x0 += L) {
+      T o = V::load(go + x0), b = V::load(gb + x0);
+      if (y < h - 1) {
+        o = V::min(o, V::add(V::load(go + ws + x0), one));
+        b = V::min(b, V::add(V::load(gb + ws + x0), one));
+        V::store(go + x0, o);
+        V::store(gb + x0, b);
+      }
+      T so = V::mul(o, o), sb = V::mul(b, b);
+      if (x0 >= full) {  // SSE2 / NEON: up to one block past w is all pad
+        const T lane_ok = V::first_lanes(w - x0);
+        so = V::select(lane_ok, so, sent);
+        sb = V::select(lane_ok, sb, sent);
+      }
+      V::store(buf_obj + x0, so);
+      V::store(buf_bg + x0, sb);
+      mn_obj = V::min(mn_obj, so);
+      mn_bg = V::min(mn_bg, sb);
+    }
+    const float m_obj = -V::hmax(V::neg(mn_obj)), m_bg = -V::hmax(V::neg(mn_bg));
     float* orow = out + y * w;
     for (int x0 = 0; x0 < w; x0 += L) {
-      const T fo = V::load(f_obj + x0);  // > 0 exactly on background lanes
-      const T fb = V::load(f_bg + x0);   // > 0 exactly on object lanes
+      T fo = V::load(buf_obj + x0);  // > 0 exactly on background lanes
+      T fb = V::load(buf_bg + x0);   // > 0 exactly on object lanes
+      if (x0 >= full) {  // pad lanes: 0, "neither side"
+        const T lane_ok = V::first_lanes(w - x0);
+        fo = V::and_(lane_ok, fo);
+        fb = V::and_(lane_ok, fb);
+      }
       const T is_bg = V::gt(fo, zero);
       // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
       // and never holds the search open.
-      T d_out = fo, d_in = fb;
-      if (!V::all_le(fo, zero)) {
-        if (m_obj < 0.0f) m_obj = prepare_row<V>(f_obj, w, ws, buf_obj);
-        d_out = row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
-      }
-      if (!V::all_le(fb, zero)) {
-        if (m_bg < 0.0f) m_bg = prepare_row<V>(f_bg, w, ws, buf_bg);
-        d_in = row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
-      }
+      const T d_out = V::all_le(fo, zero) ? fo : row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
+      const T d_in = V::all_le(fb, zero) ? fb : row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
       // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
       // exact, so a sign flip gives the reference's bits. One of d_out, d_in
       // is 0 on every lane, so their sum is exact and is the other one.
