@@ -91,8 +91,6 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
   constexpr int L = V::kLanes;
   Status st = check_args(mask, w, h, out, scratch, scratch_len);
   if (st != Status::kOk) return st;
-  st = check_mask_sides(mask, w, h);
-  if (st != Status::kOk) return st;
 
   const int ws = padded_stride(w);
   float* p_obj = reinterpret_cast<float*>(align_scratch(scratch));  // g_obj
@@ -110,8 +108,13 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
     if (x0 < w) std::memcpy(tmp, row + x0, std::size_t(w - x0));
     return V::mask_nonzero_u8(tmp);
   };
+  // The object pixels are counted on the way (pad lanes are never object),
+  // for check_mask_sides' two codes (a lane counts at most h * ws / L <= 2^14,
+  // exactly). Only scratch is written before they are returned.
+  T n_obj = zero;
   for (int x0 = 0; x0 < ws; x0 += L) {
     const T is_obj = is_obj_at(mask, x0);
+    n_obj = V::add(n_obj, V::and_(is_obj, one));
     V::store(p_obj + x0, V::andnot(is_obj, inf));
     V::store(p_bg + x0, V::and_(is_obj, inf));
   }
@@ -121,9 +124,18 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
     float* gb = p_bg + y * ws;
     for (int x0 = 0; x0 < ws; x0 += L) {
       const T is_obj = is_obj_at(row, x0);
+      n_obj = V::add(n_obj, V::and_(is_obj, one));
       V::store(go + x0, V::andnot(is_obj, V::min(V::add(V::load(go - ws + x0), one), inf)));
       V::store(gb + x0, V::and_(is_obj, V::min(V::add(V::load(gb - ws + x0), one), inf)));
     }
+  }
+  {
+    float lanes[L];
+    V::storeu(lanes, n_obj);
+    int objects = 0;
+    for (int j = 0; j < L; ++j) objects += int(lanes[j]);
+    if (objects == 0) return Status::kEmptyMask;
+    if (objects == w * h) return Status::kDegenerateMask;
   }
 
   // Bottom-up: the column pass's other half, one row at a time, then that
