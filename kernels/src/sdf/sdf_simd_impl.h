@@ -45,6 +45,12 @@ constexpr SquareTable kSquares{};
 // 2^24, so min/add are exact and d is the exact minimum, the reference's
 // value, whatever the order of the search.
 //
+// m is the whole row's minimum. Prefix / suffix minima over blocks of L
+// columns (a bound for the unseen columns of each side alone) are as valid
+// but, on bench/sdf_bench.cpp's silhouette, searched as many offsets in all and
+// made the 64x64 field about a third slower; the row minimum alone saves
+// about 10% against no m at all.
+//
 // Inlined into its two call sites: most searches end within a few offsets, so
 // the call and its setup were a visible share of the row pass.
 template <class V>
