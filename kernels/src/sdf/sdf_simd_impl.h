@@ -90,6 +90,48 @@ __attribute__((always_inline)) inline typename V::reg row_min(const float* b, in
   return d;
 }
 
+// row_min for the same block of two rows (buffers ba, bb; bounds ma, mb):
+// one loop, tested on both, so one data-dependent exit instead of two. Each
+// row's d is its own exact minimum by row_min's argument; the loop only runs
+// until both rows' rules hold.
+template <class V>
+__attribute__((always_inline)) inline void row_min2(const float* ba, const float* bb, int x0, int w,
+                                                    typename V::reg& da, typename V::reg& db,
+                                                    float ma, float mb) {
+  using T = typename V::reg;
+  constexpr int L = V::kLanes;
+  const T mva = V::set1(ma), mvb = V::set1(mb);
+  const float* sq = kSquares.v;
+  const int left_end = x0 + L, right_end = w - x0;
+  const int both_end = left_end < right_end ? left_end : right_end;
+  int k = 1;
+  for (; k < both_end; k += 2) {
+    const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+    if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+    const T a0 = V::add(k0, V::min(V::loadu(ba - k), V::loadu(ba + k)));
+    const T a1 = V::add(k1, V::min(V::loadu(ba - k - 1), V::loadu(ba + k + 1)));
+    const T b0 = V::add(k0, V::min(V::loadu(bb - k), V::loadu(bb + k)));
+    const T b1 = V::add(k1, V::min(V::loadu(bb - k - 1), V::loadu(bb + k + 1)));
+    da = V::min(da, V::min(a0, a1));
+    db = V::min(db, V::min(b0, b1));
+  }
+  if (left_end > right_end) {
+    for (; k < left_end; k += 2) {
+      const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+      if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+      da = V::min(da, V::min(V::add(k0, V::loadu(ba - k)), V::add(k1, V::loadu(ba - k - 1))));
+      db = V::min(db, V::min(V::add(k0, V::loadu(bb - k)), V::add(k1, V::loadu(bb - k - 1))));
+    }
+  } else {
+    for (; k < right_end; k += 2) {
+      const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
+      if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+      da = V::min(da, V::min(V::add(k0, V::loadu(ba + k)), V::add(k1, V::loadu(ba + k + 1))));
+      db = V::min(db, V::min(V::add(k0, V::loadu(bb + k)), V::add(k1, V::loadu(bb + k + 1))));
+    }
+  }
+}
+
 template <class V>
 Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
                 std::size_t scratch_len) {
@@ -144,19 +186,28 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
     if (objects == w * h) return Status::kDegenerateMask;
   }
 
-  // Bottom-up: the column pass's other half, one row at a time, then that
-  // row's pass and sign. Row y's final g (min of the top-down value and row
+  // Bottom-up: the column pass's other half, then the row pass and sign.
+  // build() finishes row y: its final g (min of the top-down value and row
   // y+1's g plus 1) goes back into the plane for row y-1, and its square into
-  // a sentinel-padded buffer per side in the reference's row space (its
-  // 3*kSdfMaxDim int32, unused here: 2*(ws + 2L) <= 544 floats), kSentinel on
-  // the pad lanes past w.
-  float* buf_obj = p_bg + std::size_t(ws) * std::size_t(h) + L;
-  float* buf_bg = buf_obj + ws + 2 * L;
-  for (int i = -L; i < 0; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
-  for (int i = ws; i < ws + L; ++i) buf_obj[i] = buf_bg[i] = kSentinel;
+  // a sentinel-padded buffer per side (kSentinel on the pad lanes past w),
+  // with the row's minimum. The buffers live in the reference's row space
+  // (3*kSdfMaxDim int32, unused here): two rows' worth, 4 buffers of
+  // ws + 2L floats, fit while ws <= 176 (AVX2) or 184 (4 lanes), and rows are
+  // then searched in pairs, one loop and one exit for the same block of two
+  // rows (neighbouring rows search about as far); wider images go one row at
+  // a time.
+  float* bufs = p_bg + std::size_t(ws) * std::size_t(h) + L;
+  const int bstride = ws + 2 * L;
+  const bool pairs = 4 * bstride <= 3 * kSdfMaxDim;
+  float* buf[2][2] = {{bufs, bufs + bstride}, {bufs + 2 * bstride, bufs + 3 * bstride}};
+  for (int r = 0; r < (pairs ? 2 : 1); ++r)
+    for (int sd = 0; sd < 2; ++sd) {
+      for (int i = -L; i < 0; ++i) buf[r][sd][i] = kSentinel;
+      for (int i = ws; i < ws + L; ++i) buf[r][sd][i] = kSentinel;
+    }
   const T sent = V::set1(kSentinel);
   const int full = w / L * L;  // blocks before this one have no pad lanes
-  for (int y = h - 1; y >= 0; --y) {
+  auto build = [&](int y, float* bo, float* bbg, float& m_obj, float& m_bg) {
     float* go = p_obj + y * ws;
     float* gb = p_bg + y * ws;
     T mn_obj = sent, mn_bg = sent;
@@ -169,43 +220,80 @@ Status sdf_simd(const uint8_t* mask, int w, int h, float* out, void* scratch,
         V::store(gb + x0, b);
       }
       T so = V::mul(o, o), sb = V::mul(b, b);
-      if (x0 >= full) {  // SSE2 / NEON: up to one block past w is all pad
+      if (x0 >= full) {
         const T lane_ok = V::first_lanes(w - x0);
         so = V::select(lane_ok, so, sent);
         sb = V::select(lane_ok, sb, sent);
       }
-      V::store(buf_obj + x0, so);
-      V::store(buf_bg + x0, sb);
+      V::store(bo + x0, so);
+      V::store(bbg + x0, sb);
       mn_obj = V::min(mn_obj, so);
       mn_bg = V::min(mn_bg, sb);
     }
-    const float m_obj = -V::hmax(V::neg(mn_obj)), m_bg = -V::hmax(V::neg(mn_bg));
+    m_obj = -V::hmax(V::neg(mn_obj));
+    m_bg = -V::hmax(V::neg(mn_bg));
+  };
+  // f of a block from a buffer: > 0 exactly on the lanes of the other side
+  // (f_obj on background, f_bg on object lanes), 0 on pad lanes. On the lanes
+  // where f is 0, d stays 0 and never holds a search open.
+  auto load_f = [&](const float* b, int x0) {
+    T f = V::load(b + x0);
+    if (x0 >= full) f = V::and_(V::first_lanes(w - x0), f);
+    return f;
+  };
+  // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both exact,
+  // so a sign flip gives the reference's bits. One of d_out, d_in is 0 on
+  // every lane, so their sum is exact and is the other one.
+  auto emit = [&](int y, int x0, T fo, T d_out, T d_in) {
+    const T is_bg = V::gt(fo, zero);
+    const T s = V::sqrt(V::add(d_out, d_in));
+    const T v = V::select(is_bg, s, V::neg(s));
     float* orow = out + y * w;
+    if (x0 + L <= w) {
+      V::storeu(orow + x0, v);
+    } else {
+      float tmp[L];
+      V::storeu(tmp, v);
+      std::memcpy(orow + x0, tmp, sizeof(float) * std::size_t(w - x0));
+    }
+  };
+  int y = h - 1;
+  for (; pairs && y >= 1; y -= 2) {
+    float ma_o, ma_b, mb_o, mb_b;
+    build(y, buf[0][0], buf[0][1], ma_o, ma_b);
+    build(y - 1, buf[1][0], buf[1][1], mb_o, mb_b);
     for (int x0 = 0; x0 < w; x0 += L) {
-      T fo = V::load(buf_obj + x0);  // > 0 exactly on background lanes
-      T fb = V::load(buf_bg + x0);   // > 0 exactly on object lanes
-      if (x0 >= full) {  // pad lanes: 0, "neither side"
-        const T lane_ok = V::first_lanes(w - x0);
-        fo = V::and_(lane_ok, fo);
-        fb = V::and_(lane_ok, fb);
+      const T fao = load_f(buf[0][0], x0), fab = load_f(buf[0][1], x0);
+      const T fbo = load_f(buf[1][0], x0), fbb = load_f(buf[1][1], x0);
+      T dao = fao, dab = fab, dbo = fbo, dbb = fbb;
+      const bool nao = !V::all_le(fao, zero), nbo = !V::all_le(fbo, zero);
+      if (nao && nbo) {
+        row_min2<V>(buf[0][0] + x0, buf[1][0] + x0, x0, w, dao, dbo, ma_o, mb_o);
+      } else if (nao) {
+        dao = row_min<V>(buf[0][0] + x0, x0, w, fao, ma_o);
+      } else if (nbo) {
+        dbo = row_min<V>(buf[1][0] + x0, x0, w, fbo, mb_o);
       }
-      const T is_bg = V::gt(fo, zero);
-      // On the other side's lanes (and pad lanes) f is 0, so d stays 0 there
-      // and never holds the search open.
-      const T d_out = V::all_le(fo, zero) ? fo : row_min<V>(buf_obj + x0, x0, w, fo, m_obj);
-      const T d_in = V::all_le(fb, zero) ? fb : row_min<V>(buf_bg + x0, x0, w, fb, m_bg);
-      // sqrt(d_out) - 0 on background, 0 - sqrt(d_in) on the object: both
-      // exact, so a sign flip gives the reference's bits. One of d_out, d_in
-      // is 0 on every lane, so their sum is exact and is the other one.
-      const T s = V::sqrt(V::add(d_out, d_in));
-      const T v = V::select(is_bg, s, V::neg(s));
-      if (x0 + L <= w) {
-        V::storeu(orow + x0, v);
-      } else {
-        float tmp[L];
-        V::storeu(tmp, v);
-        std::memcpy(orow + x0, tmp, sizeof(float) * std::size_t(w - x0));
+      const bool nab = !V::all_le(fab, zero), nbb = !V::all_le(fbb, zero);
+      if (nab && nbb) {
+        row_min2<V>(buf[0][1] + x0, buf[1][1] + x0, x0, w, dab, dbb, ma_b, mb_b);
+      } else if (nab) {
+        dab = row_min<V>(buf[0][1] + x0, x0, w, fab, ma_b);
+      } else if (nbb) {
+        dbb = row_min<V>(buf[1][1] + x0, x0, w, fbb, mb_b);
       }
+      emit(y, x0, fao, dao, dab);
+      emit(y - 1, x0, fbo, dbo, dbb);
+    }
+  }
+  for (; y >= 0; --y) {  // the rest (row 0 of an odd h) or every row
+    float m_o, m_b;
+    build(y, buf[0][0], buf[0][1], m_o, m_b);
+    for (int x0 = 0; x0 < w; x0 += L) {
+      const T fo = load_f(buf[0][0], x0), fb = load_f(buf[0][1], x0);
+      const T d_out = V::all_le(fo, zero) ? fo : row_min<V>(buf[0][0] + x0, x0, w, fo, m_o);
+      const T d_in = V::all_le(fb, zero) ? fb : row_min<V>(buf[0][1] + x0, x0, w, fb, m_b);
+      emit(y, x0, fo, d_out, d_in);
     }
   }
   return Status::kOk;
