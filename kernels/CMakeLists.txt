@@ -1,13 +1,16 @@
 # hbeo::kernels — pure functions over caller-owned buffers. Depends on the
 # C++ standard library only. Variants are picked by file name, one row per
 # ISA here (src/dispatch.cpp holds the matching row of kernels):
-#   *__sse2.cpp, *__avx2.cpp : x86-64 only (avx2 files get -mavx2, never -mfma)
+#   *__sse2.cpp, *__avx2.cpp, *__avx512.cpp : x86-64 only (avx2 files get
+#                              -mavx2, avx512 files -mavx512f; never -mfma)
 #   *__neon.cpp              : aarch64 only
 #   anything else            : every build
 set(_isa_arch_sse2 x86)
 set(_isa_flags_sse2 "")
 set(_isa_arch_avx2 x86)
 set(_isa_flags_avx2 -mavx2)
+set(_isa_arch_avx512 x86)
+set(_isa_flags_avx512 -mavx512f)
 set(_isa_arch_neon arm)
 set(_isa_flags_neon "")
 

@@ -62,6 +62,10 @@ bool cpu_avx2() {
   __builtin_cpu_init();  // safe even before libgcc's constructor has run
   return __builtin_cpu_supports("avx2");
 }
+bool cpu_avx512() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f");
+}
 #endif
 
 struct IsaRow {
@@ -73,6 +77,12 @@ struct IsaRow {
 // The variants of this build, best first; the scalar reference last.
 constexpr IsaRow kRows[] = {
 #if defined(HBEO_ARCH_X86)
+    // The convolution only (16 lanes across output channels); the other
+    // families have no 16-lane variant (the SDF's row search measured slower
+    // at 16 lanes) and take the AVX2 row's kernels.
+    {Isa::kAvx512, cpu_avx512,
+     {conv2d_f32__avx512, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+      nullptr, nullptr}},
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
       sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_ortho_nearest__avx2,
@@ -121,7 +131,7 @@ Active select(int row) {
 Active initial() {
   const char* env = std::getenv("HBEO_ISA");
   if (env != nullptr) {
-    const Isa all[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon};
+    const Isa all[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512, Isa::kNeon};
     for (Isa i : all) {
       const int r = row_of(i);
       if (r >= 0 && std::strcmp(env, isa_name(i)) == 0) return select(r);
@@ -156,6 +166,7 @@ const char* isa_name(Isa isa) {
     case Isa::kScalar: return "scalar";
     case Isa::kSse2: return "sse2";
     case Isa::kAvx2: return "avx2";
+    case Isa::kAvx512: return "avx512";
     case Isa::kNeon: return "neon";
   }
   return "unknown";

@@ -17,7 +17,7 @@ using namespace hbeo::kernels;
 
 namespace {
 
-const Isa kAllIsa[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon};
+const Isa kAllIsa[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512, Isa::kNeon};
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
   return a.size() == b.size() &&
@@ -38,7 +38,7 @@ std::vector<float> ramp(std::size_t n, float step) {
 TEST_CASE("isa: HBEO_ISA names the starting variant, else the best one", "[isa]") {
   const char* env = std::getenv("HBEO_ISA");
   Isa want = Isa::kScalar;
-  for (Isa i : {Isa::kAvx2, Isa::kNeon, Isa::kSse2}) {
+  for (Isa i : {Isa::kAvx512, Isa::kAvx2, Isa::kNeon, Isa::kSse2}) {
     if (isa_available(i)) {
       want = i;
       break;
@@ -61,6 +61,7 @@ TEST_CASE("isa: force accepts exactly the available variants", "[isa]") {
   CHECK(isa_available(Isa::kNeon));
   CHECK_FALSE(isa_available(Isa::kSse2));
   CHECK_FALSE(isa_available(Isa::kAvx2));
+  CHECK_FALSE(isa_available(Isa::kAvx512));
 #endif
   for (Isa i : kAllIsa) {
     REQUIRE(isa_force(start));
@@ -75,6 +76,7 @@ TEST_CASE("isa: force accepts exactly the available variants", "[isa]") {
   }
   REQUIRE(isa_force(start));
   CHECK(std::strcmp(isa_name(Isa::kAvx2), "avx2") == 0);
+  CHECK(std::strcmp(isa_name(Isa::kAvx512), "avx512") == 0);
 }
 
 TEST_CASE("dispatch: every kernel of every variant's table runs and matches", "[isa]") {

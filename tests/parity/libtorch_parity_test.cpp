@@ -115,7 +115,7 @@ bool within(const float* got, const std::vector<float>& ref, ErrStats* st) {
 
 std::vector<k::Isa> available_isas() {
   std::vector<k::Isa> v;
-  for (k::Isa i : {k::Isa::kScalar, k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon})
+  for (k::Isa i : {k::Isa::kScalar, k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kAvx512, k::Isa::kNeon})
     if (k::isa_available(i)) v.push_back(i);
   return v;
 }

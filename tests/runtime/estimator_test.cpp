@@ -69,7 +69,7 @@ static std::vector<uint64_t> hashes_on_every_variant(hbeo::Estimator& est, int s
     REQUIRE(load_frame(name, &f));
     REQUIRE(k::isa_force(k::Isa::kScalar));
     ref.push_back(run_hash(est, f.view(), steps, seed));
-    for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kNeon}) {
+    for (k::Isa isa : {k::Isa::kSse2, k::Isa::kAvx2, k::Isa::kAvx512, k::Isa::kNeon}) {
       if (!k::isa_available(isa)) continue;
       REQUIRE(k::isa_force(isa));
       INFO("frame " << name << ", variant " << k::isa_name(isa));

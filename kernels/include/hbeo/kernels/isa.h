@@ -13,12 +13,12 @@
 
 namespace hbeo::kernels {
 
-enum class Isa : uint8_t { kScalar = 0, kSse2 = 1, kAvx2 = 2, kNeon = 3 };
+enum class Isa : uint8_t { kScalar = 0, kSse2 = 1, kAvx2 = 2, kNeon = 3, kAvx512 = 4 };
 
 // True if this build contains the variant and the CPU can run it.
 bool isa_available(Isa isa);
 // The variant kernels use now. Starts as the best available one, unless the
-// environment variable HBEO_ISA (scalar|sse2|avx2|neon) names another that is
+// environment variable HBEO_ISA (scalar|sse2|avx2|avx512|neon) names another that is
 // available.
 Isa isa_active();
 // Forces a variant (tests, benchmarks) and refills the table from it.

@@ -54,6 +54,8 @@ void conv2d_f32__sse2(const Conv2dShape&, const float*, const float*,
                       const float*, Act, float*);
 void conv2d_f32__avx2(const Conv2dShape&, const float*, const float*,
                       const float*, Act, float*);
+void conv2d_f32__avx512(const Conv2dShape&, const float*, const float*,
+                        const float*, Act, float*);
 #endif
 #if defined(HBEO_ARCH_ARM)
 void conv2d_f32__neon(const Conv2dShape&, const float*, const float*,
