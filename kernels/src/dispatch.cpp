@@ -77,12 +77,13 @@ struct IsaRow {
 // The variants of this build, best first; the scalar reference last.
 constexpr IsaRow kRows[] = {
 #if defined(HBEO_ARCH_X86)
-    // The convolution only (16 lanes across output channels); the other
-    // families have no 16-lane variant (the SDF's row search measured slower
-    // at 16 lanes) and take the AVX2 row's kernels.
+    // The convolution (16 lanes across output channels) and the
+    // completion's rank update; the other families have no 16-lane variant
+    // (the SDF's row search measured slower at 16 lanes) and take the AVX2
+    // row's kernels.
     {Isa::kAvx512, cpu_avx512,
-     {conv2d_f32__avx512, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
-      nullptr, nullptr}},
+     {conv2d_f32__avx512, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+      complete_rank_update__avx512, nullptr, nullptr}},
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
       sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_ortho_nearest__avx2,

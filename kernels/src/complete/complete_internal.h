@@ -27,6 +27,8 @@ void complete_rank_update__sse2(int d, int n, const float* AW, const float* W, c
                           float* A);
 void complete_rank_update__avx2(int d, int n, const float* AW, const float* W, const uint8_t* idx,
                           float* A);
+void complete_rank_update__avx512(int d, int n, const float* AW, const float* W,
+                                  const uint8_t* idx, float* A);
 void complete_rank_update__neon(int d, int n, const float* AW, const float* W, const uint8_t* idx,
                           float* A);
 
