@@ -95,6 +95,113 @@ float ortho_nearest_scalar(const Tracer& T, const RayDir& D, const float* o0,
 
 namespace {
 
+// ---- Culling for the nearest hit ---------------------------------------
+//
+// The nearest-hit pass of the fitted perspective render (ortho_fitted_nearest)
+// traces only the rays that can still lower its minimum: those inside the
+// padded pixel rectangle of an occupied row segment (the voxels from the
+// first to the last occupied one of a (y, z) row) whose nearest camera z is
+// below the bound. A ray outside all of them has no hit below the bound, so
+// the minimum is the same bits as tracing every ray.
+//
+// Why the padding is enough. The walker reports a hit on voxel V with
+// parameter t for a pixel's float ray (origin and direction as the setup
+// computes them) only when, at t, the computed position lies in V's row cell
+// with its x cell in V's bit range, t being the cell's entry or an x face.
+// Each such position is a few float operations (sub, mul, add; no FMA) on
+// values of magnitude at most M = |ray origin| + g voxel units (inside the
+// occupied box every position is within g of the grid, and t |d| there is
+// at most M), so it is within C M 2^-24 of the exact point of the float ray
+// at t, C a small constant (under 32: at most ~8 roundings, each of relative
+// error 2^-24, on terms bounded by 2M). With M <= 2^12 (checked: cull_ok,
+// else no culling) that is under 2^-7 voxel: the float ray meets V grown by
+// kCullGrow = 1/16 voxel per side, at camera z within 2^-7 voxel of t, so
+// it meets the row segment's box grown by kCullGrow, whose lowest camera z
+// is below t (the growth lowers it by at least 1/16 voxel, R a rotation:
+// checked). That box's projection lies in a rectangle of camera x, y (the
+// segment's end voxels' centres +- a grown voxel's half-extents under R,
+// computed in float: roundings of ~1e-7 of values under 2^18 pixels, under
+// 1/4 pixel); the pixel's crop coordinate is 2 to 4 float roundings (under
+// 1/4 pixel) from the exact one of pixel u + 0.5; the mask adds one whole
+// pixel of slack on every side. Cells of the mask may be coarser than one
+// pixel: coarser only adds pixels.
+constexpr float kCullGrow = 1.0f / 16.0f;  // voxel units, each side
+constexpr int kCullCells = 64;            // mask cells per row and per column
+
+struct CullMask {
+  int u0, u1, v0, v1;  // the region it covers (the render traces no pixel outside)
+  int su, sv;          // a cell is 2^su columns by 2^sv rows
+  bool all;            // no culling: every pixel of the region is traced
+  uint64_t rows[kCullCells];
+};
+
+inline int cull_shift(int n) {  // smallest s with ceil(n / 2^s) <= kCullCells
+  int s = 0;
+  while (((n - 1) >> s) >= kCullCells) ++s;
+  return s;
+}
+
+void cull_begin(CullMask* M, int u0, int u1, int v0, int v1) {
+  M->u0 = u0; M->u1 = u1; M->v0 = v0; M->v1 = v1;
+  M->su = u1 >= u0 ? cull_shift(u1 - u0 + 1) : 0;
+  M->sv = v1 >= v0 ? cull_shift(v1 - v0 + 1) : 0;
+  M->all = false;
+  for (uint64_t& r : M->rows) r = 0;
+}
+
+struct PixelRect {
+  int u0, u1, v0, v1;
+};
+
+// The pixels (u, v) of M's region with ulo <= u + 0.5 <= uhi and vlo <= v +
+// 0.5 <= vhi (image coordinates, unpadded), plus one pixel on every side;
+// false when none. NaN bounds (excluded by the checks) give the region.
+bool cull_pixels(const CullMask& M, double ulo, double uhi, double vlo, double vhi,
+                 PixelRect* r) {
+  if (!(ulo <= uhi && vlo <= vhi)) {
+    *r = PixelRect{M.u0, M.u1, M.v0, M.v1};
+    return M.u0 <= M.u1 && M.v0 <= M.v1;
+  }
+  // u + 0.5 in [ulo - 1, uhi + 1]: u in [ceil(ulo - 1.5), floor(uhi + 0.5)].
+  const double ua = __builtin_ceil(ulo - 1.5), ub = __builtin_floor(uhi + 0.5);
+  const double va = __builtin_ceil(vlo - 1.5), vb = __builtin_floor(vhi + 0.5);
+  if (ub < M.u0 || ua > M.u1 || vb < M.v0 || va > M.v1) return false;
+  r->u0 = ua < M.u0 ? M.u0 : static_cast<int>(ua);
+  r->u1 = ub > M.u1 ? M.u1 : static_cast<int>(ub);
+  r->v0 = va < M.v0 ? M.v0 : static_cast<int>(va);
+  r->v1 = vb > M.v1 ? M.v1 : static_cast<int>(vb);
+  return true;
+}
+
+void cull_fill(CullMask* M, const PixelRect& r) {
+  const uint64_t bits = bit_range((r.u0 - M->u0) >> M->su, (r.u1 - M->u0) >> M->su);
+  for (int k = (r.v0 - M->v0) >> M->sv; k <= (r.v1 - M->v0) >> M->sv; ++k) M->rows[k] |= bits;
+}
+
+// Calls f(a, e) for each run [a, e] of pixels of row v (in the region) that
+// the mask keeps, left to right.
+template <class F>
+inline void cull_runs(const CullMask& M, int v, F&& f) {
+  if (M.all) {
+    f(M.u0, M.u1);
+    return;
+  }
+  uint64_t bits = M.rows[(v - M.v0) >> M.sv];
+  while (bits) {
+    const int c0 = __builtin_ctzll(bits);
+    const uint64_t rest = ~(bits >> c0);
+    const int c1 = rest ? c0 + __builtin_ctzll(rest) - 1 : 63;
+    bits = c1 >= 63 ? 0 : bits & (~uint64_t{0} << (c1 + 1));
+    const int a = M.u0 + (c0 << M.su);
+    const int e = M.u0 + ((c1 + 1) << M.su) - 1;
+    f(a, e < M.u1 ? e : M.u1);
+  }
+}
+
+// The magnitudes the padding argument above needs: ray origins within 2^12
+// voxel units, pixel coordinates within 2^18.
+constexpr double kCullMaxVoxel = 4096.0, kCullMaxPixel = 262144.0;
+
 // The set-up of a fitted orthographic render (box, fit, the rays' direction
 // and the per-column parts of their origins): one code for every variant and
 // for the render and its nearest-hit form, so only the walk differs.
@@ -108,6 +215,19 @@ struct OrthoSetup {
   // x R_row0 per column, one array per axis (so the origin loops vectorise).
   alignas(32) float ux[3][kRaycastMaxCrop];
 };
+
+// R close to a rotation (the rows' dot products within 1e-2 of an
+// orthonormal matrix's), as the padding argument assumes.
+bool rotation_like(const float R[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double dot = 0.0;
+      for (int k = 0; k < 3; ++k) dot += static_cast<double>(R[3 * i + k]) * R[3 * j + k];
+      const double want = i == j ? 1.0 : 0.0;
+      if (!(dot - want < 1e-2 && want - dot < 1e-2)) return false;
+    }
+  return true;
+}
 
 Status ortho_setup(const VoxelGrid& grid, const float R[9], int size, float margin,
                    OrthoSetup* S) {
@@ -175,6 +295,49 @@ Status ortho_setup(const VoxelGrid& grid, const float R[9], int size, float marg
   return Status::kOk;
 }
 
+// The rows inside the projected box, v_lo..v_hi (ortho_row's test; the crop
+// coordinate is monotone in v), and whether the magnitudes the culling
+// argument needs hold: every origin within kCullMaxVoxel voxel units (the
+// crop's camera coordinates are within |centre| + side), pixel coordinates
+// within kCullMaxPixel, a positive crop.
+bool ortho_cull_setup(const OrthoSetup& S, int g, int* v_lo, int* v_hi) {
+  *v_lo = S.size;
+  *v_hi = -1;
+  for (int v = 0; v < S.size; ++v) {
+    const float y = crop_coord(S.f, 1, v, S.size);
+    if (y >= S.by0 && y <= S.by1) {
+      if (v < *v_lo) *v_lo = v;
+      *v_hi = v;
+    }
+  }
+  const OrthoFit& f = S.f;
+  const double cmax = static_cast<double>(absf(f.center[0])) + absf(f.center[1]) + f.side;
+  return rotation_like(S.R) && f.side > 0.0f && (cmax * 2.0 + 1.0) * g <= kCullMaxVoxel &&
+         (cmax / f.side + 1.0) * S.size <= kCullMaxPixel;
+}
+
+// Row v's part of the origins: y R_row1; false when the row lies outside
+// the projected box (nothing traced).
+inline bool ortho_row_y(const OrthoSetup& S, int v, float vy[3]) {
+  const float y = crop_coord(S.f, 1, v, S.size);
+  if (!(y >= S.by0 && y <= S.by1)) return false;
+  vy[0] = y * S.R[3];
+  vy[1] = y * S.R[4];
+  vy[2] = y * S.R[5];
+  return true;
+}
+
+// The origins of row (vy)'s rays u = a..e, stored at o*[u] (ortho_row's).
+inline void ortho_origins(const OrthoSetup& S, const float vy[3], int a, int e, float* o0,
+                          float* o1, float* o2) {
+  const float gf = S.gf;
+  for (int u = a; u <= e; ++u) {
+    o0[u] = (S.ux[0][u] + vy[0] + 0.5f) * gf;
+    o1[u] = (S.ux[1][u] + vy[1] + 0.5f) * gf;
+    o2[u] = (S.ux[2][u] + vy[2] + 0.5f) * gf;
+  }
+}
+
 // The origins of row v's traced rays (u_lo..u_hi); false when the row lies
 // outside the projected box (nothing traced).
 inline bool ortho_row(const OrthoSetup& S, int v, float* o0, float* o1, float* o2) {
@@ -228,32 +391,107 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
   if (box) *box = S.T.box;
   float best = __builtin_inff();
   const int u_lo = S.u_lo, u_hi = S.u_hi;
-  if (u_lo <= u_hi) {
+  int v_lo, v_hi;
+  const bool cull_ok = ortho_cull_setup(S, grid.g, &v_lo, &v_hi);
+  if (u_lo <= u_hi && v_lo <= v_hi) {
     alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
-    // Every 4th ray of every 4th row first, for a bound close to the minimum
-    // (hits of real rays, so exact); then every row, each ray only while one
-    // of its hits could still be below the bound. The sparse pass's origins
-    // use the rows' buffers (a smaller frame: the stack bound, check-stack).
-    float* q0 = o0;
-    float* q1 = o1;
-    float* q2 = o2;
-    for (int v = 1; v < size; v += 4) {
-      const float y = crop_coord(S.f, 1, v, size);
-      if (!(y >= S.by0 && y <= S.by1)) continue;
-      // ortho_row's origins, of these columns only.
-      const float vy[3] = {y * R[3], y * R[4], y * R[5]};
-      int n = 0;
-      for (int u = u_lo + 1; u <= u_hi; u += 4, ++n) {
-        q0[n] = (S.ux[0][u] + vy[0] + 0.5f) * S.gf;
-        q1[n] = (S.ux[1][u] + vy[1] + 0.5f) * S.gf;
-        q2[n] = (S.ux[2][u] + vy[2] + 0.5f) * S.gf;
+    CullMask M;
+    cull_begin(&M, u_lo, u_hi, v_lo, v_hi);
+    M.all = true;
+    // Camera x, y, z of voxel centres, linear in the voxel indices (float:
+    // its roundings are far inside the growth), and a voxel's half-extents
+    // grown by kCullGrow.
+    const int g = grid.g;
+    const double ig = 1.0 / g;
+    float L[3][4], hv[3];
+    for (int j = 0; j < 3; ++j) {
+      const float* row = R + 3 * j;
+      double c0 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        L[j][a] = static_cast<float>(row[a] * ig);
+        c0 += row[a] * (0.5 * ig - 0.5);
       }
-      if (n > 0) best = raycast_ortho_nearest(S.T, S.D, q0, q1, q2, n, best);
+      L[j][3] = static_cast<float>(c0);
+      hv[j] = static_cast<float>((absf(row[0]) + absf(row[1]) + absf(row[2])) * (0.5 + kCullGrow) * ig);
     }
-    for (int v = 0; v < size; ++v) {
-      if (!ortho_row(S, v, o0, o1, o2)) continue;
-      best = raycast_ortho_nearest(S.T, S.D, o0 + u_lo, o1 + u_lo, o2 + u_lo, u_hi - u_lo + 1,
-                                   best);
+    const double k = size / static_cast<double>(S.f.side);
+    const double uoff = 0.5 * size - S.f.center[0] * k, voff = 0.5 * size - S.f.center[1] * k;
+    // The padded pixel rectangle of the voxels x0..x1 of row (y, z).
+    auto row_rect = [&](int x0, int x1, int y, int z, PixelRect* r) {
+      const float bx = L[0][1] * y + L[0][2] * z + L[0][3], by = L[1][1] * y + L[1][2] * z + L[1][3];
+      const float xa = L[0][0] * x0 + bx, xb = L[0][0] * x1 + bx;
+      const float ya = L[1][0] * x0 + by, yb = L[1][0] * x1 + by;
+      return cull_pixels(M, (minf(xa, xb) - hv[0]) * k + uoff, (maxf(xa, xb) + hv[0]) * k + uoff,
+                         (minf(ya, yb) - hv[1]) * k + voff, (maxf(ya, yb) + hv[1]) * k + voff, r);
+    };
+    // Lowest camera z of row (y, z)'s grown voxels x0..x1 (at an end: linear).
+    auto row_zlo = [&](int x0, int x1, int y, int z) {
+      const float bz = L[2][1] * y + L[2][2] * z + L[2][3];
+      return minf(L[2][0] * x0 + bz, L[2][0] * x1 + bz) - hv[2];
+    };
+    // The voxel reaching nearest.
+    int fx = -1, fy = 0, fzi = 0;
+    float fz = __builtin_inff();
+    if (cull_ok)
+      for (int z = S.T.box.lo[2]; z <= S.T.box.hi[2]; ++z)
+        for (int y = S.T.box.lo[1]; y <= S.T.box.hi[1]; ++y) {
+          const uint64_t r = grid.rows[z * g + y];
+          if (!r) continue;
+          const int x0 = __builtin_ctzll(r), x1 = 63 - __builtin_clzll(r);
+          const float bz = L[2][1] * y + L[2][2] * z + L[2][3];
+          const float z0 = L[2][0] * x0 + bz, z1 = L[2][0] * x1 + bz;
+          if (z0 < fz) { fz = z0; fx = x0; fy = y; fzi = z; }
+          if (z1 < fz) { fz = z1; fx = x1; fy = y; fzi = z; }
+        }
+    PixelRect fr;
+    if (fx >= 0 && row_rect(fx, fx, fy, fzi, &fr)) {
+      // The rays of the voxel reaching nearest first, for a bound close to
+      // the minimum (hits of real rays, so exact); then only the rays of the
+      // rows reaching below that bound: the others cannot lower it.
+      for (int v = fr.v0; v <= fr.v1; ++v) {
+        float vy[3];
+        if (!ortho_row_y(S, v, vy)) continue;
+        ortho_origins(S, vy, fr.u0, fr.u1, o0, o1, o2);
+        best = raycast_ortho_nearest(S.T, S.D, o0 + fr.u0, o1 + fr.u0, o2 + fr.u0,
+                                     fr.u1 - fr.u0 + 1, best);
+      }
+      M.all = false;
+      for (int z = S.T.box.lo[2]; z <= S.T.box.hi[2]; ++z)
+        for (int y = S.T.box.lo[1]; y <= S.T.box.hi[1]; ++y) {
+          const uint64_t r = grid.rows[z * g + y];
+          if (!r) continue;
+          const int x0 = __builtin_ctzll(r), x1 = 63 - __builtin_clzll(r);
+          PixelRect px;
+          if (row_zlo(x0, x1, y, z) < best && row_rect(x0, x1, y, z, &px)) cull_fill(&M, px);
+        }
+    } else {
+      // Every 4th ray of every 4th row first, for a bound close to the
+      // minimum (hits of real rays, so exact). The sparse pass's origins use
+      // the rows' buffers (a smaller frame: the stack bound, check-stack).
+      float* q0 = o0;
+      float* q1 = o1;
+      float* q2 = o2;
+      for (int v = 1; v < size; v += 4) {
+        float vy[3];
+        if (!ortho_row_y(S, v, vy)) continue;
+        int n = 0;
+        for (int u = u_lo + 1; u <= u_hi; u += 4, ++n) {
+          q0[n] = (S.ux[0][u] + vy[0] + 0.5f) * S.gf;
+          q1[n] = (S.ux[1][u] + vy[1] + 0.5f) * S.gf;
+          q2[n] = (S.ux[2][u] + vy[2] + 0.5f) * S.gf;
+        }
+        if (n > 0) best = raycast_ortho_nearest(S.T, S.D, q0, q1, q2, n, best);
+      }
+    }
+    // Every ray the mask keeps, each only while one of its hits could still
+    // be below the bound.
+    for (int v = v_lo; v <= v_hi; ++v) {
+      float vy[3];
+      if (!ortho_row_y(S, v, vy)) continue;
+      cull_runs(M, v, [&](int a, int e) {
+        ortho_origins(S, vy, a, e, o0, o1, o2);
+        best = raycast_ortho_nearest(S.T, S.D, o0 + a, o1 + a, o2 + a, e - a + 1, best);
+      });
     }
   }
   *z_near = best;
