@@ -90,6 +90,32 @@ inline float hmin8(__m256 v) {
   return _mm_cvtss_f32(m);
 }
 
+// The Tracer's constants as vectors, once per span (not per packet).
+struct WalkConsts {
+  __m256 lo[3], hi[3];          // box faces
+  __m256 cell_hi1, cell_hi2;    // last cell index, y and z
+  __m256 xlo, xhi;              // x cell clamp
+  __m256i g, ylo, yhi, zlo, zhi;
+  const int* rows;              // low half of each row
+};
+
+inline void walk_consts(const Tracer& T, WalkConsts* C) {
+  for (int a = 0; a < 3; ++a) {
+    C->lo[a] = _mm256_set1_ps(T.lo[a]);
+    C->hi[a] = _mm256_set1_ps(T.hi[a]);
+  }
+  C->cell_hi1 = _mm256_set1_ps(T.cell_hi[1]);
+  C->cell_hi2 = _mm256_set1_ps(T.cell_hi[2]);
+  C->xlo = _mm256_set1_ps(T.lo[0]);
+  C->xhi = _mm256_set1_ps(T.cell_hi[0]);
+  C->g = _mm256_set1_epi32(T.g);
+  C->ylo = _mm256_set1_epi32(T.box.lo[1]);
+  C->yhi = _mm256_set1_epi32(T.box.hi[1]);
+  C->zlo = _mm256_set1_epi32(T.box.lo[2]);
+  C->zhi = _mm256_set1_epi32(T.box.hi[2]);
+  C->rows = reinterpret_cast<const int*>(T.rows);
+}
+
 // trace() of each active lane over t in [tlo, +inf): *hit all-ones in the
 // lanes that hit and, with want_t, *th their t (both start zero). kNearest: no th; *bound = min(*bound, the
 // hits' t below it), and with prune a lane stops once every t it could still
@@ -99,7 +125,7 @@ inline float hmin8(__m256 v) {
 // with d1 != 0 and d2 != 0), and a hit is never before its cell's entry ta,
 // so min(ta, tmy, tmz) bounds them all (a NaN there is never a counted hit).
 template <bool kNearest>
-inline void walk8(const Tracer& T, const Lanes& L, __m256 tlo, bool want_t, bool prune,
+inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, bool prune,
                   __m256* hit, __m256* th, float* bound) {
   __m256 active = L.active;
   const __m256* o = L.o;
@@ -107,7 +133,7 @@ inline void walk8(const Tracer& T, const Lanes& L, __m256 tlo, bool want_t, bool
   // Slab test against the occupied box, trace()'s order; an axis with d == 0
   // keeps the interval and needs the origin inside.
   for (int a = 0; a < 3; ++a) {
-    const __m256 lo = _mm256_set1_ps(T.lo[a]), hi = _mm256_set1_ps(T.hi[a]);
+    const __m256 lo = C.lo[a], hi = C.hi[a];
     const __m256 out = _mm256_or_ps(_mm256_cmp_ps(o[a], lo, _CMP_LT_OQ),
                                     _mm256_cmp_ps(o[a], hi, _CMP_GT_OQ));
     active = _mm256_andnot_ps(_mm256_and_ps(L.zero[a], out), active);
@@ -117,13 +143,17 @@ inline void walk8(const Tracer& T, const Lanes& L, __m256 tlo, bool want_t, bool
     thi = _mm256_blendv_ps(_mm256_min_ps(_mm256_max_ps(t2, t1), thi), thi, L.zero[a]);
   }
   active = _mm256_and_ps(active, _mm256_cmp_ps(tlo, thi, _CMP_LE_OQ));
+  int live = _mm256_movemask_ps(active);
+  if (!live) {  // every lane misses the box: no walk
+    *hit = _mm256_setzero_ps();
+    if (!kNearest) *th = _mm256_setzero_ps();
+    return;
+  }
 
   const __m256 d0 = L.d[0], d1 = L.d[1], d2 = L.d[2];
   const __m256 inv1 = L.inv[1], inv2 = L.inv[2];
-  __m256i iy = cell_index8(_mm256_add_ps(o[1], _mm256_mul_ps(tlo, d1)),
-                           _mm256_set1_ps(T.lo[1]), _mm256_set1_ps(T.cell_hi[1]));
-  __m256i iz = cell_index8(_mm256_add_ps(o[2], _mm256_mul_ps(tlo, d2)),
-                           _mm256_set1_ps(T.lo[2]), _mm256_set1_ps(T.cell_hi[2]));
+  __m256i iy = cell_index8(_mm256_add_ps(o[1], _mm256_mul_ps(tlo, d1)), C.lo[1], C.cell_hi1);
+  __m256i iz = cell_index8(_mm256_add_ps(o[2], _mm256_mul_ps(tlo, d2)), C.lo[2], C.cell_hi2);
   const __m256i ey = L.ey, ez = L.ez, sy = L.sy, sz = L.sz;
   auto next_y = [&](__m256i y) {
     return _mm256_mul_ps(_mm256_sub_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(y, ey)), o[1]), inv1);
@@ -136,17 +166,16 @@ inline void walk8(const Tracer& T, const Lanes& L, __m256 tlo, bool want_t, bool
   __m256 tmz = _mm256_blendv_ps(next_z(iz), inf, L.zero[2]);
   __m256 ta = tlo;
 
-  const __m256 xlo = _mm256_set1_ps(T.lo[0]), xhi = _mm256_set1_ps(T.cell_hi[0]);
-  const __m256i g = _mm256_set1_epi32(T.g);
-  const __m256i ylo = _mm256_set1_epi32(T.box.lo[1]), yhi = _mm256_set1_epi32(T.box.hi[1]);
-  const __m256i zlo = _mm256_set1_epi32(T.box.lo[2]), zhi = _mm256_set1_epi32(T.box.hi[2]);
+  const __m256 xlo = C.xlo, xhi = C.xhi;
+  const __m256i g = C.g;
+  const __m256i ylo = C.ylo, yhi = C.yhi;
+  const __m256i zlo = C.zlo, zhi = C.zhi;
   const __m256i ones = _mm256_set1_epi32(-1), c31 = _mm256_set1_epi32(31);
-  const int* rows = reinterpret_cast<const int*>(T.rows);  // low half of each row
+  const int* rows = C.rows;  // low half of each row
 
   const bool need_t = kNearest || want_t;
   __m256 hits = _mm256_setzero_ps(), ths = _mm256_setzero_ps();
   const __m256 inf_f = _mm256_set1_ps(__builtin_inff());
-  int live = _mm256_movemask_ps(active);
   while (live) {
     if (kNearest && prune) {
       const __m256 lb = _mm256_min_ps(tmz, _mm256_min_ps(tmy, ta));  // NaN tmy/tmz ignored
@@ -235,7 +264,7 @@ inline void store_hits(__m256 hit, __m256 th, int n, uint8_t* sil, float* depth)
 }
 
 // Up to eight pinhole rays (n in 1..8) of a row; g <= 32. rb[k] = R_{3+k} b.
-inline void pinhole8(const Tracer& T, const PinholeRays& P, const float* a, const float rb[3],
+inline void pinhole8(const WalkConsts& C, const PinholeRays& P, const float* a, const float rb[3],
                      int n, uint8_t* sil, float* depth) {
   const __m256 av = load_n(a, n);
   // pinhole_dir per lane: ((R_k a + R_{3+k} b) + R_{6+k}) / scale * g.
@@ -250,7 +279,7 @@ inline void pinhole8(const Tracer& T, const PinholeRays& P, const float* a, cons
   lanes_dir(d, &L);
   L.active = active_lanes(n);
   __m256 hit, th;
-  walk8<false>(T, L, _mm256_setzero_ps(), depth != nullptr, false, &hit, &th, nullptr);
+  walk8<false>(C, L, _mm256_setzero_ps(), depth != nullptr, false, &hit, &th, nullptr);
   store_hits(hit, th, n, sil, depth);
 }
 
@@ -263,9 +292,11 @@ void raycast_pinhole_span__avx2(const Tracer& T, const PinholeRays& P, const flo
     return;
   }
   const float rb[3] = {P.R[3] * b, P.R[4] * b, P.R[5] * b};
+  WalkConsts C;
+  walk_consts(T, &C);
   for (int i = 0; i < n; i += kLanes) {
     const int k = n - i < kLanes ? n - i : kLanes;
-    pinhole8(T, P, a + i, rb, k, sil + i, depth ? depth + i : nullptr);
+    pinhole8(C, P, a + i, rb, k, sil + i, depth ? depth + i : nullptr);
   }
 }
 
@@ -295,11 +326,13 @@ float raycast_ortho_nearest__avx2(const Tracer& T, const RayDir& D, const float*
   if (T.g > 32) return ortho_nearest_scalar(T, D, o0, o1, o2, n, bound);
   Lanes L = ortho_lanes(D);
   const bool prune = D.d[1] != 0.0f && D.d[2] != 0.0f;
+  WalkConsts C;
+  walk_consts(T, &C);
   __m256 hit;
   for (int i = 0; i < n; i += kLanes) {
     const int k = n - i < kLanes ? n - i : kLanes;
     load_origins(o0, o1, o2, i, k, &L);
-    walk8<true>(T, L, _mm256_set1_ps(-kInf), false, prune, &hit, nullptr, &bound);
+    walk8<true>(C, L, _mm256_set1_ps(-kInf), false, prune, &hit, nullptr, &bound);
   }
   return bound;
 }
@@ -313,11 +346,13 @@ void raycast_ortho_span__avx2(const Tracer& T, const RayDir& D, const float* o0,
     return;
   }
   Lanes L = ortho_lanes(D);
+  WalkConsts C;
+  walk_consts(T, &C);
   for (int i = 0; i < n; i += kLanes) {
     const int k = n - i < kLanes ? n - i : kLanes;
     load_origins(o0, o1, o2, i, k, &L);
     __m256 hit, th;
-    walk8<false>(T, L, _mm256_set1_ps(-kInf), depth != nullptr, false, &hit, &th, nullptr);
+    walk8<false>(C, L, _mm256_set1_ps(-kInf), depth != nullptr, false, &hit, &th, nullptr);
     store_hits(hit, th, k, sil + i, depth ? depth + i : nullptr);
   }
 }
