@@ -424,11 +424,6 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
       return cull_pixels(M, (minf(xa, xb) - hv[0]) * k + uoff, (maxf(xa, xb) + hv[0]) * k + uoff,
                          (minf(ya, yb) - hv[1]) * k + voff, (maxf(ya, yb) + hv[1]) * k + voff, r);
     };
-    // Lowest camera z of row (y, z)'s grown voxels x0..x1 (at an end: linear).
-    auto row_zlo = [&](int x0, int x1, int y, int z) {
-      const float bz = L[2][1] * y + L[2][2] * z + L[2][3];
-      return minf(L[2][0] * x0 + bz, L[2][0] * x1 + bz) - hv[2];
-    };
     // The voxel reaching nearest.
     int fx = -1, fy = 0, fzi = 0;
     float fz = __builtin_inff();
@@ -458,11 +453,28 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
       M.all = false;
       for (int z = S.T.box.lo[2]; z <= S.T.box.hi[2]; ++z)
         for (int y = S.T.box.lo[1]; y <= S.T.box.hi[1]; ++y) {
-          const uint64_t r = grid.rows[z * g + y];
+          uint64_t r = grid.rows[z * g + y];
+          if (!r) continue;
+          // The row's voxels whose grown lowest camera z, L20 x + bz - hz,
+          // is below the bound: an interval of x (z is linear along the
+          // row), taken one voxel wider for the float roundings.
+          const float bz = L[2][1] * y + L[2][2] * z + L[2][3] - hv[2];
+          const float lim = best - bz;  // those with L20 x < lim
+          if (L[2][0] > 0.0f) {
+            const float xm = lim / L[2][0] + 1.0f;  // x < xm
+            if (!(xm > 0.0f)) continue;
+            if (xm < 63.0f) r &= ~uint64_t{0} >> (63 - static_cast<int>(xm));
+          } else if (L[2][0] < 0.0f) {
+            const float xm = lim / L[2][0] - 1.0f;  // x > xm
+            if (!(xm < 63.0f)) continue;
+            if (xm > 0.0f) r &= ~uint64_t{0} << static_cast<int>(xm);
+          } else if (!(0.0f < lim)) {
+            continue;
+          }
           if (!r) continue;
           const int x0 = __builtin_ctzll(r), x1 = 63 - __builtin_clzll(r);
           PixelRect px;
-          if (row_zlo(x0, x1, y, z) < best && row_rect(x0, x1, y, z, &px)) cull_fill(&M, px);
+          if (row_rect(x0, x1, y, z, &px)) cull_fill(&M, px);
         }
     } else {
       // Every 4th ray of every 4th row first, for a bound close to the
