@@ -496,6 +496,134 @@ TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "
   REQUIRE(statuses[static_cast<int>(Status::kEmptyMask) & 7] > 0);
 }
 
+// The culled paths (the fitted perspective render's nearest-hit pass traces
+// only the rays that can lower its minimum; the AVX2 walk stops a packet
+// that misses the box after the slab test) against the scalar walker that
+// traces every ray, bit for bit: shapes that stress the cull (single voxels,
+// thin slabs and lines, sparse noise, a full grid, voxels in a grid corner),
+// near-axis-aligned rotations (rays grazing faces: R perturbed by 1e-7 to
+// 1e-3), crops from tiny to huge margins, and pinhole cameras close, far,
+// inside the box and with the object partly outside the image or behind it.
+TEST_CASE("raycast: culled paths equal the scalar walker (property test)", "[raycast]") {
+  std::mt19937 rng(20261218);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const int grids[] = {4, 8, 12, 16, 24, 32, 32, 32, 48, 64};
+  static VoxelGrid grid;
+  long renders = 0, culled_ok = 0;
+  for (int it = 0; it < 1500; ++it) {
+    const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
+    std::vector<uint8_t> occ(static_cast<size_t>(g) * g * g, 0);
+    auto at = [&](int x, int y, int z) -> uint8_t& {
+      return occ[(static_cast<size_t>(z) * g + y) * g + x];
+    };
+    const int kind = it % 7;
+    const int rx = static_cast<int>(rng() % g), ry = static_cast<int>(rng() % g),
+              rz = static_cast<int>(rng() % g);
+    if (kind == 0) {  // a single voxel, or a few far apart
+      at(rx, ry, rz) = 1;
+      if (U(rng) < 0.5f) at(g - 1 - rx, ry, g - 1 - rz) = 1;
+    } else if (kind == 1) {  // a one-voxel-thick slab along a random axis
+      const int axis = static_cast<int>(rng() % 3);
+      for (int a = 0; a < g; ++a)
+        for (int b = 0; b < g; ++b) {
+          const int c[3] = {axis == 0 ? rx : a, axis == 1 ? ry : (axis == 0 ? a : b),
+                            axis == 2 ? rz : b};
+          at(c[0], c[1], c[2]) = 1;
+        }
+    } else if (kind == 2) {  // a one-voxel line
+      for (int a = 0; a < g; ++a) at(a, ry, rz) = 1;
+      if (U(rng) < 0.5f)
+        for (int a = 0; a < g; ++a) at(rx, a, a) = 1;  // and a diagonal one
+    } else if (kind == 3) {  // sparse noise
+      const float p = 0.0005f + 0.05f * U(rng);
+      for (auto& v : occ) v = U(rng) < p;
+      at(rx, ry, rz) = 1;
+    } else if (kind == 4) {  // full
+      for (auto& v : occ) v = 1;
+    } else if (kind == 5) {  // a grid corner
+      at(0, 0, 0) = at(g - 1, g - 1, g - 1) = 1;
+      if (U(rng) < 0.5f) at(g - 1, 0, g - 1) = 1;
+    } else {  // blobs and boxes
+      occ = random_grid(rng, g);
+      at(rx, ry, rz) = 1;
+    }
+    REQUIRE(voxel_grid_build_u8(occ.data(), g, &grid) == Status::kOk);
+    float R[9];
+    random_rotation(rng, R);
+    if (it % 3 == 0) {  // near an axis-aligned view: rays graze faces and edges
+      const float P[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 1, 1, 0, 0, 0, 1, 0},
+                             {0, -1, 0, 0, 0, -1, 1, 0, 0}, {-1, 0, 0, 0, 1, 0, 0, 0, -1}};
+      std::memcpy(R, P[rng() % 4], sizeof(R));
+      const float eps = it % 2 ? 1e-7f : 1e-3f * U(rng);
+      const float w[3] = {eps * (U(rng) - 0.5f), eps * (U(rng) - 0.5f), eps * (U(rng) - 0.5f)};
+      float M[9];  // R (I + [w]x), close to a rotation
+      const float W[9] = {1, -w[2], w[1], w[2], 1, -w[0], -w[1], w[0], 1};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          M[3 * i + j] = R[3 * i] * W[j] + R[3 * i + 1] * W[3 + j] + R[3 * i + 2] * W[6 + j];
+      std::memcpy(R, M, sizeof(R));
+    }
+    const int size = it % 4 == 0 ? 64 : 1 + static_cast<int>(rng() % 128);
+    const float margins[] = {0.0f, 0.07f, 0.1f, 0.5f, 3.0f, 16.0f};
+    const float margin = margins[rng() % 6];
+    const float dmin = it % 9 == 0 ? 0.01f + 0.05f * U(rng) : 0.3f + 4.0f * U(rng);
+    const PinholeCrop crop{dmin, dmin + U(rng), 0.05f + 2.0f * U(rng)};
+    const int np = size * size;
+    std::vector<uint8_t> sil_s(np, 7), sil_v;
+    std::vector<float> dep_s(np, -7.f), dep_v;
+    OrthoFit fit_s{}, fit_v{};
+    const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
+                                                    sil_s.data(), &fit_s);
+    culled_ok += ss == Status::kOk;
+    // A pinhole camera: near (the object partly outside the image, or partly
+    // behind the camera), far, or inside the box.
+    const int W = 1 + static_cast<int>(rng() % 80), H = 1 + static_cast<int>(rng() % 80);
+    const float scale = 0.3f + U(rng);
+    float t[3] = {(U(rng) - 0.5f) * scale, (U(rng) - 0.5f) * scale, scale * (0.6f + 3.0f * U(rng))};
+    if (it % 5 == 1) t[2] = scale * (0.55f + 0.1f * U(rng));      // near: crosses the image edges
+    if (it % 5 == 2) t[2] = scale * 0.2f * (U(rng) - 0.5f);       // inside / partly behind
+    const float f = 0.3f + 2.0f * U(rng);
+    const Intrinsics K{W * f, H * f, W * (0.1f + 0.8f * U(rng)), H * (0.1f + 0.8f * U(rng))};
+    std::vector<uint8_t> psil_s(static_cast<size_t>(W) * H, 7), psil_v;
+    std::vector<float> pdep_s(static_cast<size_t>(W) * H, -7.f), pdep_v;
+    REQUIRE(raycast_pinhole_scalar(grid, R, t, scale, K, W, H, pdep_s.data(), psil_s.data()) ==
+            Status::kOk);
+    std::vector<uint8_t> osil_s(np, 7), osil_v;
+    std::vector<float> odep_s(np, -7.f), odep_v;
+    OrthoFit ofit_s{}, ofit_v{};
+    const Status os = raycast_ortho_fitted_scalar(grid, R, size, margin, odep_s.data(),
+                                                  osil_s.data(), &ofit_s);
+    for (Isa isa : isas()) {
+      INFO("isa " << isa_name(isa) << " it " << it << " kind " << kind << " g " << g << " size "
+                  << size << " margin " << margin);
+      REQUIRE(isa_force(isa));
+      sil_v.assign(np, 7); dep_v.assign(np, -7.f);
+      fit_v = OrthoFit{};
+      REQUIRE(raycast_pinhole_fitted(grid, R, size, margin, crop, dep_v.data(), sil_v.data(),
+                                     &fit_v) == ss);
+      REQUIRE(std::memcmp(&fit_v, &fit_s, sizeof(fit_v)) == 0);
+      REQUIRE(std::memcmp(sil_v.data(), sil_s.data(), np) == 0);
+      REQUIRE(std::memcmp(dep_v.data(), dep_s.data(), np * sizeof(float)) == 0);
+      psil_v.assign(psil_s.size(), 9); pdep_v.assign(pdep_s.size(), 9.f);
+      REQUIRE(raycast_pinhole(grid, R, t, scale, K, W, H, pdep_v.data(), psil_v.data()) ==
+              Status::kOk);
+      REQUIRE(psil_v == psil_s);
+      REQUIRE(std::memcmp(pdep_v.data(), pdep_s.data(), pdep_s.size() * sizeof(float)) == 0);
+      osil_v.assign(np, 7); odep_v.assign(np, -7.f);
+      ofit_v = OrthoFit{};
+      REQUIRE(raycast_ortho_fitted(grid, R, size, margin, odep_v.data(), osil_v.data(), &ofit_v) ==
+              os);
+      REQUIRE(std::memcmp(&ofit_v, &ofit_s, sizeof(ofit_v)) == 0);
+      REQUIRE(osil_v == osil_s);
+      REQUIRE(std::memcmp(odep_v.data(), odep_s.data(), np * sizeof(float)) == 0);
+    }
+    isa_force(isas().back());
+    ++renders;
+  }
+  WARN("culled paths: " << renders << " shapes, " << culled_ok << " fitted perspective renders ok");
+  REQUIRE(culled_ok > 700);
+}
+
 TEST_CASE("raycast: error codes", "[raycast]") {
   static VoxelGrid grid;
   std::vector<uint8_t> occ(32 * 32 * 32, 0);
