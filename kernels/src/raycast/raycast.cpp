@@ -98,11 +98,12 @@ namespace {
 // ---- Culling for the nearest hit ---------------------------------------
 //
 // The nearest-hit pass of the fitted perspective render (ortho_fitted_nearest)
-// traces only the rays that can still lower its minimum: those inside the
-// padded pixel rectangle of an occupied row segment (the voxels from the
-// first to the last occupied one of a (y, z) row) whose nearest camera z is
-// below the bound. A ray outside all of them has no hit below the bound, so
-// the minimum is the same bits as tracing every ray.
+// traces only the rays that can still lower its minimum: first those of the
+// voxel reaching nearest (for a bound), then those inside the padded pixel
+// rectangle of a row segment: the voxels of a (y, z) row from the first to
+// the last occupied one whose grown lowest camera z is below the bound. A
+// ray outside all of them has no hit below the bound, so the minimum is the
+// same bits as tracing every ray.
 //
 // Why the padding is enough. The walker reports a hit on voxel V with
 // parameter t for a pixel's float ray (origin and direction as the setup
@@ -327,17 +328,6 @@ inline bool ortho_row_y(const OrthoSetup& S, int v, float vy[3]) {
   return true;
 }
 
-// The origins of row (vy)'s rays u = a..e, stored at o*[u] (ortho_row's).
-inline void ortho_origins(const OrthoSetup& S, const float vy[3], int a, int e, float* o0,
-                          float* o1, float* o2) {
-  const float gf = S.gf;
-  for (int u = a; u <= e; ++u) {
-    o0[u] = (S.ux[0][u] + vy[0] + 0.5f) * gf;
-    o1[u] = (S.ux[1][u] + vy[1] + 0.5f) * gf;
-    o2[u] = (S.ux[2][u] + vy[2] + 0.5f) * gf;
-  }
-}
-
 // The origins of row v's traced rays (u_lo..u_hi); false when the row lies
 // outside the projected box (nothing traced).
 inline bool ortho_row(const OrthoSetup& S, int v, float* o0, float* o1, float* o2) {
@@ -394,7 +384,21 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
   int v_lo, v_hi;
   const bool cull_ok = ortho_cull_setup(S, grid.g, &v_lo, &v_hi);
   if (u_lo <= u_hi && v_lo <= v_hi) {
-    alignas(32) float o0[kRaycastMaxCrop], o1[kRaycastMaxCrop], o2[kRaycastMaxCrop];
+    // Origins 64 rays at a time (a small frame: the stack bound, check-stack).
+    constexpr int kChunk = kRaycastMaxCrop / 4;
+    alignas(32) float o0[kChunk], o1[kChunk], o2[kChunk];
+    // best against the rays a..e of the row whose y R_row1 is vy.
+    auto nearest_run = [&](const float vy[3], int a, int e) {
+      for (int c = a; c <= e; c += kChunk) {
+        const int n = e - c + 1 < kChunk ? e - c + 1 : kChunk;
+        for (int i = 0; i < n; ++i) {  // ortho_row's origins
+          o0[i] = (S.ux[0][c + i] + vy[0] + 0.5f) * S.gf;
+          o1[i] = (S.ux[1][c + i] + vy[1] + 0.5f) * S.gf;
+          o2[i] = (S.ux[2][c + i] + vy[2] + 0.5f) * S.gf;
+        }
+        best = raycast_ortho_nearest(S.T, S.D, o0, o1, o2, n, best);
+      }
+    };
     CullMask M;
     cull_begin(&M, u_lo, u_hi, v_lo, v_hi);
     M.all = true;
@@ -446,9 +450,7 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
       for (int v = fr.v0; v <= fr.v1; ++v) {
         float vy[3];
         if (!ortho_row_y(S, v, vy)) continue;
-        ortho_origins(S, vy, fr.u0, fr.u1, o0, o1, o2);
-        best = raycast_ortho_nearest(S.T, S.D, o0 + fr.u0, o1 + fr.u0, o2 + fr.u0,
-                                     fr.u1 - fr.u0 + 1, best);
+        nearest_run(vy, fr.u0, fr.u1);
       }
       M.all = false;
       for (int z = S.T.box.lo[2]; z <= S.T.box.hi[2]; ++z)
@@ -478,8 +480,7 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
         }
     } else {
       // Every 4th ray of every 4th row first, for a bound close to the
-      // minimum (hits of real rays, so exact). The sparse pass's origins use
-      // the rows' buffers (a smaller frame: the stack bound, check-stack).
+      // minimum (hits of real rays, so exact): at most kChunk of them a row.
       float* q0 = o0;
       float* q1 = o1;
       float* q2 = o2;
@@ -500,10 +501,7 @@ Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, f
     for (int v = v_lo; v <= v_hi; ++v) {
       float vy[3];
       if (!ortho_row_y(S, v, vy)) continue;
-      cull_runs(M, v, [&](int a, int e) {
-        ortho_origins(S, vy, a, e, o0, o1, o2);
-        best = raycast_ortho_nearest(S.T, S.D, o0 + a, o1 + a, o2 + a, e - a + 1, best);
-      });
+      cull_runs(M, v, [&](int a, int e) { nearest_run(vy, a, e); });
     }
   }
   *z_near = best;
