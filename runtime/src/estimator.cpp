@@ -457,8 +457,9 @@ void Estimator::score(Candidate* c, int worker) {
     c->log_post = kNegInf;
     return;
   }
-  if (v.needs_depth)
-    normalize_candidate_depth(t.silhouette, t.depth, crop, in.fit.side, cam.background, t.depth);
+  // The depth term normalises the pixels it reads itself (the same bits as
+  // normalize_candidate_depth over the whole crop, for fewer divisions).
+  if (v.needs_depth) in.depth_near = nearest_candidate_depth(t.silhouette, t.depth, crop);
   in.px = crop * crop;
   in.in_mask = frame_.crop_mask;
   in.in_depth = frame_.crop_depth;

@@ -36,13 +36,20 @@ Status render_candidate(const k::VoxelGrid& grid, const float R[9], const CropCa
   return s;
 }
 
-void normalize_candidate_depth(const uint8_t* sil, const float* depth, int size, float side,
-                               float background, float* out) {
+float nearest_candidate_depth(const uint8_t* sil, const float* depth, int size) {
   const int px = size * size;
   float zmin = __builtin_inff();
   for (int p = 0; p < px; ++p)
     if (sil[p] != 0 && depth[p] < zmin) zmin = depth[p];
-  for (int p = 0; p < px; ++p) out[p] = sil[p] != 0 ? (depth[p] - zmin) / side : background;
+  return zmin;
+}
+
+void normalize_candidate_depth(const uint8_t* sil, const float* depth, int size, float side,
+                               float background, float* out) {
+  const int px = size * size;
+  const float zmin = nearest_candidate_depth(sil, depth, size);
+  for (int p = 0; p < px; ++p)
+    out[p] = sil[p] != 0 ? normalized_depth(depth[p], zmin, side) : background;
 }
 
 Status mask_sdf(const uint8_t* mask, int size, float* sdf, void* scratch, std::size_t bytes) {

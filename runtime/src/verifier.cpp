@@ -8,6 +8,7 @@
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
 #include "hbeo/pipeline.h"
+#include "hbeo/renderer.h"
 
 namespace hbeo {
 
@@ -38,7 +39,7 @@ void depth_residual(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
   int n = 0;
   for (int p = 0; p < in.px; ++p) {
     if (in.silhouette[p] == 0 || in.in_mask[p] == 0) continue;
-    diff[n++] = in.in_depth[p] - in.depth[p];
+    diff[n++] = in.in_depth[p] - normalized_depth(in.depth[p], in.depth_near, in.fit.side);
   }
   if (n == 0) return;
   // The n/2-th order statistic, on a copy: the same value whatever the

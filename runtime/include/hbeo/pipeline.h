@@ -73,7 +73,9 @@ struct ScoreInput {
   const float* in_depth = nullptr;    // the normalised crop depth
   const float* in_sdf = nullptr;      // the crop mask's SDF
   const uint8_t* silhouette = nullptr;
-  const float* depth = nullptr;       // normalise_candidate_depth'ed (needs_depth)
+  const float* depth = nullptr;       // the render's raw camera z (needs_depth) ...
+  float depth_near = 0;               // ... and its nearest hit: normalized_depth() of both
+                                      // is the adapter's normalisation (renderer.h)
   const float* sdf = nullptr;         // (needs_sdf)
   kernels::OrthoFit fit{};
   float* scratch[2] = {nullptr, nullptr};  // px floats each, free for a term
