@@ -95,6 +95,75 @@ inline void conv_tile_c1(const Conv2dShape& s, const float* in,
   store_tile<V, P, NB>(acc, act, out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0) * oc + c0, oc);
 }
 
+// in_c = 1, stride 1, compile-time K, every tap of the tile inside the input
+// (no column checks). Neighbouring pixels share input columns: column j of
+// the tile's span is broadcast once and feeds pixel p = j - kx for each kx,
+// so a row of K taps for P pixels costs P + K - 1 broadcasts instead of
+// P * K. For a fixed pixel j ascends, so kx ascends: the sum order stays
+// ky, kx of the reference.
+template <class V, int P, int NB, int K>
+inline void conv_tile_c1_s1(const Conv2dShape& s, const float* in,
+                            const float* w, const float* bias, Act act,
+                            float* out, int oy, int ox0, int c0, int ky0,
+                            int ky1) {
+  using R = typename V::reg;
+  R acc[P][NB];
+  load_bias_tile<V, P, NB>(bias, c0, acc);
+  const ptrdiff_t oc = s.out_c;
+  const int ix0 = ox0 - s.pad;
+  for (int ky = ky0; ky < ky1; ++ky) {
+    const float* row = in + static_cast<ptrdiff_t>(oy + ky - s.pad) * s.in_w + ix0;
+    const float* wk = w + static_cast<ptrdiff_t>(ky) * K * oc + c0;
+    for (int j = 0; j < P + K - 1; ++j) {
+      const R x = V::set1(row[j]);
+      for (int kx = 0; kx < K; ++kx) {
+        const int p = j - kx;
+        if (p < 0 || p >= P) continue;  // compile-time after unrolling
+        for (int nb = 0; nb < NB; ++nb) {
+          acc[p][nb] = V::add(acc[p][nb], V::mul(x, V::loadu(wk + kx * oc + nb * V::kLanes)));
+        }
+      }
+    }
+  }
+  store_tile<V, P, NB>(acc, act, out + (static_cast<ptrdiff_t>(oy) * s.out_w() + ox0) * oc + c0, oc);
+}
+
+// One channel block of an output row for in_c = 1, stride 1, kernel K:
+// border pixels (some tap outside the row) one at a time through the
+// checked tile, the inside run in tiles of P and one shorter tile.
+template <class V, int P, int NB, int K>
+inline void conv_row_c1_s1(const Conv2dShape& s, const float* in,
+                           const float* w, const float* bias, Act act,
+                           float* out, int oy, int c0, int ky0, int ky1) {
+  static_assert(P >= 1 && P <= 8, "remainder switch covers P <= 8");
+  const int ow = s.out_w();
+  // Pixel ox is inside when ox - pad >= 0 and ox - pad + K - 1 < in_w.
+  int lo = s.pad < ow ? s.pad : ow;
+  int hi = s.in_w - K + 1 + s.pad;  // first pixel past the inside run
+  if (hi > ow) hi = ow;
+  if (hi < lo) hi = lo;
+  for (int ox = 0; ox < lo; ++ox) {
+    conv_tile_c1<V, 1, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+  }
+  int ox = lo;
+  for (; ox + P <= hi; ox += P) {
+    conv_tile_c1_s1<V, P, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+  }
+  switch (hi - ox) {
+    case 7: conv_tile_c1_s1<V, 7, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 6: conv_tile_c1_s1<V, 6, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 5: conv_tile_c1_s1<V, 5, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 4: conv_tile_c1_s1<V, 4, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 3: conv_tile_c1_s1<V, 3, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 2: conv_tile_c1_s1<V, 2, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    case 1: conv_tile_c1_s1<V, 1, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1); break;
+    default: break;
+  }
+  for (ox = hi; ox < ow; ++ox) {
+    conv_tile_c1<V, 1, NB, K>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+  }
+}
+
 // P output pixels (ox0 .. ox0+P-1 of row oy) x NB vectors of channels from
 // c0; taps ky in [ky0, ky1). Horizontal padding is handled per tap: pixels
 // whose tap falls outside the input skip it (their accumulator is left
@@ -159,11 +228,15 @@ inline void conv_tile(const Conv2dShape& s, const float* in, const float* w,
 
 // One channel block [c0, c0 + NB*W) over a whole output row, in tiles of P
 // pixels and one shorter tile for the rest of the row.
-template <class V, int P, int NB>
+template <class V, int P, int NB, int kC1Pixels = 6>
 inline void conv_row_block(const Conv2dShape& s, const float* in,
                            const float* w, const float* bias, Act act,
                            float* out, int oy, int c0, int ky0, int ky1) {
   static_assert(P >= 1 && P <= 6, "remainder switch covers P <= 6");
+  if (s.in_c == 1 && s.kernel == 3 && s.stride == 1) {
+    conv_row_c1_s1<V, kC1Pixels, NB, 3>(s, in, w, bias, act, out, oy, c0, ky0, ky1);
+    return;
+  }
   const int ow = s.out_w();
   int ox = 0;
   // Short rows (deep layers: 8 or 4 columns) split better into 4s than into
