@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <new>
 #include <random>
 #include <string>
@@ -224,6 +225,110 @@ Isa best_isa() {
 
 }  // namespace
 
+
+// ---------------------------------------------------------------------------
+// BENCH-ONLY EXPERIMENTS, never in the runtime: the runtime's own tile
+// template (kernels/src/nn/nn_tile.h, conv2d_simd<V, 6, 2>) instantiated here
+// with two vector traits the library does not have, to show what part of the
+// gap to XNNPACK (whose f32 conv on an AVX-512 machine runs its 7x16 avx512f
+// igemm, vfmadd231ps zmm with embedded broadcast) is the instruction set and
+// what part is the kernel's structure:
+//   conv/exp_avx2_fma/...   the same AVX2 tile with each mul + add fused
+//                           (NOT bit-exact: one rounding instead of two);
+//   conv/exp_avx512_mul_add the same tile on 16-lane zmm, mul and add kept
+//                           separate in the reference order: checked bit
+//                           for bit against conv2d_f32_ref below (the
+//                           benchmark reports an error if the bits differ).
+// x86-64 with GCC / Clang only; skipped where the CPU lacks the instructions.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define HBEO_NN_BENCH_EXPERIMENTS 1
+#pragma GCC push_options
+#pragma GCC target("avx2,fma,avx512f")
+#if !defined(__clang__)
+// GCC contracts a * b + c by default in C++; the bit-exact experiment
+// (including conv_one's scalar channel tail) must not.
+#pragma GCC optimize("fp-contract=off")
+#endif
+#include <immintrin.h>
+
+#include "../kernels/src/nn/nn_tile.h"
+
+namespace exp_nn {
+
+struct VAvx2FmaExp {
+  using reg = __m256;
+  static constexpr int kLanes = 8;
+  struct prod {
+    __m256 a, b;
+  };
+  static reg zero() { return _mm256_setzero_ps(); }
+  static reg set1(float v) { return _mm256_set1_ps(v); }
+  static reg loadu(const float* p) { return _mm256_loadu_ps(p); }
+  static void storeu(float* p, reg v) { _mm256_storeu_ps(p, v); }
+  // mul is deferred so that add(acc, mul(x, w)) becomes one vfmadd.
+  static prod mul(reg a, reg b) { return {a, b}; }
+  static reg add(reg acc, prod p) { return _mm256_fmadd_ps(p.a, p.b, acc); }
+  static reg relu(reg a) { return _mm256_max_ps(a, _mm256_setzero_ps()); }
+};
+
+struct VAvx512Exp {
+  using reg = __m512;
+  static constexpr int kLanes = 16;
+  static reg zero() { return _mm512_setzero_ps(); }
+  static reg set1(float v) { return _mm512_set1_ps(v); }
+  static reg loadu(const float* p) { return _mm512_loadu_ps(p); }
+  static void storeu(float* p, reg v) { _mm512_storeu_ps(p, v); }
+  // The *_round_ps builtins with the current rounding mode are plain vaddps /
+  // vmulps that the compiler cannot contract into an FMA (GCC contracts the
+  // plain _mm512_add_ps(_mm512_mul_ps()) under its default -ffp-contract).
+  static reg add(reg a, reg b) { return _mm512_add_round_ps(a, b, _MM_FROUND_CUR_DIRECTION); }
+  static reg mul(reg a, reg b) { return _mm512_mul_round_ps(a, b, _MM_FROUND_CUR_DIRECTION); }
+  // vmaxps(a, 0) is 0 unless a > 0, as VAvx2::relu.
+  static reg relu(reg a) { return _mm512_max_ps(a, _mm512_setzero_ps()); }
+};
+
+__attribute__((noinline)) void conv_avx2_fma(const Conv2dShape& s, const float* in,
+                                             const float* w, const float* b, Act act,
+                                             float* out) {
+  hbeo::kernels::conv2d_simd<VAvx2FmaExp, 6, 2>(s, in, w, b, act, out);
+}
+
+__attribute__((noinline)) void conv_avx512(const Conv2dShape& s, const float* in,
+                                           const float* w, const float* b, Act act,
+                                           float* out) {
+  hbeo::kernels::conv2d_simd<VAvx512Exp, 6, 2>(s, in, w, b, act, out);
+}
+
+}  // namespace exp_nn
+#pragma GCC pop_options
+
+namespace {
+
+using ConvFn = void (*)(const Conv2dShape&, const float*, const float*, const float*, Act,
+                        float*);
+
+void bench_conv_exp(benchmark::State& st, Conv2dShape s, ConvFn fn, bool must_match) {
+  ConvData d(s);
+  std::vector<float> ref(d.out.size());
+  conv2d_f32_ref(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, ref.data());
+  fn(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, d.out.data());
+  const bool same = std::memcmp(ref.data(), d.out.data(), ref.size() * sizeof(float)) == 0;
+  if (must_match && !same) {
+    st.SkipWithError("experiment differs from conv2d_f32_ref");
+    return;
+  }
+  for (auto _ : st) {
+    fn(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, d.out.data());
+    benchmark::DoNotOptimize(d.out.data());
+    benchmark::ClobberMemory();
+  }
+  st.counters["bit_exact"] = same ? 1 : 0;
+  set_macs(st, conv_macs(s));
+}
+
+}  // namespace
+#endif  // x86-64 experiments
+
 int main(int argc, char** argv) {
   const Isa best = best_isa();
   // hbeo/ is the dispatched path (best ISA); the other ISAs show what each buys.
@@ -232,6 +337,28 @@ int main(int argc, char** argv) {
 #if defined(HBEO_HAVE_XNNPACK)
   xnn_arena_init(&g_arena, g_arena_mem, sizeof(g_arena_mem));
   if (!ok(xnn_backend_init())) std::fprintf(stderr, "xnnpack backend unavailable\n");
+#endif
+#if defined(HBEO_NN_BENCH_EXPERIMENTS)
+  // The AVX-512 experiment on odd shapes too (channel tails, strides 1 and
+  // 2, padding, widths not multiple of the tile), bit for bit.
+  if (__builtin_cpu_supports("avx512f")) {
+    std::mt19937 rng(99);
+    int bad = 0, n = 0;
+    for (int t = 0; t < 300; ++t) {
+      Conv2dShape s{1 + int(rng() % 17), 1 + int(rng() % 17), 1 + int(rng() % 40),
+                    1 + int(rng() % 70),  1 + 2 * int(rng() % 3), 1 + int(rng() % 2), 0};
+      s.pad = int(rng() % s.kernel);
+      if (!ok(conv2d_f32_validate(s))) continue;
+      ConvData d(s);
+      std::vector<float> ref(d.out.size());
+      conv2d_f32_ref(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, ref.data());
+      exp_nn::conv_avx512(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, d.out.data());
+      bad += std::memcmp(ref.data(), d.out.data(), ref.size() * sizeof(float)) != 0;
+      ++n;
+    }
+    std::fprintf(stderr, "exp_avx512_mul_add: %d of %d random shapes differ from conv2d_f32_ref\n",
+                 bad, n);
+  }
 #endif
   for (const Conv2dShape& s : kLayers) {
     for (auto& [name, isa] : impls) {
@@ -243,6 +370,16 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("conv/xnnpack/" + shape_name(s)).c_str(), bench_conv_xnn, s);
     benchmark::RegisterBenchmark(("conv/xnnpack_qs8/" + shape_name(s)).c_str(),
                                  bench_conv_xnn_qs8, s);
+#endif
+#if defined(HBEO_NN_BENCH_EXPERIMENTS)
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+      benchmark::RegisterBenchmark(("conv/exp_avx2_fma/" + shape_name(s)).c_str(), bench_conv_exp,
+                                   s, exp_nn::conv_avx2_fma, false);
+    }
+    if (__builtin_cpu_supports("avx512f")) {
+      benchmark::RegisterBenchmark(("conv/exp_avx512_mul_add/" + shape_name(s)).c_str(),
+                                   bench_conv_exp, s, exp_nn::conv_avx512, true);
+    }
 #endif
   }
   for (auto& [name, isa] : impls) {
