@@ -192,6 +192,69 @@ TEST_CASE("conv2d: default network layers bit-identical, null bias, special valu
   }
 }
 
+TEST_CASE("conv2d: in_c = 1 tiles (shared-column path, borders) bit-identical", "[nn][conv]") {
+  // The in_c = 1, k = 3, stride 1 rows take a path of their own (inside run
+  // in column-sharing tiles of every length, border pixels one at a time);
+  // k = 3 stride 2 and other kernels take the general ones. Signed zeros and
+  // infinite weights make a padded tap that were added instead of skipped
+  // (-0 + +0 = +0, 0 * inf = NaN) change the bits. No NaN constants: every
+  // NaN is the CPU's default one, whatever the operand order of an add.
+  std::mt19937 rng(4242);
+  int checked = 0;
+  for (int t = 0; t < 600; ++t) {
+    Conv2dShape s{};
+    s.in_c = 1;
+    s.kernel = t % 5 == 4 ? 1 + 2 * int(rng() % 3) : 3;
+    s.stride = t % 7 == 6 ? 2 : 1;
+    s.pad = int(rng() % s.kernel);
+    s.in_h = 1 + int(rng() % 6);
+    s.in_w = 1 + int(rng() % 26);
+    s.out_c = rng() % 3 == 0 ? 16 : 1 + int(rng() % 40);
+    if (!ok(conv2d_f32_validate(s))) continue;
+    std::vector<float> in((size_t)s.in_h * s.in_w), w((size_t)s.kernel * s.kernel * s.out_c),
+        b(s.out_c);
+    fill(rng, in, -1.0f, 1.0f);
+    fill(rng, w, -1.0f, 1.0f);
+    fill(rng, b, -0.5f, 0.5f);
+    for (float& v : in) {
+      if (rng() % 5 == 0) v = rng() % 2 ? -0.0f : 0.0f;
+    }
+    for (float& v : b) {
+      if (rng() % 3 == 0) v = -0.0f;
+    }
+    for (float& v : w) {
+      const unsigned r = rng() % 40;
+      if (r == 0) v = INFINITY;
+      if (r == 1) v = -INFINITY;
+      if (r == 2) v = -0.0f;
+    }
+    const size_t n_out = (size_t)s.out_h() * s.out_w() * s.out_c;
+    for (int bias_null = 0; bias_null < 2; ++bias_null) {
+      const Act act = rng() % 2 ? Act::kRelu : Act::kNone;
+      const float* bp = bias_null ? nullptr : b.data();
+      std::vector<float> ref(n_out + 1, 777.0f);
+      conv2d_f32_ref(s, in.data(), w.data(), bp, act, ref.data());
+      for (auto& [name, fn] : conv_variants()) {
+        std::vector<float> got(n_out + 1, 777.0f);
+        fn(s, in.data(), w.data(), bp, act, got.data());
+        INFO(name << " case " << t << " " << s.in_h << "x" << s.in_w << "->" << s.out_c << " k"
+                  << s.kernel << " s" << s.stride << " p" << s.pad << " null bias " << bias_null);
+        REQUIRE(same_bits(got, ref));
+      }
+      for (Isa isa : kAllIsa) {
+        if (!isa_force(isa)) continue;
+        std::vector<float> got(n_out + 1, 777.0f);
+        conv2d_f32(s, in.data(), w.data(), bp, act, got.data());
+        INFO("dispatch " << isa_name(isa) << " case " << t);
+        REQUIRE(same_bits(got, ref));
+      }
+    }
+    ++checked;
+  }
+  isa_force(isa_available(Isa::kAvx2) ? Isa::kAvx2 : isa_available(Isa::kNeon) ? Isa::kNeon : Isa::kScalar);
+  CHECK(checked > 400);
+}
+
 TEST_CASE("conv2d: bad shapes are refused and nothing is written", "[nn][conv]") {
   std::vector<float> buf(4096, 1.0f), out(4096, 5.0f);
   const Conv2dShape bad[] = {
