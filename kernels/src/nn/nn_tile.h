@@ -246,8 +246,18 @@ inline void conv_row_block(const Conv2dShape& s, const float* in,
       conv_tile<V, 4, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
     }
   } else {
-    for (; ox + P <= ow; ox += P) {
+    // A remainder of 1 or 2 columns after the P-tiles (32 = 5 * 6 + 2) goes
+    // with the last P-tile into 4-tiles (6 + 2 = 4 + 4, 6 + 1 = 4 + 3).
+    const int r = ow % P;
+    const bool fold = P > 4 && r > 0 && r < 3;
+    const int end = fold ? ow - r - P : ow;
+    for (; ox + P <= end; ox += P) {
       conv_tile<V, P, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+    }
+    if (fold) {
+      for (; ox + 4 <= ow; ox += 4) {
+        conv_tile<V, 4, NB>(s, in, w, bias, act, out, oy, ox, c0, ky0, ky1);
+      }
     }
   }
   switch (ow - ox) {
