@@ -255,6 +255,38 @@ TEST_CASE("conv2d: in_c = 1 tiles (shared-column path, borders) bit-identical", 
   CHECK(checked > 400);
 }
 
+TEST_CASE("conv2d: long rows (every split of a row into tiles) bit-identical", "[nn][conv]") {
+  // Output rows of 1..40 columns: every remainder after the P-tiles,
+  // including the ones folded into 4-tiles, with and without borders.
+  std::mt19937 rng(777);
+  for (int t = 0; t < 160; ++t) {
+    Conv2dShape s{};
+    s.kernel = t % 4 == 3 ? 1 : 3;
+    s.stride = 1 + t % 2;
+    s.pad = s.kernel == 1 ? 0 : int(rng() % 2);
+    s.in_h = 1 + int(rng() % 4);
+    s.in_w = s.kernel + int(rng() % (40 * s.stride));
+    s.in_c = 2 + int(rng() % 19);
+    s.out_c = 1 + int(rng() % 40);
+    if (!ok(conv2d_f32_validate(s))) continue;
+    std::vector<float> in((size_t)s.in_h * s.in_w * s.in_c);
+    std::vector<float> w((size_t)s.kernel * s.kernel * s.in_c * s.out_c), b(s.out_c);
+    fill(rng, in, -1.0f, 1.0f);
+    fill(rng, w, -1.0f, 1.0f);
+    fill(rng, b, -0.5f, 0.5f);
+    const size_t n_out = (size_t)s.out_h() * s.out_w() * s.out_c;
+    std::vector<float> ref(n_out + 1, 777.0f);
+    conv2d_f32_ref(s, in.data(), w.data(), b.data(), Act::kRelu, ref.data());
+    for (auto& [name, fn] : conv_variants()) {
+      std::vector<float> got(n_out + 1, 777.0f);
+      fn(s, in.data(), w.data(), b.data(), Act::kRelu, got.data());
+      INFO(name << " case " << t << " " << s.in_h << "x" << s.in_w << "x" << s.in_c << "->"
+                << s.out_c << " k" << s.kernel << " s" << s.stride << " p" << s.pad);
+      REQUIRE(same_bits(got, ref));
+    }
+  }
+}
+
 TEST_CASE("conv2d: bad shapes are refused and nothing is written", "[nn][conv]") {
   std::vector<float> buf(4096, 1.0f), out(4096, 5.0f);
   const Conv2dShape bad[] = {
