@@ -18,7 +18,7 @@ using namespace hbeo::kernels;
 
 namespace {
 
-const Isa kAllIsa[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon};
+const Isa kAllIsa[] = {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512, Isa::kNeon};
 
 using ConvFn = void (*)(const Conv2dShape&, const float*, const float*,
                         const float*, Act, float*);
@@ -32,6 +32,7 @@ std::vector<std::pair<const char*, ConvFn>> conv_variants() {
 #if defined(HBEO_ARCH_X86)
   v.push_back({"sse2", conv2d_f32__sse2});
   if (isa_available(Isa::kAvx2)) v.push_back({"avx2", conv2d_f32__avx2});
+  if (isa_available(Isa::kAvx512)) v.push_back({"avx512", conv2d_f32__avx512});
 #endif
 #if defined(HBEO_ARCH_ARM)
   v.push_back({"neon", conv2d_f32__neon});
