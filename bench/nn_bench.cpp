@@ -217,7 +217,7 @@ void bench_fc_xnn(benchmark::State& st) {
 #endif
 
 Isa best_isa() {
-  for (Isa i : {Isa::kAvx2, Isa::kNeon, Isa::kSse2}) {
+  for (Isa i : {Isa::kAvx512, Isa::kAvx2, Isa::kNeon, Isa::kSse2}) {
     if (isa_available(i)) return i;
   }
   return Isa::kScalar;
@@ -227,26 +227,21 @@ Isa best_isa() {
 
 
 // ---------------------------------------------------------------------------
-// BENCH-ONLY EXPERIMENTS, never in the runtime: the runtime's own tile
+// BENCH-ONLY EXPERIMENT, never in the runtime: the runtime's own tile
 // template (kernels/src/nn/nn_tile.h, conv2d_simd<V, 6, 2>) instantiated here
-// with two vector traits the library does not have, to show what part of the
-// gap to XNNPACK (whose f32 conv on an AVX-512 machine runs its 7x16 avx512f
-// igemm, vfmadd231ps zmm with embedded broadcast) is the instruction set and
-// what part is the kernel's structure:
-//   conv/exp_avx2_fma/...   the same AVX2 tile with each mul + add fused
-//                           (NOT bit-exact: one rounding instead of two);
-//   conv/exp_avx512_mul_add the same tile on 16-lane zmm, mul and add kept
-//                           separate in the reference order: checked bit
-//                           for bit against conv2d_f32_ref below (the
-//                           benchmark reports an error if the bits differ).
-// x86-64 with GCC / Clang only; skipped where the CPU lacks the instructions.
+// with AVX2 traits whose add(acc, mul(x, w)) is one vfmadd231ps, to show what
+// part of the gap between the AVX2 variant and XNNPACK is FMA and what part
+// is the kernel's structure or the vector width:
+//   conv/exp_avx2_fma/...   NOT bit-exact (one rounding instead of two).
+// (The 16-lane AVX-512 mul + add tile, bit-exact, is now the runtime's
+// avx512 variant: conv/hbeo/... on a CPU with AVX-512F, conv/hbeo_avx2/...
+// beside it.) x86-64 with GCC / Clang only; skipped without FMA.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define HBEO_NN_BENCH_EXPERIMENTS 1
 #pragma GCC push_options
-#pragma GCC target("avx2,fma,avx512f")
+#pragma GCC target("avx2,fma")
 #if !defined(__clang__)
-// GCC contracts a * b + c by default in C++; the bit-exact experiment
-// (including conv_one's scalar channel tail) must not.
+// GCC contracts a * b + c by default in C++: only the fused traits may fuse.
 #pragma GCC optimize("fp-contract=off")
 #endif
 #include <immintrin.h>
@@ -271,32 +266,10 @@ struct VAvx2FmaExp {
   static reg relu(reg a) { return _mm256_max_ps(a, _mm256_setzero_ps()); }
 };
 
-struct VAvx512Exp {
-  using reg = __m512;
-  static constexpr int kLanes = 16;
-  static reg zero() { return _mm512_setzero_ps(); }
-  static reg set1(float v) { return _mm512_set1_ps(v); }
-  static reg loadu(const float* p) { return _mm512_loadu_ps(p); }
-  static void storeu(float* p, reg v) { _mm512_storeu_ps(p, v); }
-  // The *_round_ps builtins with the current rounding mode are plain vaddps /
-  // vmulps that the compiler cannot contract into an FMA (GCC contracts the
-  // plain _mm512_add_ps(_mm512_mul_ps()) under its default -ffp-contract).
-  static reg add(reg a, reg b) { return _mm512_add_round_ps(a, b, _MM_FROUND_CUR_DIRECTION); }
-  static reg mul(reg a, reg b) { return _mm512_mul_round_ps(a, b, _MM_FROUND_CUR_DIRECTION); }
-  // vmaxps(a, 0) is 0 unless a > 0, as VAvx2::relu.
-  static reg relu(reg a) { return _mm512_max_ps(a, _mm512_setzero_ps()); }
-};
-
 __attribute__((noinline)) void conv_avx2_fma(const Conv2dShape& s, const float* in,
                                              const float* w, const float* b, Act act,
                                              float* out) {
   hbeo::kernels::conv2d_simd<VAvx2FmaExp, 6, 2>(s, in, w, b, act, out);
-}
-
-__attribute__((noinline)) void conv_avx512(const Conv2dShape& s, const float* in,
-                                           const float* w, const float* b, Act act,
-                                           float* out) {
-  hbeo::kernels::conv2d_simd<VAvx512Exp, 6, 2>(s, in, w, b, act, out);
 }
 
 }  // namespace exp_nn
@@ -333,36 +306,15 @@ int main(int argc, char** argv) {
   const Isa best = best_isa();
   // hbeo/ is the dispatched path (best ISA); the other ISAs show what each buys.
   const std::pair<const char*, Isa> impls[] = {
-      {"hbeo", best}, {"hbeo_sse2", Isa::kSse2}, {"hbeo_scalar", Isa::kScalar}};
+      {"hbeo", best}, {"hbeo_avx2", Isa::kAvx2}, {"hbeo_sse2", Isa::kSse2},
+      {"hbeo_scalar", Isa::kScalar}};
 #if defined(HBEO_HAVE_XNNPACK)
   xnn_arena_init(&g_arena, g_arena_mem, sizeof(g_arena_mem));
   if (!ok(xnn_backend_init())) std::fprintf(stderr, "xnnpack backend unavailable\n");
 #endif
-#if defined(HBEO_NN_BENCH_EXPERIMENTS)
-  // The AVX-512 experiment on odd shapes too (channel tails, strides 1 and
-  // 2, padding, widths not multiple of the tile), bit for bit.
-  if (__builtin_cpu_supports("avx512f")) {
-    std::mt19937 rng(99);
-    int bad = 0, n = 0;
-    for (int t = 0; t < 300; ++t) {
-      Conv2dShape s{1 + int(rng() % 17), 1 + int(rng() % 17), 1 + int(rng() % 40),
-                    1 + int(rng() % 70),  1 + 2 * int(rng() % 3), 1 + int(rng() % 2), 0};
-      s.pad = int(rng() % s.kernel);
-      if (!ok(conv2d_f32_validate(s))) continue;
-      ConvData d(s);
-      std::vector<float> ref(d.out.size());
-      conv2d_f32_ref(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, ref.data());
-      exp_nn::conv_avx512(s, d.in.data(), d.w.data(), d.b.data(), Act::kRelu, d.out.data());
-      bad += std::memcmp(ref.data(), d.out.data(), ref.size() * sizeof(float)) != 0;
-      ++n;
-    }
-    std::fprintf(stderr, "exp_avx512_mul_add: %d of %d random shapes differ from conv2d_f32_ref\n",
-                 bad, n);
-  }
-#endif
   for (const Conv2dShape& s : kLayers) {
     for (auto& [name, isa] : impls) {
-      if (!isa_available(isa)) continue;
+      if (!isa_available(isa) || (isa == best && name != std::string("hbeo"))) continue;
       benchmark::RegisterBenchmark(("conv/" + std::string(name) + "/" + shape_name(s)).c_str(),
                                    bench_conv_hbeo, s, isa);
     }
@@ -375,10 +327,6 @@ int main(int argc, char** argv) {
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
       benchmark::RegisterBenchmark(("conv/exp_avx2_fma/" + shape_name(s)).c_str(), bench_conv_exp,
                                    s, exp_nn::conv_avx2_fma, false);
-    }
-    if (__builtin_cpu_supports("avx512f")) {
-      benchmark::RegisterBenchmark(("conv/exp_avx512_mul_add/" + shape_name(s)).c_str(),
-                                   bench_conv_exp, s, exp_nn::conv_avx512, true);
     }
 #endif
   }
