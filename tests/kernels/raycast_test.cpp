@@ -162,7 +162,7 @@ void compare_images(const std::vector<uint8_t>& occ, int g, int n,
 
 std::vector<Isa> isas() {
   std::vector<Isa> v;
-  for (Isa i : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon})
+  for (Isa i : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512, Isa::kNeon})
     if (isa_available(i)) v.push_back(i);
   return v;
 }
