@@ -114,6 +114,8 @@ Options slot_options(int id, const EvalOptions& e) {
   // completion ablations re-rank the top 16; the others keep only the MAP.
   if (id != kSDefault && id != kSKnownDefault)
     o.top_k = id == kSCompletion || id == kSMirrorDepthCompletion ? 16 : 1;
+  else
+    o.top_k = e.default_top_k;
   return o;
 }
 

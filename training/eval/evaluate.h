@@ -76,6 +76,9 @@ struct EvalOptions {
   float depth_residual_clip = Options{}.depth_residual_clip;
   // The silhouette-weight ablation's weight (hbeo::Options::sdf_weight).
   float sdf_weight = 2.0f;
+  // The default rows' top k (hbeo::Options::top_k, which the completion
+  // phase re-ranks): Options()'s own unless set, to weigh another on val.
+  int default_top_k = Options{}.top_k;
 };
 
 struct ViewRecord {

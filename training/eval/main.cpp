@@ -75,6 +75,9 @@ int main(int argc, char** argv) {
                  "clip of the depth-residual ablation row (crop widths)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--sdf-weight", o.sdf_weight,
                  "silhouette weight w of the sdf-weight ablation row (1: the paper)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--default-top-k", o.default_top_k,
+                 "top k of the default rows, which their completion phase re-ranks (Options()'s own: the "
+                 "defaults)")->check(CLI::Range(1, hbeo::kMaxTopK))->capture_default_str();
   int threads = 1;
   app.add_option("--threads", threads, "worker threads, one object each at a time; the results do not depend on it")
       ->check(CLI::Range(1, 256))

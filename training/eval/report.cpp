@@ -63,6 +63,7 @@ json config_json(const RunInfo& info) {
             {"split", o.split == data::Split::kVal ? "val" : "test"},
             {"depth_residual", {{"weight", o.depth_residual_weight}, {"clip", o.depth_residual_clip}}},
             {"sdf_weight", o.sdf_weight},
+            {"default_top_k", o.default_top_k},
             {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
             {"sensor",
              {{"width", o.sensor_params.width},

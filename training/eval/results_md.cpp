@@ -145,7 +145,11 @@ void intro_md(std::ostream& md, const RunInfo& info) {
      << "paper's ShapeNet number for the same method and N (couch = sofa; the paper has no "
      << "chair column in tables 1–2). Ablation parameters: depth residual w = "
      << fmt("%g", o.depth_residual_weight) << ", clip " << fmt("%g", o.depth_residual_clip)
-     << " crop widths; silhouette weight w = " << fmt("%g", o.sdf_weight) << ".\n\n";
+     << " crop widths; silhouette weight w = " << fmt("%g", o.sdf_weight)
+     << (o.default_top_k != Options{}.top_k
+             ? "; default rows with top k " + std::to_string(o.default_top_k) + " (not Options()'s)"
+             : std::string())
+     << ".\n\n";
   if (!info.skipped.empty()) {
     md << "Objects that failed to load (left out):\n\n";
     for (const auto& s : info.skipped) md << "- " << s << "\n";
