@@ -67,7 +67,7 @@ void check_case(std::mt19937& rng, int d, int n_vox, bool with_mean) {
     INFO(name << " d " << d << " n_vox " << n_vox << " mean " << with_mean);
     REQUIRE(same_bits(got, ref));
   }
-  for (Isa isa : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kNeon}) {
+  for (Isa isa : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512, Isa::kNeon}) {
     if (!isa_force(isa)) continue;
     std::vector<float> got(n_vox + 2, 777.0f);
     decode_s8_f32(d, n_vox, basis.data(), scale.data(), mp, coeff.data(), got.data() + 1);
