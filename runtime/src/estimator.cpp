@@ -9,6 +9,7 @@
 
 #include "hbeo/kernels/adapter.h"
 #include "hbeo/kernels/complete.h"
+#include "hbeo/kernels/depth.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/sdf.h"
 #include "hbeo/kernels/so3.h"
@@ -459,7 +460,7 @@ void Estimator::score(Candidate* c, int worker) {
   }
   // The depth term normalises the pixels it reads itself (the same bits as
   // normalize_candidate_depth over the whole crop, for fewer divisions).
-  if (v.needs_depth) in.depth_near = nearest_candidate_depth(t.silhouette, t.depth, crop);
+  if (v.needs_depth) in.depth_near = k::render_near_depth(t.silhouette, t.depth, crop * crop);
   in.px = crop * crop;
   in.in_mask = frame_.crop_mask;
   in.in_depth = frame_.crop_depth;

@@ -1,6 +1,7 @@
 #include "hbeo/renderer.h"
 
 #include "hbeo/kernels/decode.h"
+#include "hbeo/kernels/depth.h"
 #include "hbeo/kernels/sdf.h"
 
 namespace hbeo {
@@ -36,20 +37,12 @@ Status render_candidate(const k::VoxelGrid& grid, const float R[9], const CropCa
   return s;
 }
 
-float nearest_candidate_depth(const uint8_t* sil, const float* depth, int size) {
-  const int px = size * size;
-  float zmin = __builtin_inff();
-  for (int p = 0; p < px; ++p)
-    if (sil[p] != 0 && depth[p] < zmin) zmin = depth[p];
-  return zmin;
-}
-
 void normalize_candidate_depth(const uint8_t* sil, const float* depth, int size, float side,
                                float background, float* out) {
   const int px = size * size;
-  const float zmin = nearest_candidate_depth(sil, depth, size);
+  const float zmin = k::render_near_depth(sil, depth, px);
   for (int p = 0; p < px; ++p)
-    out[p] = sil[p] != 0 ? normalized_depth(depth[p], zmin, side) : background;
+    out[p] = sil[p] != 0 ? k::normalized_depth(depth[p], zmin, side) : background;
 }
 
 Status mask_sdf(const uint8_t* mask, int size, float* sdf, void* scratch, std::size_t bytes) {

@@ -1,14 +1,13 @@
 // Verifier terms: how a rendered candidate is scored against the input crop
 // (pipeline.h). Each term adds its score to the candidate's ln posterior.
-#include <algorithm>
 #include <cstring>
 
 #include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/detmath.h"
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
+#include "hbeo/kernels/depth.h"
 #include "hbeo/pipeline.h"
-#include "hbeo/renderer.h"
 
 namespace hbeo {
 
@@ -36,20 +35,14 @@ void silhouette_prior(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
 void depth_residual(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
   if (!(in.fit.side > 0.0f)) return;
   float* diff = in.scratch[0];  // in pixel order
-  int n = 0;
-  for (int p = 0; p < in.px; ++p) {
-    if (in.silhouette[p] == 0 || in.in_mask[p] == 0) continue;
-    diff[n++] = in.in_depth[p] - normalized_depth(in.depth[p], in.depth_near, in.fit.side);
-  }
-  if (n == 0) return;
-  // The n/2-th order statistic, on a copy: the same value whatever the
-  // algorithm. The sum runs over diff in pixel order, not in the order
-  // nth_element left behind (which is the library's own), so the bits are
-  // the same too.
   float* sel = in.scratch[1];
+  const int n = k::depth_differences(in.in_depth, in.in_mask, in.silhouette, in.depth, in.px,
+                                     in.depth_near, in.fit.side, diff);
+  if (n == 0) return;
+  // The n/2-th order statistic, on a copy (the select overwrites it); the
+  // sum runs over diff in pixel order, so the bits are fixed.
   std::memcpy(sel, diff, sizeof(float) * size_t(n));
-  std::nth_element(sel, sel + n / 2, sel + n);
-  const float med = sel[n / 2];
+  const float med = k::nth_smallest_f32(sel, n, n / 2);
   const float clip = t.param;
   float sum = 0.0f;
   for (int i = 0; i < n; ++i) {

@@ -6,6 +6,7 @@
 // complete_internal.h; the *_ref entry points keep the reference's own
 // order of work, and every path gives the same bits.
 #include "hbeo/kernels/complete.h"
+#include "hbeo/kernels/depth.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -170,17 +171,10 @@ Status complete_align(const float* crop_depth, const uint8_t* crop_mask, const u
       scratch == nullptr || out == nullptr || size < 1 || !(fit.side > 0.0f) || !finite(fit.side))
     return Status::kInvalidArgument;
   const int px = size * size;
-  float zmin = __builtin_inff();
-  for (int p = 0; p < px; ++p)
-    if (sil[p] != 0 && depth[p] < zmin) zmin = depth[p];
-  int n = 0;
-  for (int p = 0; p < px; ++p) {
-    if (sil[p] == 0 || crop_mask[p] == 0) continue;
-    scratch[n++] = crop_depth[p] - (depth[p] - zmin) / fit.side;
-  }
+  const float zmin = render_near_depth(sil, depth, px);
+  const int n = depth_differences(crop_depth, crop_mask, sil, depth, px, zmin, fit.side, scratch);
   if (n == 0) return Status::kEmptyMask;
-  std::nth_element(scratch, scratch + n / 2, scratch + n);
-  const float med = scratch[n / 2];
+  const float med = nth_smallest_f32(scratch, n, n / 2);
   out->center[0] = fit.center[0];
   out->center[1] = fit.center[1];
   out->side = fit.side;

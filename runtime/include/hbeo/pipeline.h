@@ -75,7 +75,7 @@ struct ScoreInput {
   const uint8_t* silhouette = nullptr;
   const float* depth = nullptr;       // the render's raw camera z (needs_depth) ...
   float depth_near = 0;               // ... and its nearest hit: normalized_depth() of both
-                                      // is the adapter's normalisation (renderer.h)
+                                      // is the adapter's normalisation (kernels/depth.h)
   const float* sdf = nullptr;         // (needs_sdf)
   kernels::OrthoFit fit{};
   float* scratch[2] = {nullptr, nullptr};  // px floats each, free for a term

@@ -58,13 +58,10 @@ Status render_candidate(const kernels::VoxelGrid& grid, const float R[9], const 
 // A raw render's depth normalised as the adapter normalises the input crop:
 // relative to the nearest hit, in crop widths (side = fit.side); background
 // where there is no hit. out may alias depth. The verifier's depth term
-// normalises only the pixels it reads, with the same two functions.
+// normalises only the pixels it reads, with the same kernels
 void normalize_candidate_depth(const uint8_t* silhouette, const float* depth, int size,
                                float side, float background, float* out);
-// The nearest hit of a raw render (+inf without one).
-float nearest_candidate_depth(const uint8_t* silhouette, const float* depth, int size);
-// One hit's normalised depth: z relative to the nearest hit, in crop widths.
-inline float normalized_depth(float z, float z_near, float side) { return (z - z_near) / side; }
+// (kernels/depth.h: render_near_depth and normalized_depth.)
 
 // The SDF of an input mask (the adapter's crop mask), as the verifier takes it.
 Status mask_sdf(const uint8_t* mask, int size, float* sdf, void* scratch, std::size_t scratch_bytes);
