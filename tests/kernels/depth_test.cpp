@@ -104,6 +104,6 @@ TEST_CASE("depth_differences and render_near_depth match direct loops", "[depth]
     const int n = depth_differences(crop.data(), mask.data(), sil.data(), depth.data(), px, zmin,
                                     side, got.data());
     REQUIRE(n == int(want.size()));
-    CHECK(std::memcmp(got.data(), want.data(), sizeof(float) * size_t(n)) == 0);
+    if (n > 0) CHECK(std::memcmp(got.data(), want.data(), sizeof(float) * size_t(n)) == 0);
   }
 }
