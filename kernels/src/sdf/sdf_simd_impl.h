@@ -107,7 +107,7 @@ __attribute__((always_inline)) inline void row_min2(const float* ba, const float
   int k = 1;
   for (; k < both_end; k += 2) {
     const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
-    if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+    if ((int(V::all_le(da, V::add(k0, mva))) & int(V::all_le(db, V::add(k0, mvb)))) != 0) return;
     const T a0 = V::add(k0, V::min(V::loadu(ba - k), V::loadu(ba + k)));
     const T a1 = V::add(k1, V::min(V::loadu(ba - k - 1), V::loadu(ba + k + 1)));
     const T b0 = V::add(k0, V::min(V::loadu(bb - k), V::loadu(bb + k)));
@@ -118,14 +118,14 @@ __attribute__((always_inline)) inline void row_min2(const float* ba, const float
   if (left_end > right_end) {
     for (; k < left_end; k += 2) {
       const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
-      if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+      if ((int(V::all_le(da, V::add(k0, mva))) & int(V::all_le(db, V::add(k0, mvb)))) != 0) return;
       da = V::min(da, V::min(V::add(k0, V::loadu(ba - k)), V::add(k1, V::loadu(ba - k - 1))));
       db = V::min(db, V::min(V::add(k0, V::loadu(bb - k)), V::add(k1, V::loadu(bb - k - 1))));
     }
   } else {
     for (; k < right_end; k += 2) {
       const T k0 = V::set1(sq[k]), k1 = V::set1(sq[k + 1]);
-      if (V::all_le(da, V::add(k0, mva)) & V::all_le(db, V::add(k0, mvb))) return;
+      if ((int(V::all_le(da, V::add(k0, mva))) & int(V::all_le(db, V::add(k0, mvb)))) != 0) return;
       da = V::min(da, V::min(V::add(k0, V::loadu(ba + k)), V::add(k1, V::loadu(ba + k + 1))));
       db = V::min(db, V::min(V::add(k0, V::loadu(bb + k)), V::add(k1, V::loadu(bb + k + 1))));
     }
