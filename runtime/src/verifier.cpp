@@ -3,10 +3,10 @@
 #include <cstring>
 
 #include "hbeo/kernels/complete.h"
+#include "hbeo/kernels/depth.h"
 #include "hbeo/kernels/detmath.h"
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
-#include "hbeo/kernels/depth.h"
 #include "hbeo/pipeline.h"
 
 namespace hbeo {

@@ -1,6 +1,7 @@
 // AVX-512F vector traits: 16 float lanes, for the families whose kernels
-// gain from the width (the convolution and the completion's rank update). The files that include it are
-// built with -mavx512f and never -mfma; AVX-512F has its own FMA forms, so
+// gain from the width (the convolution and the completion's rank update).
+// The files that include it are built with -mavx512f and never -mfma;
+// AVX-512F has its own FMA forms, so
 // add and mul go through the *_round_ps builtins with the current rounding
 // mode: plain vaddps / vmulps that no compiler flag can contract into an FMA
 // (the library is built with -ffp-contract=off as well). Same interface and

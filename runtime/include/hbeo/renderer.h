@@ -59,9 +59,9 @@ Status render_candidate(const kernels::VoxelGrid& grid, const float R[9], const 
 // relative to the nearest hit, in crop widths (side = fit.side); background
 // where there is no hit. out may alias depth. The verifier's depth term
 // normalises only the pixels it reads, with the same kernels
+// (kernels/depth.h: render_near_depth, normalized_depth).
 void normalize_candidate_depth(const uint8_t* silhouette, const float* depth, int size,
                                float side, float background, float* out);
-// (kernels/depth.h: render_near_depth and normalized_depth.)
 
 // The SDF of an input mask (the adapter's crop mask), as the verifier takes it.
 Status mask_sdf(const uint8_t* mask, int size, float* sdf, void* scratch, std::size_t scratch_bytes);
