@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "aligned.h"
 #include "hbeo/kernels/decode.h"
 #include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/nn.h"
@@ -35,20 +36,7 @@ std::string shape_name(const Conv2dShape& s) {
          "to" + std::to_string(s.out_c) + "s" + std::to_string(s.stride);
 }
 
-// 64-byte aligned, like the alignas(64) constant arrays codegen emits.
-template <class T>
-struct Aligned64 {
-  using value_type = T;
-  Aligned64() = default;
-  template <class U>
-  Aligned64(const Aligned64<U>&) {}
-  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
-  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t{64}); }
-  bool operator==(const Aligned64&) const { return true; }
-  bool operator!=(const Aligned64&) const { return false; }
-};
-template <class T>
-using AVec = std::vector<T, Aligned64<T>>;
+using hbeo::bench::AVec;
 
 AVec<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {
   std::mt19937 rng(seed);

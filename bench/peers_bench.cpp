@@ -31,6 +31,7 @@
 #include <opencv2/dnn.hpp>
 
 #include "../firmware_demo/frame.h"
+#include "aligned.h"
 #ifdef HBEO_HAVE_XNNPACK
 #include "../runtime/src/runtime_internal.h"
 #endif
@@ -52,10 +53,12 @@ struct Peers {
   torch::Tensor torch_in;
   cv::dnn::Net cv_net;
   cv::Mat cv_in;
-  std::vector<float> crop, act0, act1, head, ref_head;
+  // Each network's input and activations 64-byte aligned, as in the arena.
+  hbeo::bench::AVec<float> crop, act0, act1, head;
+  std::vector<float> ref_head;
   std::vector<uint8_t> xnn_mem;
   void* xnn = nullptr;
-  std::vector<float> xnn_act0, xnn_act1, xnn_head;
+  hbeo::bench::AVec<float> xnn_act0, xnn_act1, xnn_head;
   int head_n = 0;
 };
 Peers g;
