@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "hbeo/kernels/depth.h"
 #include "hbeo/kernels/raycast.h"
 #include "raycast_internal.h"
 
@@ -32,15 +33,6 @@ bool place_crop_camera(float z_near, int size, const PinholeCrop& crop, const Or
   const float c = 0.5f * static_cast<float>(size);
   *K = Intrinsics{f, f, c, c};
   return true;
-}
-
-// The nearest depth of a rendered image's hits, +inf when there is none.
-float nearest_hit(const float* depth, const uint8_t* silhouette, int size) {
-  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
-  float z_near = __builtin_inff();
-  for (size_t p = 0; p < px; ++p)
-    if (silhouette[p] != 0 && depth[p] < z_near) z_near = depth[p];
-  return z_near;
 }
 
 Intrinsics refit_to_box(const Intrinsics& K, int x0, int y0, int x1, int y1, int size,
@@ -117,7 +109,8 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
   float t[3];
   Intrinsics K;
-  if (!place_crop_camera(nearest_hit(depth, silhouette, size), size, crop, *fit, t, &K))
+  if (!place_crop_camera(render_near_depth(silhouette, depth, size * size), size, crop, *fit, t,
+                         &K))
     return Status::kEmptyMask;
   // Pass 1: where the silhouette lands; its box fixes the refit of pass 2.
   s = raycast_pinhole_scalar(grid, R, t, 1.0f, K, size, size, depth, silhouette);
