@@ -33,7 +33,7 @@ struct KernelTable {
   Status (*sdf_f32_u8)(const uint8_t*, int, int, float*, void*, std::size_t);
   float (*sdf_error_frobenius)(const float*, const float*, int);
   raycast_detail::OrthoSpanFn raycast_ortho_span;
-  raycast_detail::OrthoNearestFn raycast_ortho_nearest;
+  raycast_detail::ProjectedBoxFn raycast_projected_box;
   raycast_detail::PinholeSpanFn raycast_pinhole_span;
   void (*complete_rank_update)(int, int, const float*, const float*, const uint8_t*, float*);
   void (*complete_block_line)(const CompleteModel&, int, int, float*, float*);
@@ -48,7 +48,7 @@ void fill_missing(KernelTable& t, const KernelTable& from) {
   if (t.sdf_f32_u8 == nullptr) t.sdf_f32_u8 = from.sdf_f32_u8;
   if (t.sdf_error_frobenius == nullptr) t.sdf_error_frobenius = from.sdf_error_frobenius;
   if (t.raycast_ortho_span == nullptr) t.raycast_ortho_span = from.raycast_ortho_span;
-  if (t.raycast_ortho_nearest == nullptr) t.raycast_ortho_nearest = from.raycast_ortho_nearest;
+  if (t.raycast_projected_box == nullptr) t.raycast_projected_box = from.raycast_projected_box;
   if (t.raycast_pinhole_span == nullptr) t.raycast_pinhole_span = from.raycast_pinhole_span;
   if (t.complete_rank_update == nullptr) t.complete_rank_update = from.complete_rank_update;
   if (t.complete_block_line == nullptr) t.complete_block_line = from.complete_block_line;
@@ -86,7 +86,7 @@ constexpr IsaRow kRows[] = {
       complete_rank_update__avx512, nullptr, nullptr}},
     {Isa::kAvx2, cpu_avx2,
      {conv2d_f32__avx2, fc_f32__avx2, decode_s8_f32__avx2, sdf_f32_u8__avx2,
-      sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_ortho_nearest__avx2,
+      sdf_detail::error_frobenius__avx2, raycast_ortho_span__avx2, raycast_projected_box__avx2,
       raycast_pinhole_span__avx2, complete_rank_update__avx2, complete_block_line__avx2,
       complete_label__avx2}},
     {Isa::kSse2, cpu_baseline,  // x86-64's baseline
@@ -103,7 +103,7 @@ constexpr IsaRow kRows[] = {
     {Isa::kScalar, cpu_baseline,
      {conv2d_f32_ref, fc_f32_ref, decode_s8_f32_ref, sdf_f32_u8_ref,
       sdf_detail::error_frobenius_ref, raycast_detail::ortho_span_scalar,
-      raycast_detail::ortho_nearest_scalar, raycast_detail::pinhole_span_scalar, complete_rank_update_ref,
+      raycast_detail::projected_box_scalar, raycast_detail::pinhole_span_scalar, complete_rank_update_ref,
       complete_block_line_ref, complete_label_ref8}},
 };
 constexpr int kNumRows = int(sizeof(kRows) / sizeof(kRows[0]));
@@ -203,10 +203,10 @@ void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::R
   active().kernels.raycast_ortho_span(T, D, o0, o1, o2, n, sil, depth);
 }
 
-float raycast_ortho_nearest(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
-                            const float* o0, const float* o1, const float* o2, int n,
-                            float bound) {
-  return active().kernels.raycast_ortho_nearest(T, D, o0, o1, o2, n, bound);
+void raycast_projected_box(const VoxelGrid& grid, const raycast_detail::Box& box,
+                           const raycast_detail::CornerTables& Q,
+                           raycast_detail::ProjectedBox* out) {
+  active().kernels.raycast_projected_box(grid, box, Q, out);
 }
 
 void raycast_pinhole_span(const raycast_detail::Tracer& T, const raycast_detail::PinholeRays& P,

@@ -4,6 +4,7 @@
 // bit for bit to the scalar path.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -329,7 +330,7 @@ TEST_CASE("raycast_pinhole matches the brute-force reference", "[raycast]") {
 // bit for bit: every ISA, with and without depth, over random grids (odd and
 // even g, all kinds), rotations (axis-aligned ones too), crop sizes with
 // every tail length of an 8-ray packet, and margins; the fitted perspective
-// render (ortho pass, pass-1 box, pass 2) against its three-pass form.
+// render (its fit, projected box and render) against its scalar form.
 TEST_CASE("raycast: every variant equals the scalar walker bit for bit", "[raycast]") {
   std::mt19937 rng(777);
   std::uniform_real_distribution<float> U(0.f, 1.f);
@@ -446,9 +447,10 @@ TEST_CASE("raycast_pinhole: every variant equals the scalar walker bit for bit",
 }
 
 // The fitted perspective render's every exit, fast path against the scalar
-// three-pass form: status, fit and the bytes left in both buffers, also for
-// crops whose numbers make a pass refuse its camera (the scalar path then
-// returns with the previous pass's image) and for tiny or huge depths.
+// form: status, fit and the bytes left in both buffers, also for crops whose
+// numbers leave no usable camera (both then return with the orthographic
+// image) and for tiny or huge depths; where the render is ok, it is the plain
+// render through raycast_pinhole_fitted_camera's camera, pixel for pixel.
 TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "[raycast]") {
   std::mt19937 rng(31337);
   std::uniform_real_distribution<float> U(0.f, 1.f);
@@ -475,6 +477,20 @@ TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "
     const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
                                                     sil_s.data(), &fit_s);
     ++statuses[static_cast<int>(ss) & 7];
+    if (ss == Status::kOk) {  // the plain render through the same camera
+      float ct[3];
+      Intrinsics cK;
+      OrthoFit cfit{};
+      REQUIRE(raycast_pinhole_fitted_camera(grid, R, size, margin, crop, ct, &cK, &cfit) ==
+              Status::kOk);
+      std::vector<uint8_t> full_sil(np, 5);
+      std::vector<float> full_dep(np, -5.f);
+      REQUIRE(raycast_pinhole_scalar(grid, R, ct, 1.0f, cK, size, size, full_dep.data(),
+                                     full_sil.data()) == Status::kOk);
+      INFO("it " << it << " crop " << crop.d_min << " " << crop.d_mean << " " << crop.metric_width);
+      REQUIRE(full_sil == sil_s);
+      REQUIRE(std::memcmp(full_dep.data(), dep_s.data(), np * sizeof(float)) == 0);
+    }
     for (Isa isa : isas()) {
       INFO("isa " << isa_name(isa) << " g " << g << " size " << size << " it " << it << " crop "
                   << crop.d_min << " " << crop.d_mean << " " << crop.metric_width);
@@ -492,24 +508,25 @@ TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "
                                      << statuses[static_cast<int>(Status::kEmptyMask) & 7]
                                      << ", invalid "
                                      << statuses[static_cast<int>(Status::kInvalidArgument) & 7]);
-  REQUIRE(statuses[static_cast<int>(Status::kInvalidArgument) & 7] > 0);
+  REQUIRE(statuses[static_cast<int>(Status::kOk) & 7] > 0);
   REQUIRE(statuses[static_cast<int>(Status::kEmptyMask) & 7] > 0);
 }
 
-// The culled paths (the fitted perspective render's nearest-hit pass traces
-// only the rays that can lower its minimum; the AVX2 walk stops a packet
-// that misses the box after the slab test) against the scalar walker that
-// traces every ray, bit for bit: shapes that stress the cull (single voxels,
+// The fast paths (the AVX2 walk stops a packet that misses the box after the
+// slab test; the fitted perspective render's projected box eight corners at
+// a time) against the scalar walker that traces every ray and the scalar
+// box, bit for bit: shapes that stress them (single voxels,
 // thin slabs and lines, sparse noise, a full grid, voxels in a grid corner),
 // near-axis-aligned rotations (rays grazing faces: R perturbed by 1e-7 to
 // 1e-3), crops from tiny to huge margins, and pinhole cameras close, far,
 // inside the box and with the object partly outside the image or behind it.
-TEST_CASE("raycast: culled paths equal the scalar walker (property test)", "[raycast]") {
+TEST_CASE("raycast: fast paths equal the scalar walker (property test)", "[raycast]") {
   std::mt19937 rng(20261218);
   std::uniform_real_distribution<float> U(0.f, 1.f);
   const int grids[] = {4, 8, 12, 16, 24, 32, 32, 32, 48, 64};
   static VoxelGrid grid;
-  long renders = 0, culled_ok = 0;
+  long renders = 0, fitted_ok = 0;
+  double worst_gap = 0.0;  // the largest shortfall of the render's box, pixels
   for (int it = 0; it < 1500; ++it) {
     const int g = grids[rng() % (sizeof(grids) / sizeof(int))];
     std::vector<uint8_t> occ(static_cast<size_t>(g) * g * g, 0);
@@ -574,7 +591,47 @@ TEST_CASE("raycast: culled paths equal the scalar walker (property test)", "[ray
     OrthoFit fit_s{}, fit_v{};
     const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
                                                     sil_s.data(), &fit_s);
-    culled_ok += ss == Status::kOk;
+    fitted_ok += ss == Status::kOk;
+    if (ss == Status::kOk) {
+      // Tracing only the pixels of the projection's box changes no pixel of
+      // the plain render through the same camera.
+      float ct[3];
+      Intrinsics cK;
+      OrthoFit cfit{};
+      REQUIRE(raycast_pinhole_fitted_camera(grid, R, size, margin, crop, ct, &cK, &cfit) ==
+              Status::kOk);
+      REQUIRE(std::memcmp(&cfit, &fit_s, sizeof(cfit)) == 0);
+      std::vector<uint8_t> full_sil(np, 5);
+      std::vector<float> full_dep(np, -5.f);
+      REQUIRE(raycast_pinhole_scalar(grid, R, ct, 1.0f, cK, size, size, full_dep.data(),
+                                     full_sil.data()) == Status::kOk);
+      REQUIRE(full_sil == sil_s);
+      REQUIRE(std::memcmp(full_dep.data(), dep_s.data(), np * sizeof(float)) == 0);
+    }
+    if (ss == Status::kOk && margin <= 0.5f && size >= 16) {
+      // The camera maps the voxels' exact projection onto the crop: every hit
+      // pixel's centre lies inside the square of side size / (1 + 2 margin)
+      // around the centre (up to float roundings), and the hits reach to
+      // within a few pixels of it on the longer side.
+      const double c = 0.5 * size, half = 0.5 * size / (1.0 + 2.0 * margin);
+      int x0 = size, x1 = -1, y0 = size, y1 = -1;
+      for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x)
+          if (sil_s[static_cast<size_t>(y) * size + x]) {
+            x0 = std::min(x0, x); x1 = std::max(x1, x);
+            y0 = std::min(y0, y); y1 = std::max(y1, y);
+          }
+      INFO("it " << it << " g " << g << " size " << size << " margin " << margin);
+      const double eps = 1e-3 * size;
+      REQUIRE(x0 + 0.5 >= c - half - eps);
+      REQUIRE(x1 + 0.5 <= c + half + eps);
+      REQUIRE(y0 + 0.5 >= c - half - eps);
+      REQUIRE(y1 + 0.5 <= c + half + eps);
+      // (Solid shapes with voxels of a pixel or more: a lone voxel smaller
+      // than a pixel may fall between the pixel centres.)
+      if ((kind == 4 || kind == 6) && size >= g)
+        worst_gap = std::max(worst_gap, 2.0 * half - std::max(x1 - x0 + 1, y1 - y0 + 1));
+    }
     // A pinhole camera: near (the object partly outside the image, or partly
     // behind the camera), far, or inside the box.
     const int W = 1 + static_cast<int>(rng() % 80), H = 1 + static_cast<int>(rng() % 80);
@@ -620,8 +677,11 @@ TEST_CASE("raycast: culled paths equal the scalar walker (property test)", "[ray
     isa_force(isas().back());
     ++renders;
   }
-  WARN("culled paths: " << renders << " shapes, " << culled_ok << " fitted perspective renders ok");
-  REQUIRE(culled_ok > 700);
+  WARN("fast paths: " << renders << " shapes, " << fitted_ok
+                       << " fitted perspective renders ok; their hits' box at most " << worst_gap
+                       << " px short of the fitted square");
+  REQUIRE(fitted_ok > 700);
+  REQUIRE(worst_gap < 3.0);
 }
 
 TEST_CASE("raycast: error codes", "[raycast]") {

@@ -82,14 +82,6 @@ inline __m256 hit_t8(__m256i m, __m256i ia, __m256i ib, __m256 ta, __m256 o0, __
   return _mm256_blendv_ps(_mm256_blendv_ps(ta, tl, use_l), th, use_h);
 }
 
-// Smallest lane (no NaN lanes).
-inline float hmin8(__m256 v) {
-  __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-  m = _mm_min_ss(m, _mm_shuffle_ps(m, m, 1));
-  return _mm_cvtss_f32(m);
-}
-
 // The Tracer's constants as vectors, once per span (not per packet).
 struct WalkConsts {
   __m256 lo[3], hi[3];          // box faces
@@ -117,16 +109,9 @@ inline void walk_consts(const Tracer& T, WalkConsts* C) {
 }
 
 // trace() of each active lane over t in [tlo, +inf): *hit all-ones in the
-// lanes that hit and, with want_t, *th their t (both start zero). kNearest: no th; *bound = min(*bound, the
-// hits' t below it), and with prune a lane stops once every t it could still
-// return is >= *bound: the t of a later cell is one of the next-boundary
-// values, each axis's sequence of them never decreases (the same float ops on
-// a moving face; only an axis with d == 0 breaks this, so prune is for rays
-// with d1 != 0 and d2 != 0), and a hit is never before its cell's entry ta,
-// so min(ta, tmy, tmz) bounds them all (a NaN there is never a counted hit).
-template <bool kNearest>
-inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, bool prune,
-                  __m256* hit, __m256* th, float* bound) {
+// lanes that hit and, with want_t, *th their t (both start zero).
+inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, __m256* hit,
+                  __m256* th) {
   __m256 active = L.active;
   const __m256* o = L.o;
   __m256 thi = _mm256_set1_ps(kInf);
@@ -146,7 +131,7 @@ inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, 
   int live = _mm256_movemask_ps(active);
   if (!live) {  // every lane misses the box: no walk
     *hit = _mm256_setzero_ps();
-    if (!kNearest) *th = _mm256_setzero_ps();
+    *th = _mm256_setzero_ps();
     return;
   }
 
@@ -173,16 +158,8 @@ inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, 
   const __m256i ones = _mm256_set1_epi32(-1), c31 = _mm256_set1_epi32(31);
   const int* rows = C.rows;  // low half of each row
 
-  const bool need_t = kNearest || want_t;
   __m256 hits = _mm256_setzero_ps(), ths = _mm256_setzero_ps();
-  const __m256 inf_f = _mm256_set1_ps(__builtin_inff());
   while (live) {
-    if (kNearest && prune) {
-      const __m256 lb = _mm256_min_ps(tmz, _mm256_min_ps(tmy, ta));  // NaN tmy/tmz ignored
-      active = _mm256_andnot_ps(_mm256_cmp_ps(lb, _mm256_set1_ps(*bound), _CMP_GE_OQ), active);
-      live = _mm256_movemask_ps(active);
-      if (!live) break;
-    }
     const __m256 tb = _mm256_min_ps(thi, _mm256_min_ps(tmz, tmy));
     const __m256i idx = _mm256_add_epi32(_mm256_mullo_epi32(iz, g), iy);
     const __m256i row = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), rows, idx,
@@ -199,16 +176,7 @@ inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, 
     const int fbits = _mm256_movemask_ps(found);
     if (fbits) {
       hits = _mm256_or_ps(hits, found);
-      if (need_t) {
-        const __m256 t = hit_t8(m, ia, ib, ta, o[0], d0, L.inv[0]);
-        if (kNearest) {  // the sequential "if (t < bound) bound = t" (NaN never counts)
-          const __m256 ok = _mm256_and_ps(found, _mm256_cmp_ps(t, t, _CMP_ORD_Q));
-          const float nearest = hmin8(_mm256_blendv_ps(inf_f, t, ok));
-          if (nearest < *bound) *bound = nearest;
-        } else {
-          ths = _mm256_blendv_ps(ths, t, found);
-        }
-      }
+      if (want_t) ths = _mm256_blendv_ps(ths, hit_t8(m, ia, ib, ta, o[0], d0, L.inv[0]), found);
       active = _mm256_andnot_ps(found, active);
     }
     active = _mm256_andnot_ps(_mm256_cmp_ps(tb, thi, _CMP_GE_OQ), active);
@@ -226,7 +194,7 @@ inline void walk8(const WalkConsts& C, const Lanes& L, __m256 tlo, bool want_t, 
     live = _mm256_movemask_ps(active);
   }
   *hit = hits;
-  if (!kNearest) *th = ths;
+  *th = ths;
 }
 
 inline __m256 active_lanes(int n) {
@@ -279,7 +247,7 @@ inline void pinhole8(const WalkConsts& C, const PinholeRays& P, const float* a, 
   lanes_dir(d, &L);
   L.active = active_lanes(n);
   __m256 hit, th;
-  walk8<false>(C, L, _mm256_setzero_ps(), depth != nullptr, false, &hit, &th, nullptr);
+  walk8(C, L, _mm256_setzero_ps(), depth != nullptr, &hit, &th);
   store_hits(hit, th, n, sil, depth);
 }
 
@@ -321,22 +289,6 @@ void load_origins(const float* o0, const float* o1, const float* o2, int i, int 
 
 }  // namespace
 
-float raycast_ortho_nearest__avx2(const Tracer& T, const RayDir& D, const float* o0,
-                                  const float* o1, const float* o2, int n, float bound) {
-  if (T.g > 32) return ortho_nearest_scalar(T, D, o0, o1, o2, n, bound);
-  Lanes L = ortho_lanes(D);
-  const bool prune = D.d[1] != 0.0f && D.d[2] != 0.0f;
-  WalkConsts C;
-  walk_consts(T, &C);
-  __m256 hit;
-  for (int i = 0; i < n; i += kLanes) {
-    const int k = n - i < kLanes ? n - i : kLanes;
-    load_origins(o0, o1, o2, i, k, &L);
-    walk8<true>(C, L, _mm256_set1_ps(-kInf), false, prune, &hit, nullptr, &bound);
-  }
-  return bound;
-}
-
 // trace() from t = -inf (the origins lie on the camera plane).
 void raycast_ortho_span__avx2(const Tracer& T, const RayDir& D, const float* o0,
                               const float* o1, const float* o2, int n, uint8_t* sil,
@@ -352,9 +304,62 @@ void raycast_ortho_span__avx2(const Tracer& T, const RayDir& D, const float* o0,
     const int k = n - i < kLanes ? n - i : kLanes;
     load_origins(o0, o1, o2, i, k, &L);
     __m256 hit, th;
-    walk8<false>(C, L, _mm256_set1_ps(-kInf), depth != nullptr, false, &hit, &th, nullptr);
+    walk8(C, L, _mm256_set1_ps(-kInf), depth != nullptr, &hit, &th);
     store_hits(hit, th, k, sil + i, depth ? depth + i : nullptr);
   }
+}
+
+}  // namespace hbeo::kernels
+
+namespace hbeo::kernels {
+
+// projected_box_scalar with the eight corners of a row in the eight lanes:
+// lane c is corner (c & 1 ? x1 + 1 : x0, y + (c >> 1 & 1), z + (c >> 2)).
+void raycast_projected_box__avx2(const VoxelGrid& grid, const Box& box, const CornerTables& Q,
+                                 ProjectedBox* out) {
+  const int g = grid.g;
+  const __m256 one = _mm256_set1_ps(1.0f);
+  __m256 umin = _mm256_set1_ps(kInf), umax = _mm256_set1_ps(-kInf);
+  __m256 vmin = umin, vmax = umax, zmin = umin;
+  for (int z = box.lo[2]; z <= box.hi[2]; ++z) {
+    __m256 wz[3];  // qz of z in lanes 0-3, of z + 1 in lanes 4-7
+    for (int a = 0; a < 3; ++a)
+      wz[a] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_set1_ps(Q.qz[a][z])),
+                                   _mm_set1_ps(Q.qz[a][z + 1]), 1);
+    const uint64_t* rows = grid.rows + z * g;
+    for (int y = box.lo[1]; y <= box.hi[1]; ++y) {
+      const uint64_t r = rows[y];
+      if (!r) continue;
+      const int x0 = __builtin_ctzll(r), x1 = 64 - __builtin_clzll(r);
+      __m256 p[3];
+      for (int a = 0; a < 3; ++a) {
+        const float qy0 = Q.qy[a][y], qy1 = Q.qy[a][y + 1];
+        const __m128 wy = _mm_setr_ps(qy0, qy0, qy1, qy1);
+        const __m256 wyz = _mm256_add_ps(_mm256_insertf128_ps(_mm256_castps128_ps256(wy), wy, 1), wz[a]);
+        const __m128 qx = _mm_setr_ps(Q.qx[a][x0], Q.qx[a][x1], Q.qx[a][x0], Q.qx[a][x1]);
+        p[a] = _mm256_add_ps(_mm256_insertf128_ps(_mm256_castps128_ps256(qx), qx, 1), wyz);
+      }
+      const __m256 iz = _mm256_div_ps(one, p[2]);
+      const __m256 u = _mm256_mul_ps(p[0], iz), v = _mm256_mul_ps(p[1], iz);
+      umin = _mm256_min_ps(umin, u);
+      umax = _mm256_max_ps(umax, u);
+      vmin = _mm256_min_ps(vmin, v);
+      vmax = _mm256_max_ps(vmax, v);
+      zmin = _mm256_min_ps(zmin, p[2]);
+    }
+  }
+  auto hred = [](__m256 v, bool is_min) {
+    alignas(32) float b[8];
+    _mm256_store_ps(b, v);
+    float m = b[0];
+    for (int i = 1; i < 8; ++i) m = is_min ? minf(m, b[i]) : maxf(m, b[i]);
+    return m + 0.0f;
+  };
+  out->umin = hred(umin, true);
+  out->umax = hred(umax, false);
+  out->vmin = hred(vmin, true);
+  out->vmax = hred(vmax, false);
+  out->zmin = hred(zmin, true);
 }
 
 }  // namespace hbeo::kernels

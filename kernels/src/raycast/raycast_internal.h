@@ -194,15 +194,6 @@ void ortho_span_scalar(const Tracer& T, const RayDir& D, const float* o0,
                        const float* o1, const float* o2, int n, uint8_t* sil,
                        float* depth);
 
-// The nearest hit of a span of parallel rays: min(bound, every hit's t below
-// it), the t trace() gives (hits at t >= bound cannot lower the minimum, so a
-// variant may stop a ray as soon as none of its later hits can be below).
-using OrthoNearestFn = float (*)(const Tracer& T, const RayDir& D, const float* o0,
-                                 const float* o1, const float* o2, int n, float bound);
-
-float ortho_nearest_scalar(const Tracer& T, const RayDir& D, const float* o0,
-                           const float* o1, const float* o2, int n, float bound);
-
 // Rays of a pinhole render from one camera centre o (voxel coordinates): the
 // ray of (a, b) = ((u + 0.5 - cx) / fx, (v + 0.5 - cy) / fy) has direction
 // (R_col0 a + R_col1 b + R_col2) / scale * g, so its parameter is z_cam.
@@ -226,24 +217,43 @@ using PinholeSpanFn = void (*)(const Tracer& T, const PinholeRays& P, const floa
 void pinhole_span_scalar(const Tracer& T, const PinholeRays& P, const float* a, float b, int n,
                          uint8_t* sil, float* depth);
 
-// The orthographic fitted render's fit and the nearest camera z of its hits
-// (+inf: no hit), without the image: raycast_ortho_fitted's checks and
-// statuses; *z_near is the minimum of the depth it renders over the hits.
-// box (may be null): the grid's occupied box.
-Status ortho_fitted_nearest(const VoxelGrid& grid, const float R[9], int size, float margin,
-                            OrthoFit* fit, float* z_near, Box* box);
+// The orthographic fitted render's fit, the grid's occupied box and the
+// least camera z of the occupied voxels (their nearest corner along R's
+// third row), without the image: raycast_ortho_fitted's checks and statuses.
+Status ortho_fit_near(const VoxelGrid& grid, const float R[9], int size, float margin,
+                      OrthoFit* fit, Box* box, float* z_near);
 
-// The bounding box {x0, y0, x1, y1} of the silhouette raycast_pinhole would
-// render with these arguments (x1 = -1: no hit), from the pixels that decide
-// it only; the same argument checks. occ: the grid's occupied box, or null.
-Status pinhole_silhouette_box(const VoxelGrid& grid, const float R[9], const float t[3],
-                              float scale, const Intrinsics& K, int width, int height,
-                              const Box* occ, int box[4]);
+// The pinhole projection of the occupied voxels, for the fitted perspective
+// render (raycast_pinhole_fitted): the bounds of u = X / Z and v = Y / Z and
+// the least Z over the eight corners of each occupied (y, z) row's hull box,
+// [x0, x1 + 1] x [y, y + 1] x [z, z + 1] in voxel index coordinates (x0, x1
+// the row's first and last occupied voxel). Their convex hull is the voxels',
+// so these are the bounds of the voxels' projection when every Z > 0. The
+// camera point of corner (i, j, k) is, for each camera axis a,
+// qx[a][i] + (qy[a][j] + qz[a][k]): the tables hold the products of R with
+// the corner coordinates (and t folded into qz), so every variant adds the
+// same floats in the same order; u and v are X and Y times 1 / Z.
+struct CornerTables {
+  float qx[3][kMaxGrid + 1], qy[3][kMaxGrid + 1], qz[3][kMaxGrid + 1];
+};
+struct ProjectedBox {
+  float umin, umax, vmin, vmax, zmin;  // -0 returned as +0
+};
+using ProjectedBoxFn = void (*)(const VoxelGrid& grid, const Box& box, const CornerTables& Q,
+                                ProjectedBox* out);
 
-// raycast_pinhole given the grid's occupied box (the same bits).
-Status pinhole_render_box(const VoxelGrid& grid, const float R[9], const float t[3], float scale,
-                          const Intrinsics& K, int width, int height, float* depth,
-                          uint8_t* silhouette, const Box& occ);
+// The scalar form: rows in order, corners in order (the reference).
+void projected_box_scalar(const VoxelGrid& grid, const Box& box, const CornerTables& Q,
+                          ProjectedBox* out);
+
+// raycast_pinhole given the grid's occupied box and the bounds {umin, umax,
+// vmin, vmax} of the voxels' projection in pixels (every voxel in front of
+// the camera): only the pixels within them (and a pixel or two of slack) are
+// traced. reference: the scalar span, else the dispatched one.
+Status pinhole_render_hull(const VoxelGrid& grid, const float R[9], const float t[3],
+                           float scale, const Intrinsics& K, int width, int height, float* depth,
+                           uint8_t* silhouette, const Box& occ, const float hull[4],
+                           bool reference);
 
 }  // namespace hbeo::kernels::raycast_detail
 
@@ -255,11 +265,12 @@ void raycast_ortho_span(const raycast_detail::Tracer& T, const raycast_detail::R
 void raycast_ortho_span__avx2(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
                               const float* o0, const float* o1, const float* o2, int n,
                               uint8_t* sil, float* depth);
-float raycast_ortho_nearest(const raycast_detail::Tracer& T, const raycast_detail::RayDir& D,
-                            const float* o0, const float* o1, const float* o2, int n, float bound);
-float raycast_ortho_nearest__avx2(const raycast_detail::Tracer& T,
-                                  const raycast_detail::RayDir& D, const float* o0,
-                                  const float* o1, const float* o2, int n, float bound);
+void raycast_projected_box(const VoxelGrid& grid, const raycast_detail::Box& box,
+                           const raycast_detail::CornerTables& Q,
+                           raycast_detail::ProjectedBox* out);
+void raycast_projected_box__avx2(const VoxelGrid& grid, const raycast_detail::Box& box,
+                                 const raycast_detail::CornerTables& Q,
+                                 raycast_detail::ProjectedBox* out);
 void raycast_pinhole_span(const raycast_detail::Tracer& T, const raycast_detail::PinholeRays& P,
                           const float* a, float b, int n, uint8_t* sil, float* depth);
 void raycast_pinhole_span__avx2(const raycast_detail::Tracer& T,

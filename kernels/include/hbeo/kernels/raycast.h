@@ -87,27 +87,40 @@ struct PinholeCrop {
 
 // (c) Perspective render fitted like an input crop of a pinhole camera: the
 // shape seen through the crop's virtual camera (looking through the crop
-// centre) from the distance the input's depth gives. First the orthographic
-// fitted render (a) of the same R into depth / silhouette, which fixes the
-// scale k = metric_width / fit.side metres per object unit; then the object
-// goes to t = (-fit.center, d_min / k - z_near), z_near its nearest visible
-// camera z, so its nearest point sits at the input's nearest depth and its box
-// centre on the optical axis; focal length size * d_mean / metric_width px.
-// A second pinhole pass maps the first one's silhouette box onto the image
-// with the adapter's rule (bounding box, square side max(w, h) * (1 + 2
-// margin), centred), as the input crop was cut. depth (required): camera z
-// of the hit, object units, 0 where there is no hit; *fit: the orthographic
-// fit (fit->side is the object-unit width of the crop). kEmptyMask for an
-// empty grid or a render with no hit; kInvalidArgument for a null pointer,
-// bad size or margin, or non-positive / non-finite crop values.
+// centre) from the distance the input's depth gives. The orthographic fit of
+// (a) for the same R fixes the scale k = metric_width / fit.side metres per
+// object unit; the object goes to t = (-fit.center, d_min / k - z_near),
+// z_near the least camera z of the occupied voxels (their nearest corner), so
+// its nearest point sits at the input's nearest depth and its box centre on
+// the optical axis. The camera's intrinsics map the bounding box of the
+// voxels' exact projection (from their corners, not from sampled rays) onto
+// the image with the adapter's rule (square side max(w, h) * (1 + 2 margin),
+// centred), as the input crop was cut; one pinhole render through them.
+// depth (required): camera z of the hit, object units, 0 where there is no
+// hit; *fit: the orthographic fit (fit->side is the object-unit width of the
+// crop). kEmptyMask for an empty grid, a render with no hit, or values that
+// leave no usable camera (a voxel corner within 1e-3 object units of the
+// camera plane; then the buffers hold the orthographic render (a));
+// kInvalidArgument for a null pointer, bad size or margin, or non-positive /
+// non-finite crop values. d_mean is checked but not used.
 Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
                               float margin, const PinholeCrop& crop, float* depth,
                               uint8_t* silhouette, OrthoFit* fit);
 
+// The camera of (c) alone: the pose t of the object (scale 1, R as given)
+// and the intrinsics of the size x size render, and the orthographic fit;
+// (c)'s statuses except that of the render itself (kEmptyMask: no usable
+// camera). raycast_pinhole(grid, R, t, 1, K, size, size, ...) renders (c)'s
+// image.
+Status raycast_pinhole_fitted_camera(const VoxelGrid& grid, const float R[9], int size,
+                                     float margin, const PinholeCrop& crop, float t[3],
+                                     Intrinsics* K, OrthoFit* fit);
+
 // Today's scalar walker, kept as the reference of the dispatched paths above
 // (every ISA variant gives its bits exactly) and as their benchmark baseline:
 // the same setup, then trace() per ray; the fitted perspective render with
-// all three full passes, each rendered by the scalar walker.
+// the orthographic image rendered first (as (c) leaves it on an early
+// return) and the scalar projected box.
 Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
                                    float margin, float* depth, uint8_t* silhouette,
                                    OrthoFit* fit);
