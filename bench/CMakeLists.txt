@@ -7,6 +7,8 @@ foreach(src IN LISTS _benches)
   get_filename_component(stem ${src} NAME_WE)
   add_executable(bench_${stem} ${src})
   target_link_libraries(bench_${stem} PRIVATE hbeo::kernels benchmark::benchmark)
+  # codegen/aligned.h: 64-byte aligned buffers, as the runtime's.
+  target_include_directories(bench_${stem} PRIVATE ${PROJECT_SOURCE_DIR}/codegen)
   if(OpenCV_FOUND)
     target_include_directories(bench_${stem} PRIVATE ${OpenCV_INCLUDE_DIRS})
     target_link_libraries(bench_${stem} PRIVATE ${OpenCV_LIBS})

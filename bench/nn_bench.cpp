@@ -36,7 +36,8 @@ std::string shape_name(const Conv2dShape& s) {
          "to" + std::to_string(s.out_c) + "s" + std::to_string(s.stride);
 }
 
-using hbeo::bench::AVec;
+template <class T>
+using AVec = hbeo::codegen::AlignedVector<T>;
 
 AVec<float> random_floats(size_t n, uint32_t seed, float lo, float hi) {
   std::mt19937 rng(seed);

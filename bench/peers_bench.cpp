@@ -54,11 +54,11 @@ struct Peers {
   cv::dnn::Net cv_net;
   cv::Mat cv_in;
   // Each network's input and activations 64-byte aligned, as in the arena.
-  hbeo::bench::AVec<float> crop, act0, act1, head;
+  hbeo::codegen::AlignedVector<float> crop, act0, act1, head;
   std::vector<float> ref_head;
   std::vector<uint8_t> xnn_mem;
   void* xnn = nullptr;
-  hbeo::bench::AVec<float> xnn_act0, xnn_act1, xnn_head;
+  hbeo::codegen::AlignedVector<float> xnn_act0, xnn_act1, xnn_head;
   int head_n = 0;
 };
 Peers g;

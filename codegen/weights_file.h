@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "aligned.h"
+
 namespace hbeo::codegen {
 
 constexpr char kWeightsMagic[8] = {'H', 'B', 'E', 'O', 'W', 'T', '0', '1'};
@@ -35,7 +37,7 @@ struct Tensor {
   DType dtype = DType::kF32;
   uint32_t ndim = 1;
   uint32_t shape[4] = {1, 1, 1, 1};
-  std::vector<uint8_t> data;  // nbytes = numel * dtype_size
+  AlignedVector<uint8_t> data;  // nbytes = numel * dtype_size; 64-byte aligned
 
   // Product of the used dimensions. Only meaningful for a tensor whose shape
   // passed checked_numel (every parsed tensor, every one serialize_weights or

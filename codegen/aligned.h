@@ -1,13 +1,15 @@
-// 64-byte aligned vectors for the benchmarks' buffers, like the alignas(64)
-// constant arrays codegen emits and the estimator's arena: a kernel timed on
-// them sees the alignment it gets in the runtime (a 64-byte AVX-512 load from
-// a 16-byte aligned heap block crosses a cache line every time).
+// 64-byte aligned std::vector storage, for host-side buffers that kernels
+// read as they read the runtime's: codegen emits alignas(64) constant arrays
+// and the estimator's arena is 64-byte aligned, so a tensor loaded from a
+// .hbw file (or a benchmark's buffer) gets the same alignment (a 64-byte
+// AVX-512 load from a 16-byte aligned heap block crosses a cache line every
+// time).
 #pragma once
 #include <cstddef>
 #include <new>
 #include <vector>
 
-namespace hbeo::bench {
+namespace hbeo::codegen {
 
 template <class T>
 struct Aligned64 {
@@ -23,6 +25,6 @@ struct Aligned64 {
   bool operator!=(const Aligned64&) const { return false; }
 };
 template <class T>
-using AVec = std::vector<T, Aligned64<T>>;
+using AlignedVector = std::vector<T, Aligned64<T>>;
 
-}  // namespace hbeo::bench
+}  // namespace hbeo::codegen
