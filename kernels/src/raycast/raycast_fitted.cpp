@@ -50,6 +50,12 @@ using namespace raycast_detail;
 
 bool positive_finite(float x) { return x > 0.0f && x < __builtin_inff(); }
 
+// The crop values every entry point checks first: all positive and finite.
+bool crop_valid(const PinholeCrop& crop) {
+  return positive_finite(crop.d_min) && positive_finite(crop.d_mean) &&
+         positive_finite(crop.metric_width);
+}
+
 // Corner coordinate i of the grid along one axis, object units: i / g - 0.5
 // (voxel i spans corners i and i + 1).
 inline float corner_coord(int i, float gf) { return static_cast<float>(i) / gf - 0.5f; }
@@ -106,9 +112,7 @@ Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
                               float margin, const PinholeCrop& crop, float* depth,
                               uint8_t* silhouette, OrthoFit* fit) {
   if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
-  if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
-      !positive_finite(crop.metric_width))
-    return Status::kInvalidArgument;
+  if (!crop_valid(crop)) return Status::kInvalidArgument;
   Box occ;
   float z_near;
   Status s = ortho_fit_near(grid, R, size, margin, fit, &occ, &z_near);
@@ -134,9 +138,7 @@ Status raycast_pinhole_fitted_camera(const VoxelGrid& grid, const float R[9], in
                                      float margin, const PinholeCrop& crop, float t[3],
                                      Intrinsics* K, OrthoFit* fit) {
   if (t == nullptr || K == nullptr || fit == nullptr) return Status::kInvalidArgument;
-  if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
-      !positive_finite(crop.metric_width))
-    return Status::kInvalidArgument;
+  if (!crop_valid(crop)) return Status::kInvalidArgument;
   Box occ;
   float z_near;
   const Status s = ortho_fit_near(grid, R, size, margin, fit, &occ, &z_near);
@@ -152,9 +154,7 @@ Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], in
                                      float margin, const PinholeCrop& crop, float* depth,
                                      uint8_t* silhouette, OrthoFit* fit) {
   if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
-  if (!positive_finite(crop.d_min) || !positive_finite(crop.d_mean) ||
-      !positive_finite(crop.metric_width))
-    return Status::kInvalidArgument;
+  if (!crop_valid(crop)) return Status::kInvalidArgument;
   Status s = raycast_ortho_fitted_scalar(grid, R, size, margin, depth, silhouette, fit);
   if (s != Status::kOk) return s;
   Box occ;
