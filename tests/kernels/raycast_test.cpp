@@ -446,6 +446,25 @@ TEST_CASE("raycast_pinhole: every variant equals the scalar walker bit for bit",
   REQUIRE(hits * 20 > pixels);
 }
 
+// A fitted perspective render (its fit, silhouette and depth) is the plain
+// scalar render through raycast_pinhole_fitted_camera's camera, pixel for
+// pixel: tracing only the pixels of the projection's box changes none.
+static void require_plain_render(const VoxelGrid& grid, const float R[9], int size, float margin,
+                          const PinholeCrop& crop, const OrthoFit& fit,
+                          const std::vector<uint8_t>& sil, const std::vector<float>& dep) {
+  float t[3];
+  Intrinsics K;
+  OrthoFit cfit{};
+  REQUIRE(raycast_pinhole_fitted_camera(grid, R, size, margin, crop, t, &K, &cfit) == Status::kOk);
+  REQUIRE(std::memcmp(&cfit, &fit, sizeof(cfit)) == 0);
+  std::vector<uint8_t> plain_sil(sil.size(), 5);
+  std::vector<float> plain_dep(dep.size(), -5.f);
+  REQUIRE(raycast_pinhole_scalar(grid, R, t, 1.0f, K, size, size, plain_dep.data(),
+                                 plain_sil.data()) == Status::kOk);
+  REQUIRE(plain_sil == sil);
+  REQUIRE(std::memcmp(plain_dep.data(), dep.data(), dep.size() * sizeof(float)) == 0);
+}
+
 // The fitted perspective render's every exit, fast path against the scalar
 // form: status, fit and the bytes left in both buffers, also for crops whose
 // numbers leave no usable camera (both then return with the orthographic
@@ -477,19 +496,9 @@ TEST_CASE("raycast_pinhole_fitted: every exit leaves the scalar path's bytes", "
     const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
                                                     sil_s.data(), &fit_s);
     ++statuses[static_cast<int>(ss) & 7];
-    if (ss == Status::kOk) {  // the plain render through the same camera
-      float ct[3];
-      Intrinsics cK;
-      OrthoFit cfit{};
-      REQUIRE(raycast_pinhole_fitted_camera(grid, R, size, margin, crop, ct, &cK, &cfit) ==
-              Status::kOk);
-      std::vector<uint8_t> full_sil(np, 5);
-      std::vector<float> full_dep(np, -5.f);
-      REQUIRE(raycast_pinhole_scalar(grid, R, ct, 1.0f, cK, size, size, full_dep.data(),
-                                     full_sil.data()) == Status::kOk);
+    if (ss == Status::kOk) {
       INFO("it " << it << " crop " << crop.d_min << " " << crop.d_mean << " " << crop.metric_width);
-      REQUIRE(full_sil == sil_s);
-      REQUIRE(std::memcmp(full_dep.data(), dep_s.data(), np * sizeof(float)) == 0);
+      require_plain_render(grid, R, size, margin, crop, fit_s, sil_s, dep_s);
     }
     for (Isa isa : isas()) {
       INFO("isa " << isa_name(isa) << " g " << g << " size " << size << " it " << it << " crop "
@@ -592,22 +601,7 @@ TEST_CASE("raycast: fast paths equal the scalar walker (property test)", "[rayca
     const Status ss = raycast_pinhole_fitted_scalar(grid, R, size, margin, crop, dep_s.data(),
                                                     sil_s.data(), &fit_s);
     fitted_ok += ss == Status::kOk;
-    if (ss == Status::kOk) {
-      // Tracing only the pixels of the projection's box changes no pixel of
-      // the plain render through the same camera.
-      float ct[3];
-      Intrinsics cK;
-      OrthoFit cfit{};
-      REQUIRE(raycast_pinhole_fitted_camera(grid, R, size, margin, crop, ct, &cK, &cfit) ==
-              Status::kOk);
-      REQUIRE(std::memcmp(&cfit, &fit_s, sizeof(cfit)) == 0);
-      std::vector<uint8_t> full_sil(np, 5);
-      std::vector<float> full_dep(np, -5.f);
-      REQUIRE(raycast_pinhole_scalar(grid, R, ct, 1.0f, cK, size, size, full_dep.data(),
-                                     full_sil.data()) == Status::kOk);
-      REQUIRE(full_sil == sil_s);
-      REQUIRE(std::memcmp(full_dep.data(), dep_s.data(), np * sizeof(float)) == 0);
-    }
+    if (ss == Status::kOk) require_plain_render(grid, R, size, margin, crop, fit_s, sil_s, dep_s);
     if (ss == Status::kOk && margin <= 0.5f && size >= 16) {
       // The camera maps the voxels' exact projection onto the crop: every hit
       // pixel's centre lies inside the square of side size / (1 + 2 margin)

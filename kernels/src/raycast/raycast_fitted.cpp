@@ -102,36 +102,51 @@ bool fitted_camera(const VoxelGrid& grid, const float R[9], const Box& box, floa
   return finitef(f) && finitef(K->cx) && finitef(K->cy);
 }
 
-}  // namespace
-
-// The ortho pass reduced to its fit (the scalar path renders its image, which
-// it leaves in the buffers where it returns early; so does this one there),
-// the projection's box through the dispatched kernel, the render through the
-// dispatched span kernel; the occupied box found once.
-Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
-                              float margin, const PinholeCrop& crop, float* depth,
-                              uint8_t* silhouette, OrthoFit* fit) {
+// raycast_pinhole_fitted and its scalar form, one code: the orthographic
+// fit without its image, the camera from the projection's box, one pinhole
+// render; where no camera is usable or the render refuses it (before it
+// writes), the orthographic image is left in the buffers. reference: the
+// scalar kernels throughout, else the dispatched ones.
+Status pinhole_fitted(const VoxelGrid& grid, const float R[9], int size, float margin,
+                      const PinholeCrop& crop, float* depth, uint8_t* silhouette, OrthoFit* fit,
+                      bool reference) {
   if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
   if (!crop_valid(crop)) return Status::kInvalidArgument;
   Box occ;
   float z_near;
   Status s = ortho_fit_near(grid, R, size, margin, fit, &occ, &z_near);
   if (s != Status::kOk) return s;
-  auto with_ortho_image = [&](Status st) {
-    raycast_ortho_fitted(grid, R, size, margin, depth, silhouette, fit);
-    return st;
-  };
   float t[3], hull[4];
   Intrinsics K;
-  if (!fitted_camera(grid, R, occ, z_near, size, margin, crop, *fit, raycast_projected_box, t, &K,
-                     hull))
-    return with_ortho_image(Status::kEmptyMask);
-  s = pinhole_render_hull(grid, R, t, 1.0f, K, size, size, depth, silhouette, occ, hull, false);
-  if (s != Status::kOk) return with_ortho_image(s);  // refused before it wrote
+  const bool camera = fitted_camera(grid, R, occ, z_near, size, margin, crop, *fit,
+                                    reference ? projected_box_scalar : raycast_projected_box, t,
+                                    &K, hull);
+  if (camera)
+    s = pinhole_render_hull(grid, R, t, 1.0f, K, size, size, depth, silhouette, occ, hull,
+                            reference);
+  if (!camera || s != Status::kOk) {
+    (reference ? raycast_ortho_fitted_scalar : raycast_ortho_fitted)(grid, R, size, margin, depth,
+                                                                     silhouette, fit);
+    return camera ? s : Status::kEmptyMask;
+  }
   const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
   for (size_t p = 0; p < px; ++p)
     if (silhouette[p] != 0) return Status::kOk;
   return Status::kEmptyMask;
+}
+
+}  // namespace
+
+Status raycast_pinhole_fitted(const VoxelGrid& grid, const float R[9], int size,
+                              float margin, const PinholeCrop& crop, float* depth,
+                              uint8_t* silhouette, OrthoFit* fit) {
+  return pinhole_fitted(grid, R, size, margin, crop, depth, silhouette, fit, false);
+}
+
+Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
+                                     float margin, const PinholeCrop& crop, float* depth,
+                                     uint8_t* silhouette, OrthoFit* fit) {
+  return pinhole_fitted(grid, R, size, margin, crop, depth, silhouette, fit, true);
 }
 
 Status raycast_pinhole_fitted_camera(const VoxelGrid& grid, const float R[9], int size,
@@ -148,31 +163,6 @@ Status raycast_pinhole_fitted_camera(const VoxelGrid& grid, const float R[9], in
                        hull)
              ? Status::kOk
              : Status::kEmptyMask;
-}
-
-Status raycast_pinhole_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
-                                     float margin, const PinholeCrop& crop, float* depth,
-                                     uint8_t* silhouette, OrthoFit* fit) {
-  if (depth == nullptr || silhouette == nullptr || fit == nullptr) return Status::kInvalidArgument;
-  if (!crop_valid(crop)) return Status::kInvalidArgument;
-  Status s = raycast_ortho_fitted_scalar(grid, R, size, margin, depth, silhouette, fit);
-  if (s != Status::kOk) return s;
-  Box occ;
-  float z_near;
-  OrthoFit same;  // *fit again (the same code), with the occupied box and z_near
-  s = ortho_fit_near(grid, R, size, margin, &same, &occ, &z_near);
-  if (s != Status::kOk) return s;
-  float t[3], hull[4];
-  Intrinsics K;
-  if (!fitted_camera(grid, R, occ, z_near, size, margin, crop, *fit, projected_box_scalar, t, &K,
-                     hull))
-    return Status::kEmptyMask;
-  s = pinhole_render_hull(grid, R, t, 1.0f, K, size, size, depth, silhouette, occ, hull, true);
-  if (s != Status::kOk) return s;
-  const size_t px = static_cast<size_t>(size) * static_cast<size_t>(size);
-  for (size_t p = 0; p < px; ++p)
-    if (silhouette[p] != 0) return Status::kOk;
-  return Status::kEmptyMask;
 }
 
 }  // namespace hbeo::kernels

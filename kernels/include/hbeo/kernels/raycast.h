@@ -118,9 +118,8 @@ Status raycast_pinhole_fitted_camera(const VoxelGrid& grid, const float R[9], in
 
 // Today's scalar walker, kept as the reference of the dispatched paths above
 // (every ISA variant gives its bits exactly) and as their benchmark baseline:
-// the same setup, then trace() per ray; the fitted perspective render with
-// the orthographic image rendered first (as (c) leaves it on an early
-// return) and the scalar projected box.
+// the same setup, then trace() per ray; the fitted perspective render's
+// steps with the scalar walker and the scalar projected box.
 Status raycast_ortho_fitted_scalar(const VoxelGrid& grid, const float R[9], int size,
                                    float margin, float* depth, uint8_t* silhouette,
                                    OrthoFit* fit);
