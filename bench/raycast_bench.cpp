@@ -93,7 +93,9 @@ void BM_pinhole(benchmark::State& state) {
   }
 }
 
-void BM_adapter(benchmark::State& state) {
+// rectify: adapt_view and then rectify_view on its box (Options::rectify's
+// begin() cost), against adapt_view alone.
+void BM_adapter(benchmark::State& state, bool rectify) {
   // A 640x480 view of the car 1.5 m away, rendered once.
   const VoxelGrid& grid = car32();
   static Rotations rots;
@@ -111,10 +113,15 @@ void BM_adapter(benchmark::State& state) {
   AdapterParams p;
   static float crop[64 * 64];
   static uint8_t crop_mask[64 * 64];
+  static float rcrop[64 * 64];
+  static uint8_t rmask[64 * 64];
   AdapterInfo info;
+  RectifyInfo ri;
   for (auto _ : state) {
     adapt_view(img, cam, p, crop, crop_mask, &info);
+    if (rectify) rectify_view(img, cam, p, info, rcrop, rmask, &ri);
     benchmark::DoNotOptimize(crop);
+    benchmark::DoNotOptimize(rcrop);
     benchmark::ClobberMemory();
   }
   state.counters["mask_px"] = info.mask_pixels;
@@ -125,5 +132,6 @@ void BM_adapter(benchmark::State& state) {
 BENCHMARK_CAPTURE(BM_ortho, depth, true)->Name("raycast/ortho/32to64");
 BENCHMARK_CAPTURE(BM_ortho, sil, false)->Name("raycast/ortho_sil/32to64");
 BENCHMARK(BM_pinhole)->Name("raycast/pinhole/32to64");
-BENCHMARK(BM_adapter)->Name("adapter/640x480");
+BENCHMARK_CAPTURE(BM_adapter, plain, false)->Name("adapter/640x480");
+BENCHMARK_CAPTURE(BM_adapter, rectify, true)->Name("adapter/640x480_rectify");
 BENCHMARK_MAIN();

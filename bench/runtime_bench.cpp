@@ -284,26 +284,27 @@ BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
 BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
     ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
 // The defaults (Options(): mirror, depth residual, completion of the top 8,
-// and on these pinhole frames the perspective verifier), against the paper's
-// posterior above: the cost bound of docs/runtime.md is a ratio of the two.
+// and these pinhole frames rectified), against the paper's posterior above:
+// the cost bound of docs/runtime.md is a ratio of the two.
 void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0) {
   hbeo::Options o;
   o.perspective = perspective;
   if (top_k > 0) o.top_k = top_k;
   run_estimates(st, o, steps);
 }
-BENCHMARK_CAPTURE(BM_estimate_default, N5, 5, true)
+BENCHMARK_CAPTURE(BM_estimate_default, N5, 5, false)
     ->Name("estimate/default/N5")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_estimate_default, N100, 100, true)
+BENCHMARK_CAPTURE(BM_estimate_default, N100, 100, false)
     ->Name("estimate/default/N100")->Unit(benchmark::kMillisecond);
 // The defaults with the completion phase re-ranking the top 4 instead of 8:
 // the cheaper variant weighed against the cost bound (docs/runtime.md,
 // "Choosing a configuration").
-BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, true, 4)
+BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, false, 4)
     ->Name("estimate/default_top4/N100")->Unit(benchmark::kMillisecond);
-// The same without the perspective verifier: what an orthographic view costs.
-BENCHMARK_CAPTURE(BM_estimate_default, ortho_N100, 100, false)
-    ->Name("estimate/default_ortho_verifier/N100")->Unit(benchmark::kMillisecond);
+// The same with the perspective verifier against the pinhole crop (the
+// defaults before rectification).
+BENCHMARK_CAPTURE(BM_estimate_default, perspective_N100, 100, true)
+    ->Name("estimate/default_perspective_verifier/N100")->Unit(benchmark::kMillisecond);
 // Parallel steps (Options::workers) through a caller's thread pool
 // (bench/thread_pool.h): the same result bits as one worker; wall time,
 // since the work is spread over threads.

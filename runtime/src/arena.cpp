@@ -72,6 +72,10 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
   };
   def(kBufCropDepth, "crop depth", px * f, kPhaseAdapt, steps);
   def(kBufCropMask, "crop mask", px, kPhaseAdapt, steps);
+  // The adapter's own crop of a pinhole view while the network reads the
+  // rectified one (Options::rectify).
+  def(kBufViewDepth, "pinhole crop depth (rectify)", px * f, kPhaseAdapt, steps);
+  def(kBufViewMask, "pinhole crop mask (rectify)", px, kPhaseAdapt, steps);
   def(kBufHead, "head outputs", std::size_t(model_head_outputs(m)) * f, kPhaseLayer0 + L - 1, steps);
   // Written after the mirrored pass; the density, the class probabilities
   // (candidate reset) and FrameState::head_mirror read it after decode.

@@ -219,22 +219,36 @@ Status Estimator::adapt(const View& view) {
   ap.margin = m.adapter_margin;
   ap.background = m.adapter_background;
   k::AdapterInfo& info = frame_.adapter;
-  Status s = k::adapt_view(view.image, view.camera, ap, buf<float>(kBufCropDepth),
-                           buf<uint8_t>(kBufCropMask), &info);
+  const bool pinhole = view.camera.orthographic == 0;
+  // With Options::rectify on a pinhole view the network reads the rectified
+  // crop (kBufCropDepth) and the adapter's own crop goes to kBufViewDepth,
+  // which the perspective verifier reads; the orthographic verifier reads
+  // the rectified crop.
+  const bool rectify = pinhole && opt_.rectify;
+  float* view_depth = buf<float>(rectify ? kBufViewDepth : kBufCropDepth);
+  uint8_t* view_mask = buf<uint8_t>(rectify ? kBufViewMask : kBufCropMask);
+  Status s = k::adapt_view(view.image, view.camera, ap, view_depth, view_mask, &info);
   if (!ok(s)) return fail_begin(s, adapter_message(s));
-  // A crop the verifier and the pose cannot stand on: no object pixel left
-  // after resampling, or a camera whose numbers give no rotation or scale.
-  int n = 0;
-  const uint8_t* mask = buf<uint8_t>(kBufCropMask);
-  for (int p = 0; p < m.input * m.input; ++p) n += mask[p] != 0;
-  if (n == 0) return fail_begin(Status::kEmptyMask, "begin: no object pixel is left in the crop");
   if (!is_rotation(info.ray_R, 1e-4f))
     return fail_begin(Status::kInvalidArgument,
                       "begin: the camera gives no rotation to the crop (principal point or focal length)");
-  const bool pinhole = view.camera.orthographic == 0;
   if (pinhole && !(finite(info.metric_width) && info.metric_width > 0.0f && finite(info.d_mean) &&
                    info.d_min > 0.0f))
     return fail_begin(Status::kBadDepth, "begin: the crop's metric size is not finite and positive");
+  frame_.rectify = k::RectifyInfo{};
+  if (rectify) {
+    s = k::rectify_view(view.image, view.camera, ap, info, buf<float>(kBufCropDepth),
+                        buf<uint8_t>(kBufCropMask), &frame_.rectify);
+    if (!ok(s)) return fail_begin(s, "begin: the rectified crop failed (camera or depth)");
+  }
+  const bool verify_view = rectify && verifier_.perspective;
+  frame_.crop_depth = verify_view ? view_depth : buf<float>(kBufCropDepth);
+  frame_.crop_mask = verify_view ? view_mask : buf<uint8_t>(kBufCropMask);
+  // A crop the verifier and the pose cannot stand on: no object pixel left
+  // after resampling, or a camera whose numbers give no rotation or scale.
+  int n = 0;
+  for (int p = 0; p < m.input * m.input; ++p) n += frame_.crop_mask[p] != 0;
+  if (n == 0) return fail_begin(Status::kEmptyMask, "begin: no object pixel is left in the crop");
   frame_.camera = crop_camera(m, info, pinhole, verifier_.perspective);
   return Status::kOk;
 }
@@ -325,8 +339,6 @@ void Estimator::build_density() {
 }
 
 Status Estimator::prepare_input_sdf() {
-  frame_.crop_depth = buf<float>(kBufCropDepth);
-  frame_.crop_mask = buf<uint8_t>(kBufCropMask);
   frame_.crop_sdf = nullptr;
   if (!verifier_.renders) return Status::kOk;
   float* sdf = buf<float>(kBufInputSdf);

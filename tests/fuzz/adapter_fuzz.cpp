@@ -5,7 +5,9 @@
 // ASan reports any access past them. On kOk the output must follow adapter.h:
 // bounding box inside the image and at least min_bbox, crop mask 0/1, masked
 // crop depths finite and >= 0, background elsewhere, finite positive
-// d_min/d_mean/metric width, ray_R a rotation.
+// d_min/d_mean/metric width, ray_R a rotation. A pinhole view that adapts
+// is then rectified (kernels::rectify_view, its own documented statuses); on
+// kOk its crop follows the same rules and its counts match the crop.
 //
 // Input layout (little-endian; bytes past the end read as 0):
 //   u8  crop      crop = v - 8            (-8..247: invalid, valid, too large)
@@ -100,5 +102,32 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   k::mirror_columns_f32(crop_depth.get(), ap.crop, ap.crop);
   if (std::memcmp(copy.get(), crop_depth.get(), nc * sizeof(float)) != 0)
     fail("mirror_columns_f32 twice is not the identity");
+
+  if (fi.cam.orthographic != 0) return 0;
+  k::RectifyInfo ri;
+  const hbeo::Status rs =
+      k::rectify_view(fi.img, fi.cam, ap, info, crop_depth.get(), crop_mask.get(), &ri);
+  if (rs != hbeo::Status::kOk) {
+    if (rs != hbeo::Status::kInvalidArgument && rs != hbeo::Status::kBadDepth &&
+        rs != hbeo::Status::kEmptyMask)
+      fail("rectify_view returned an undocumented status");
+    return 0;
+  }
+  int pixels = 0;
+  for (std::size_t i = 0; i < nc; ++i) {
+    if (crop_mask[i] > 1) fail("rectified mask not 0/1");
+    if (crop_mask[i]) {
+      ++pixels;
+      if (!std::isfinite(crop_depth[i]) || crop_depth[i] < 0.0f)
+        fail("rectified masked depth not finite and >= 0");
+    } else if (std::memcmp(&crop_depth[i], &ap.background, 4) != 0) {
+      fail("rectified background depth is not params.background");
+    }
+  }
+  if (pixels != ri.crop_pixels || pixels < 1) fail("rectify crop_pixels does not match the mask");
+  if (ri.gaps_filled < 0 || ri.gaps_filled > ri.crop_pixels) fail("rectify gaps_filled out of range");
+  if (!std::isfinite(ri.metric_width) || !(ri.metric_width > 0.0f) || !std::isfinite(ri.z_min) ||
+      !std::isfinite(ri.center_m[0]) || !std::isfinite(ri.center_m[1]))
+    fail("rectify info not finite");
   return 0;
 }

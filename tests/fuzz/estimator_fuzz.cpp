@@ -1,6 +1,6 @@
 // libFuzzer target: hbeo::Estimator on the committed default model. Every
 // mode and option combination (means_first, depth_residual, perspective,
-// mirror_tta, top_k, raw option floats), both backends (XNNPACK where built),
+// rectify, mirror_tta, top_k, raw option floats), both backends (XNNPACK where built),
 // an optional known shape (valid or malformed), then begin() and a few
 // step()/run() calls on an arbitrary view. The arena is allocated at exactly
 // arena_bytes(model, backend), so ASan reports any access past it. Every
@@ -20,7 +20,7 @@
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
 //                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
 //                 serial hook that runs each batch backwards on scattered
-//                 workers; run() only)
+//                 workers; run() only); bit6 Options::rectify
 //   [4 x f32]     prior_eps, sdf_weight, depth_residual_weight,
 //                 depth_residual_clip (raw bits; mode bit7 only)
 //   [6 x u8]      x0 y0 z0 x1 y1 z1 of the box (kflags bit0 only)
@@ -62,10 +62,10 @@ void print_pose(const char* name, const hbeo::Pose& p) {
   if (g_ctx.opt != nullptr) {
     const hbeo::Options& o = *g_ctx.opt;
     std::fprintf(stderr,
-                 "  mode %d backend %d top_k %d means_first %d depth_residual %d perspective %d "
+                 "  mode %d backend %d top_k %d means_first %d depth_residual %d perspective %d rectify %d "
                  "mirror_tta %d prior_eps %g sdf_weight %g dr_weight %g dr_clip %g\n",
                  int(o.mode), int(o.backend), o.top_k, o.means_first, o.depth_residual,
-                 o.perspective, o.mirror_tta, o.prior_eps, o.sdf_weight, o.depth_residual_weight,
+                 o.perspective, o.rectify, o.mirror_tta, o.prior_eps, o.sdf_weight, o.depth_residual_weight,
                  o.depth_residual_clip);
   }
   if (g_ctx.view != nullptr) {
@@ -130,6 +130,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const uint64_t seed = rd.u32();
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
+  opt.rectify = kflags & 64;
   g_workers = 1 + ((kflags >> 4) & 3);
   opt.workers = g_workers;
   opt.parallel_for = g_workers > 1 ? &reverse_for : nullptr;

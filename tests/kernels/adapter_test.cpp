@@ -553,3 +553,188 @@ TEST_CASE("adapt_view: cameras and depths at the edge of float", "[adapter]") {
     REQUIRE(adapt_view(img, Camera{500.f, 500.f, 8.f, 6.f, 0}, p, crop, cm, &info) == Status::kOk);
   }
 }
+
+// ---------------------------------------------------------------------------
+// rectify_view
+
+namespace {
+
+// Pose in the ray frame of a crop (adapter.h): R_ray = ray_R^T R.
+void to_ray_frame(const float ray_R[9], const float R[9], float out[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      float s = 0.f;
+      for (int k = 0; k < 3; ++k) s += ray_R[3 * k + i] * R[3 * k + j];
+      out[3 * i + j] = s;
+    }
+}
+
+struct CropCompare {
+  double mask_diff = 0, depth_diff = 0;
+};
+
+// A crop against raycast_ortho_fitted's render of the same object seen along
+// the ray: mask disagreement and mean normalised-depth difference.
+CropCompare compare_with_ortho(const float* c, const uint8_t* m, const float R_ray[9], float margin) {
+  static float cr[64 * 64];
+  static uint8_t mr[64 * 64];
+  OrthoFit fit;
+  REQUIRE(raycast_ortho_fitted(car_grid(), R_ray, 64, margin, cr, mr, &fit) == Status::kOk);
+  float zmin = 1e30f;
+  for (int i = 0; i < 64 * 64; ++i)
+    if (mr[i]) zmin = std::min(zmin, cr[i]);
+  CropCompare r;
+  r.mask_diff = mask_diff_fraction(m, mr, 64 * 64);
+  int n = 0;
+  for (int i = 0; i < 64 * 64; ++i)
+    if (m[i] && mr[i]) {
+      r.depth_diff += std::fabs(c[i] - (cr[i] - zmin) / fit.side);
+      ++n;
+    }
+  REQUIRE(n > 0);
+  r.depth_diff /= n;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("rectify_view: error codes", "[adapter][rectify]") {
+  const Intrinsics K{525.f, 525.f, 319.5f, 239.5f};
+  const Camera cam{K.fx, K.fy, K.cx, K.cy, 0};
+  float R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const float t[3] = {0.f, 0.f, 2.f};
+  View v = render_pinhole(R, t, 0.5f, K, 640, 480);
+  static float crop[64 * 64];
+  static uint8_t cm[64 * 64];
+  AdapterParams p;
+  AdapterInfo info;
+  RectifyInfo ri;
+  REQUIRE(adapt_view(v.image(), cam, p, crop, cm, &info) == Status::kOk);
+  REQUIRE(rectify_view(v.image(), cam, p, info, crop, cm, &ri) == Status::kOk);
+  REQUIRE(rectify_view(v.image(), cam, p, info, nullptr, cm, &ri) == Status::kInvalidArgument);
+  REQUIRE(rectify_view(v.image(), cam, p, info, crop, nullptr, &ri) == Status::kInvalidArgument);
+  REQUIRE(rectify_view(v.image(), cam, p, info, crop, cm, nullptr) == Status::kInvalidArgument);
+  Camera c = cam;
+  c.orthographic = 1;  // pinhole views only
+  REQUIRE(rectify_view(v.image(), c, p, info, crop, cm, &ri) == Status::kInvalidArgument);
+  c = cam;
+  c.fy = NAN;
+  REQUIRE(rectify_view(v.image(), c, p, info, crop, cm, &ri) == Status::kInvalidArgument);
+  for (float s : {0.5f, 4.5f, NAN}) {
+    AdapterParams q = p;
+    q.splat = s;
+    REQUIRE(rectify_view(v.image(), cam, q, info, crop, cm, &ri) == Status::kInvalidArgument);
+  }
+  {
+    AdapterParams q = p;
+    q.crop = kAdapterMaxCrop + 1;
+    REQUIRE(rectify_view(v.image(), cam, q, info, crop, cm, &ri) == Status::kSizeTooLarge);
+  }
+  AdapterInfo bad = info;
+  bad.bbox[2] = 640;  // outside the image
+  REQUIRE(rectify_view(v.image(), cam, p, bad, crop, cm, &ri) == Status::kInvalidArgument);
+  bad = info;
+  bad.ray_R[4] = INFINITY;
+  REQUIRE(rectify_view(v.image(), cam, p, bad, crop, cm, &ri) == Status::kInvalidArgument);
+  // An object pixel with bad depth, and a box with no object pixel.
+  View w = v;
+  const int i = (info.bbox[1] + info.bbox[3]) / 2 * 640 + (info.bbox[0] + info.bbox[2]) / 2;
+  REQUIRE(w.mask[i]);
+  w.depth[i] = NAN;
+  REQUIRE(rectify_view(w.image(), cam, p, info, crop, cm, &ri) == Status::kBadDepth);
+  std::fill(w.mask.begin(), w.mask.end(), 0);
+  REQUIRE(rectify_view(w.image(), cam, p, info, crop, cm, &ri) == Status::kEmptyMask);
+}
+
+// The point of it: a pinhole view of a near object, rectified, is the crop an
+// orthographic camera looking along the crop centre's ray gives, off-centre
+// or not, where the adapter's own crop is keystoned.
+TEST_CASE("rectify_view of a near pinhole view is the orthographic crop along its ray",
+          "[adapter][rectify]") {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const Intrinsics K{525.f, 525.f, 319.5f, 239.5f};
+  const Camera cam{K.fx, K.fy, K.cx, K.cy, 0};
+  AdapterParams p;
+  static float cp[64 * 64], cq[64 * 64];
+  static uint8_t mp[64 * 64], mq[64 * 64];
+  double sum_rect = 0, sum_plain = 0, sum_rect_d = 0, sum_plain_d = 0, worst = 0;
+  int cases = 0, gaps = 0;
+  for (int it = 0; it < 24; ++it) {
+    float R[9];
+    random_rotation(rng, R);
+    // A 1 m object 1.2 .. 4 m away (130 .. 440 pixels: several pixels per
+    // crop pixel) or a 0.3 m one 3 .. 6 m away (26 .. 53 pixels: a pixel per
+    // crop pixel or less), off the axis by up to 20 degrees.
+    const bool small = it % 3 == 2;
+    const float scale = small ? 0.3f : 1.0f;
+    const float z = small ? 3.f + 3.f * U(rng) : 1.2f + 2.8f * U(rng);
+    const float t[3] = {(U(rng) - 0.5f) * 0.6f * z, (U(rng) - 0.5f) * 0.45f * z, z};
+    const View v = render_pinhole(R, t, scale, K, 640, 480);
+    AdapterInfo info;
+    RectifyInfo ri;
+    REQUIRE(adapt_view(v.image(), cam, p, cp, mp, &info) == Status::kOk);
+    REQUIRE(rectify_view(v.image(), cam, p, info, cq, mq, &ri) == Status::kOk);
+    REQUIRE(ri.crop_pixels > 0);
+    REQUIRE(ri.metric_width > 0.f);
+    float R_ray[9];
+    to_ray_frame(info.ray_R, R, R_ray);
+    const CropCompare plain = compare_with_ortho(cp, mp, R_ray, p.margin);
+    const CropCompare rect = compare_with_ortho(cq, mq, R_ray, p.margin);
+    INFO("case " << it << " at " << z << " m: rectified " << rect.mask_diff << " / " << rect.depth_diff
+                  << ", adapter's crop " << plain.mask_diff << " / " << plain.depth_diff);
+    // What is left is what the pinhole cannot see (the orthographic
+    // outline's far side on a near object) and, for the small ones, one
+    // source pixel per crop pixel.
+    REQUIRE(rect.mask_diff <= 0.05);
+    REQUIRE(rect.depth_diff <= 0.04);
+    sum_rect += rect.mask_diff;
+    sum_plain += plain.mask_diff;
+    sum_rect_d += rect.depth_diff;
+    sum_plain_d += plain.depth_diff;
+    worst = std::max(worst, rect.mask_diff);
+    gaps += ri.gaps_filled;
+    ++cases;
+  }
+  // On average nearer the orthographic crop than the keystoned one, in depth
+  // by far.
+  REQUIRE(sum_rect < 0.8 * sum_plain);
+  REQUIRE(sum_rect_d < 0.3 * sum_plain_d);
+  WARN("rectify: mask difference vs orthographic along the ray, mean " << 100 * sum_rect / cases
+       << " % (worst " << 100 * worst << " %), adapter's crop " << 100 * sum_plain / cases
+       << " %; depth " << sum_rect_d / cases << " vs " << sum_plain_d / cases
+       << " crop widths; gaps filled " << gaps);
+}
+
+// Millimetre and metre inputs give the same bits, as adapt_view's do.
+TEST_CASE("rectify_view: uint16 millimetres and float metres agree bit for bit",
+          "[adapter][rectify]") {
+  const Intrinsics K{525.f, 525.f, 319.5f, 239.5f};
+  const Camera cam{K.fx, K.fy, K.cx, K.cy, 0};
+  std::mt19937 rng(5);
+  static float c1[64 * 64], c2[64 * 64];
+  static uint8_t m1[64 * 64], m2[64 * 64];
+  for (int it = 0; it < 4; ++it) {
+    float R[9];
+    random_rotation(rng, R);
+    const float t[3] = {0.3f * it - 0.4f, 0.1f, 1.5f + 0.5f * it};
+    View v = render_pinhole(R, t, 0.6f, K, 640, 480);
+    std::vector<uint16_t> mm(v.depth.size());
+    for (size_t i = 0; i < mm.size(); ++i) {
+      mm[i] = static_cast<uint16_t>(v.depth[i] * 1000.0f + 0.5f);
+      v.depth[i] = static_cast<float>(mm[i]) * 0.001f;
+    }
+    DepthImage a = v.image(), b = v.image();
+    b.depth_m = nullptr;
+    b.depth_mm = mm.data();
+    AdapterInfo ia, ib;
+    RectifyInfo ra, rb;
+    REQUIRE(adapt_view(a, cam, AdapterParams{}, c1, m1, &ia) == Status::kOk);
+    REQUIRE(rectify_view(a, cam, AdapterParams{}, ia, c1, m1, &ra) == Status::kOk);
+    REQUIRE(adapt_view(b, cam, AdapterParams{}, c2, m2, &ib) == Status::kOk);
+    REQUIRE(rectify_view(b, cam, AdapterParams{}, ib, c2, m2, &rb) == Status::kOk);
+    REQUIRE(std::memcmp(c1, c2, sizeof(c1)) == 0);
+    REQUIRE(std::memcmp(m1, m2, sizeof(m1)) == 0);
+    REQUIRE(std::memcmp(&ra, &rb, sizeof(ra)) == 0);
+  }
+}

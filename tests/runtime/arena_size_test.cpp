@@ -7,8 +7,10 @@
 
 namespace {
 // 414 144 bytes on 2026-12-18 (lifetime-planned arena, default model: 64²
-// crop, 32³ grid, d = 64, 7 layers), plus 2.9 % headroom: 425 984 = 416 KiB.
-constexpr std::size_t kArenaLimitBytes = 425984;
+// crop, 32³ grid, d = 64, 7 layers); 443 264 with the pinhole crop that
+// Options::rectify keeps beside the rectified one for the perspective
+// verifier; plus 2.7 % headroom: 454 656 = 444 KiB.
+constexpr std::size_t kArenaLimitBytes = 454656;
 }  // namespace
 
 TEST_CASE("the default model's arena stays under its committed limit") {

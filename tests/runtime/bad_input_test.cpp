@@ -628,11 +628,12 @@ TEST_CASE("bad input: every option on the bad views that pass", "[bad_input]") {
               {1e6f, 40, 30, 0},    {100, 0, 0, 1},           {1e-3f, 0, 0, 1},    {1e20f, 0, 0, 1}};
   int checked = 0;
   for (int mode = 0; mode < 4; ++mode)
-    for (int opt = 0; opt < 4; ++opt) {
+    for (int opt = 0; opt < 6; ++opt) {
       hbeo::Options o = hbeo::Options::paper();
       o.mode = hbeo::Mode(mode);
       o.depth_residual = opt & 1;
       o.perspective = (opt & 2) != 0;
+      o.rectify = opt >= 4;
       o.mirror_tta = opt == 3 && o.mode != hbeo::Mode::kUniformSdf;
       Rig rig(o);
       for (std::size_t vi = 0; vi < views.size(); ++vi)

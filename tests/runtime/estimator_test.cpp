@@ -11,6 +11,7 @@
 #include <random>
 
 #include "codegen.h"
+#include "common/pose_check.h"
 #include "hbeo/kernels/isa.h"
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
@@ -683,6 +684,81 @@ TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
   v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
   REQUIRE(with.est.estimate(v, hbeo::Budget{10}, 5, &a) == Status::kOk);
   REQUIRE(without.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
+  CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
+}
+
+TEST_CASE("rectify: pinhole views only; the network reads the rectified crop") {
+  Frame f;
+  REQUIRE(load_frame(kFrameNames[1], &f));
+  const int C = model::kModel.input;
+  const std::size_t px = std::size_t(C) * C;
+  hbeo::Options plain = hbeo::Options::paper();
+  plain.top_k = 4;
+  hbeo::Options rect = plain;
+  rect.rectify = true;
+  hbeo::Options rect_persp = rect;
+  rect_persp.perspective = true;
+  hbeo::Options persp = plain;
+  persp.perspective = true;
+  Rig r0(plain), r1(rect), r2(rect_persp), r3(persp);
+  hbeo::Result a, b, c, d;
+  REQUIRE(r0.est.estimate(f.view(), hbeo::Budget{12}, 3, &a) == Status::kOk);
+  REQUIRE(r1.est.estimate(f.view(), hbeo::Budget{12}, 3, &b) == Status::kOk);
+  REQUIRE(r2.est.estimate(f.view(), hbeo::Budget{12}, 3, &c) == Status::kOk);
+  REQUIRE(r3.est.estimate(f.view(), hbeo::Budget{12}, 3, &d) == Status::kOk);
+  CHECK(hbeo_test::check_result(b) == nullptr);
+  CHECK(hbeo_test::check_result(c) == nullptr);
+  // The rectified crop is the one kernels::rectify_view gives for the view,
+  // and the network's input: its head outputs differ from the plain crop's.
+  {
+    k::AdapterParams ap;
+    ap.crop = C;
+    ap.margin = model::kModel.adapter_margin;
+    ap.background = model::kModel.adapter_background;
+    std::vector<float> cd(px), rd(px);
+    std::vector<uint8_t> cm(px), rm(px);
+    k::AdapterInfo info;
+    k::RectifyInfo ri;
+    REQUIRE(k::adapt_view(f.view().image, f.view().camera, ap, cd.data(), cm.data(), &info) ==
+            Status::kOk);
+    REQUIRE(k::rectify_view(f.view().image, f.view().camera, ap, info, rd.data(), rm.data(), &ri) ==
+            Status::kOk);
+    const hbeo::FrameState& s0 = r0.est.frame();
+    const hbeo::FrameState& s1 = r1.est.frame();
+    const hbeo::FrameState& s2 = r2.est.frame();
+    CHECK(std::memcmp(s0.crop_depth, cd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s1.crop_depth, rd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s1.crop_mask, rm.data(), px) == 0);
+    CHECK(std::memcmp(&s1.rectify, &ri, sizeof ri) == 0);
+    CHECK(std::memcmp(s0.crop_depth, s1.crop_depth, px * sizeof(float)) != 0);
+    // With the perspective verifier the verifier keeps the adapter's crop.
+    CHECK(std::memcmp(s2.crop_depth, cd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s2.crop_mask, cm.data(), px) == 0);
+    CHECK(s0.rectify.crop_pixels == 0);
+  }
+  const int hn = hbeo::model_head_outputs(model::kModel);
+  CHECK(std::memcmp(r0.est.frame().head, r1.est.frame().head, sizeof(float) * hn) != 0);
+  // Both rectified runs feed the network the same crop.
+  CHECK(std::memcmp(r1.est.frame().head, r2.est.frame().head, sizeof(float) * hn) == 0);
+  CHECK(hbeo::result_hash(a) != hbeo::result_hash(b));
+  CHECK(hbeo::result_hash(c) != hbeo::result_hash(d));
+  // Same ray, same rotation from the crop to the camera.
+  CHECK(std::memcmp(a.ray_R, b.ray_R, sizeof a.ray_R) == 0);
+  // An orthographic view ignores the switch: the same bits.
+  std::vector<float> depth(px, 0.0f);
+  std::vector<uint8_t> mask(px, 0);
+  for (int y = 12; y < 52; ++y)
+    for (int x = 10; x < 40; ++x) {
+      mask[std::size_t(y) * C + x] = 1;
+      depth[std::size_t(y) * C + x] = 2.0f + 0.01f * float(x) - 0.005f * float(y);
+    }
+  hbeo::View v;
+  v.image.width = v.image.height = C;
+  v.image.depth_m = depth.data();
+  v.image.mask = mask.data();
+  v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
+  REQUIRE(r0.est.estimate(v, hbeo::Budget{10}, 5, &a) == Status::kOk);
+  REQUIRE(r1.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
   CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
 }
 

@@ -111,8 +111,8 @@ TEST_CASE("golden result hash of the committed frames") {
   check_golden(kGoldenPath, "the paper's options and single ablations", lines.str(), combined);
 }
 
-// The defaults (Options(): mirror, depth residual, perspective verifier on
-// these pinhole frames, completion re-ranking of the top 8), N = 100.
+// The defaults (Options(): mirror, depth residual, these pinhole frames
+// rectified, completion re-ranking of the top 8), N = 100.
 TEST_CASE("golden result hash of the committed frames, default options") {
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));

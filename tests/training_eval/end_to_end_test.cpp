@@ -153,8 +153,11 @@ TEST_CASE("end to end: one procedural object, random models, both tracks", "[e2e
     CHECK(r["pred"].contains("posterior"));
     CHECK(r["pred"].contains("known_shape"));
     CHECK(r["pred"].contains("mirror_tta"));
-    // The perspective verifier runs on the pinhole (sensor) track only.
+    // The perspective verifier and the rectified crop's rows run on the
+    // pinhole (sensor) track only.
     CHECK(e.contains("perspective") == (r["track"] == "sensor"));
+    CHECK(e.contains("rectify") == (r["track"] == "sensor"));
+    CHECK(e.contains("rectify_oracle") == (r["track"] == "sensor"));
   }
   CHECK(ok == 6);
 

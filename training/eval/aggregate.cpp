@@ -217,7 +217,7 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   auto final_row = [&](const char* label, int curve) { add_curve(a, rs, steps, label, curve, steps); };
   curve_rows("HBEO-MDN Likelihood", kLikelihood);
   curve_rows("HBEO-MDN Posterior", kPosteriorMap);
-  final_row("Default options: Posterior + test-time mirror + depth residual + perspective verifier + "
+  final_row("Default options: Posterior + test-time mirror + depth residual + rectified pinhole crop + "
              "shape-completion re-ranking of the top 8 (beyond the paper)",
              kDefaultMap);
   add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
@@ -241,6 +241,7 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   curve_rows("Posterior + known shape + perspective verifier (beyond the paper)", kKnownPerspMap);
   curve_rows("Posterior + test-time mirror + depth residual + perspective verifier (beyond the paper)",
              kMirrorDepthPerspMap);
+  curve_rows("Posterior + rectified pinhole crop (beyond the paper)", kRectifyMap);
   final_row("Posterior + shape-completion re-ranking of the top 16 (beyond the paper)",
              kCompletionMap);
   final_row("Posterior + test-time mirror + depth residual + shape-completion re-ranking (beyond the paper)",
@@ -248,6 +249,8 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   final_row("Default options + known shape: the object's own voxels (beyond the paper)",
              kKnownDefaultMap);
   add_curve(a, rs, steps, "MDN samples + Oracle (beyond the paper)", kMdnOracle, steps);
+  add_curve(a, rs, steps, "MDN samples on the rectified pinhole crop + Oracle (beyond the paper)",
+            kRectifyOracle, steps);
 }
 
 // Figure 3: mean error and its 95 % interval after every N, per class and curve.

@@ -27,7 +27,7 @@ const char* curve_name(int c) {
                                       "perspective",   "sdf_weight",      "mirror_tta",
                                       "mirror_depth",  "known_mirror_depth", "known_perspective",
                                       "mirror_depth_perspective", "completion", "mirror_depth_completion",
-                                      "default", "known_default"};
+                                      "default", "known_default", "rectify", "rectify_oracle"};
   return c >= 0 && c < kNumCurves ? n[c] : "?";
 }
 
@@ -74,7 +74,7 @@ namespace {
 enum SlotId { kSPost = 0, kSLik, kSMeansFirst, kSDepth, kSUniform, kSMdnPoint, kSRegPoint, kSKnown,
               kSPersp, kSSdfWeight, kSMirror, kSMirrorDepth, kSKnownFull, kSMdnPointMirror,
               kSKnownPersp, kSMirrorDepthPersp, kSCompletion, kSMirrorDepthCompletion, kSDefault,
-              kSKnownDefault, kNumSlots };
+              kSKnownDefault, kSRectify, kNumSlots };
 
 // The paper's posterior with test-time mirroring and the depth residual.
 Options mirror_depth() {
@@ -100,6 +100,7 @@ Options slot_options(int id, const EvalOptions& e) {
     case kSPersp:
     case kSKnownPersp: o.perspective = true; break;
     case kSMirrorDepthPersp: o = mirror_depth(); o.perspective = true; break;
+    case kSRectify: o.rectify = true; break;
     case kSSdfWeight: o.sdf_weight = e.sdf_weight; break;
     case kSMirror: o.mirror_tta = true; break;
     case kSCompletion: o.completion = true; break;
@@ -114,8 +115,11 @@ Options slot_options(int id, const EvalOptions& e) {
   // completion ablations re-rank the top 16; the others keep only the MAP.
   if (id != kSDefault && id != kSKnownDefault)
     o.top_k = id == kSCompletion || id == kSMirrorDepthCompletion ? 16 : 1;
-  else
+  else {
     o.top_k = e.default_top_k;
+    o.rectify = e.default_rectify;
+    o.perspective = e.default_perspective;
+  }
   return o;
 }
 
@@ -150,6 +154,8 @@ constexpr AnytimeRun kAnytimeRuns[] = {
     {kSMirrorDepthCompletion, kMirrorDepthCompletionMap, -1, -1, -1, false, false, false},
     {kSDefault, kDefaultMap, -1, -1, -1, false, false, false},
     {kSKnownDefault, kKnownDefaultMap, -1, -1, -1, false, true, false},
+    // On the orthographic track there is nothing to rectify.
+    {kSRectify, kRectifyMap, -1, kRectifyOracle, -1, false, false, true},
 };
 
 }  // namespace

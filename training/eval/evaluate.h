@@ -42,6 +42,8 @@ enum Curve : int {
   kMirrorDepthCompletionMap,  // kMirrorDepthMap with the completion re-ranking of its top 16
   kDefaultMap,         // the estimator's defaults, Options() (the default row)
   kKnownDefaultMap,    // Options() with the object's own voxels as the verifier's shape
+  kRectifyMap,         // posterior on the rectified pinhole crop (Options::rectify; sensor track only)
+  kRectifyOracle,      // closest MDN sample of that run (the proposals on the rectified crop)
   kNumCurves
 };
 const char* curve_name(int c);  // JSON key
@@ -79,6 +81,10 @@ struct EvalOptions {
   // The default rows' top k (hbeo::Options::top_k, which the completion
   // phase re-ranks): Options()'s own unless set, to weigh another on val.
   int default_top_k = Options{}.top_k;
+  // The default rows' rectification and perspective verifier
+  // (hbeo::Options::rectify, ::perspective): Options()'s own unless set.
+  bool default_rectify = Options{}.rectify;
+  bool default_perspective = Options{}.perspective;
 };
 
 struct ViewRecord {

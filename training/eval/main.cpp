@@ -78,6 +78,12 @@ int main(int argc, char** argv) {
   app.add_option("--default-top-k", o.default_top_k,
                  "top k of the default rows, which their completion phase re-ranks (Options()'s own: the "
                  "defaults)")->check(CLI::Range(1, hbeo::kMaxTopK))->capture_default_str();
+  app.add_option("--default-rectify", o.default_rectify,
+                 "rectification of the default rows (true/false; Options()'s own: the defaults)")
+      ->capture_default_str();
+  app.add_option("--default-perspective", o.default_perspective,
+                 "perspective verifier of the default rows (true/false; Options()'s own: the defaults)")
+      ->capture_default_str();
   int threads = 1;
   app.add_option("--threads", threads, "worker threads, one object each at a time; the results do not depend on it")
       ->check(CLI::Range(1, 256))

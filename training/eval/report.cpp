@@ -64,6 +64,8 @@ json config_json(const RunInfo& info) {
             {"depth_residual", {{"weight", o.depth_residual_weight}, {"clip", o.depth_residual_clip}}},
             {"sdf_weight", o.sdf_weight},
             {"default_top_k", o.default_top_k},
+            {"default_rectify", o.default_rectify},
+            {"default_perspective", o.default_perspective},
             {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
             {"sensor",
              {{"width", o.sensor_params.width},

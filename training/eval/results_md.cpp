@@ -149,6 +149,13 @@ void intro_md(std::ostream& md, const RunInfo& info) {
      << (o.default_top_k != Options{}.top_k
              ? "; default rows with top k " + std::to_string(o.default_top_k) + " (not Options()'s)"
              : std::string())
+     << (o.default_rectify != Options{}.rectify
+             ? std::string("; default rows with rectify ") + (o.default_rectify ? "on" : "off") + " (not Options()'s)"
+             : std::string())
+     << (o.default_perspective != Options{}.perspective
+             ? std::string("; default rows with perspective ") + (o.default_perspective ? "on" : "off") +
+                   " (not Options()'s)"
+             : std::string())
      << ".\n\n";
   if (!info.skipped.empty()) {
     md << "Objects that failed to load (left out):\n\n";

@@ -102,6 +102,8 @@ enum ArenaBuf : uint8_t {
   kBufCandSdf,         // candidate SDF
   kBufResidual,        // depth residual: per-pixel differences
   kBufResidualSort,    // depth residual: the copy the median is selected in
+  kBufViewDepth,       // Options::rectify: the adapter's own crop of a pinhole view (depth)
+  kBufViewMask,        // Options::rectify: its mask (u8)
   kBufCompleteGram,    // shape completion: the model's coarse Gram (kernels::CompleteGram, at init)
   kBufCompleteGramScratch,  // shape completion: the Gram's double sums while init builds it
   kBufCompleteLabels,  // shape completion: occupied / free counts per coarse block
@@ -141,8 +143,11 @@ std::size_t arena_bytes(const ModelDesc& model, Backend backend = Backend::kRefe
 // the pose density and the verifier's shape and camera. For tools that draw an
 // answer (renderer.h) and for tests; valid until the next begin().
 struct FrameState {
-  const float* crop_depth = nullptr;   // input x input, the network input
-  const uint8_t* crop_mask = nullptr;  // input x input
+  // The crop the verifier compares against, input x input: the network's
+  // input, or with Options::rectify and the perspective verifier on a pinhole
+  // view the adapter's own crop (the network reads the rectified one).
+  const float* crop_depth = nullptr;
+  const uint8_t* crop_mask = nullptr;
   const float* crop_sdf = nullptr;     // SDF of crop_mask (null in likelihood mode)
   const float* head = nullptr;         // head outputs (docs/weights-format.md)
   const float* head_mirror = nullptr;  // the mirrored pass's (Options::mirror_tta), or null
@@ -150,6 +155,7 @@ struct FrameState {
   // pass's (mirrored crop's frame), with Options::mirror_tta.
   PoseDensity density{};
   kernels::AdapterInfo adapter{};
+  kernels::RectifyInfo rectify{};      // Options::rectify on a pinhole view, else zeros
   const kernels::VoxelGrid* shape = nullptr;  // what the verifier raycasts, or null
   CropCamera camera{};                 // how the verifier renders candidates
 };

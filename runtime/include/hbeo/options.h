@@ -6,9 +6,9 @@
 // again in the anytime loop. The defaults (Options()) are the most accurate
 // configuration measured on the validation split (docs/runtime.md, "Choosing
 // a configuration"; their cost against the paper's is in docs/RESULTS.md):
-// the posterior with test-time mirroring, the depth residual, the
-// perspective verifier on pinhole views and shape-completion re-ranking of
-// the top k. Presets:
+// the posterior with test-time mirroring, the depth residual, pinhole views
+// rectified to orthographic crops and shape-completion re-ranking of the top
+// k. Presets:
 //   Options::paper()        the paper's HBEO-MDN Posterior (eq. 10), as published
 //   Options::recommended()  the defaults, by name
 #pragma once
@@ -73,9 +73,18 @@ struct Options {
   float depth_residual_clip = 0.1f;  // crop widths
   // Pinhole views only (ignored for orthographic ones): render each candidate
   // through the crop's virtual pinhole camera, at the distance the input's
-  // depth gives, instead of orthographically. Off: the paper's orthographic
-  // silhouette.
-  bool perspective = true;
+  // depth gives, instead of orthographically, against the adapter's own
+  // (keystoned) crop. Off: the paper's orthographic silhouette. The defaults
+  // rectify instead, which measured better on the validation split.
+  bool perspective = false;
+  // Pinhole views only (ignored for orthographic ones): the network reads the
+  // view rectified to the crop an orthographic camera looking along the crop
+  // centre's ray would give (kernels::rectify_view: each object pixel
+  // back-projected with its metric depth and splatted), instead of the
+  // keystoned pinhole crop; the orthographic verifier, the depth residual and
+  // the completion compare candidates against that crop too. With
+  // `perspective` as well, the verifier keeps the pinhole crop.
+  bool rectify = true;
 
   // --- shape completion re-ranking (runtime/src/verifier.cpp, docs/runtime.md
   // "Shape completion") ---
@@ -112,6 +121,7 @@ struct Options {
     o.depth_residual = false;
     o.perspective = false;
     o.completion = false;
+    o.rectify = false;
     return o;
   }
   // The defaults (docs/RESULTS.md, the rows marked "default").

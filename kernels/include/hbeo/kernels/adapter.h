@@ -49,6 +49,10 @@ struct AdapterParams {
   float margin = 0.1f;
   float background = -1.0f;
   int min_bbox = 2;  // bounding box must be at least this wide and tall
+  // rectify_view only: a point's footprint on the crop, in its pixel's
+  // footprints (1..4; above 1 the footprints overlap and close the gaps a
+  // slanted surface opens between neighbours).
+  float splat = 1.25f;
 };
 
 struct AdapterInfo {
@@ -70,6 +74,29 @@ struct AdapterInfo {
 Status adapt_view(const DepthImage& img, const Camera& cam,
                   const AdapterParams& params, float* crop_depth,
                   uint8_t* crop_mask, AdapterInfo* info);
+
+// Orthographic rectification of a pinhole view, for the network: the crop a
+// camera looking along the crop centre's ray (info.ray_R, from adapt_view on
+// the same image) would see orthographically. Each object pixel (x, y) with
+// depth d is the point q = ray_R^T d ((x + 0.5 - cx) / fx, (y + 0.5 - cy) /
+// fy, 1). The crop is square, centred on the points' box in (q_x, q_y), each
+// point widened by half its footprint (d / fx, d / fy); its side W is the
+// box's longer side times (1 + 2 margin), as adapt_view's. A point covers the
+// crop pixels whose centres lie in its footprint times params.splat (at least
+// the pixel it falls in); the least q_z wins. A background pixel between two
+// covered ones (left and right, or above and below) takes the nearer one's
+// depth. Crop value: (q_z - min q_z) / W, background -> params.background.
+// Pinhole cameras only (kInvalidArgument otherwise); errors as adapt_view's.
+struct RectifyInfo {
+  float center_m[2];   // crop centre in the ray frame, metres
+  float metric_width;  // W, metres
+  float z_min;         // least q_z, metres
+  int crop_pixels;     // object pixels in the crop
+  int gaps_filled;     // of which filled between footprints
+};
+Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParams& params,
+                    const AdapterInfo& info, float* crop_depth, uint8_t* crop_mask,
+                    RectifyInfo* out);
 
 // Reverses the columns of a row-major w x h image in place: the crop of the
 // view mirrored about the crop's centre column (so3_mirror_lateral gives the
