@@ -94,8 +94,10 @@ void BM_pinhole(benchmark::State& state) {
 }
 
 // rectify: adapt_view and then rectify_view on its box (Options::rectify's
-// begin() cost), against adapt_view alone.
-void BM_adapter(benchmark::State& state, bool rectify) {
+// begin() cost), against adapt_view alone. scale 0.45: the car 1.5 m away
+// (12 k object pixels, every one rectified); 1.1: the same car 2.2x as large
+// (about 60 k, sampled every second pixel of every second row).
+void BM_adapter(benchmark::State& state, bool rectify, float scale) {
   // A 640x480 view of the car 1.5 m away, rendered once.
   const VoxelGrid& grid = car32();
   static Rotations rots;
@@ -103,7 +105,7 @@ void BM_adapter(benchmark::State& state, bool rectify) {
   static uint8_t mask[640 * 480];
   const float t[3] = {0.1f, -0.05f, 1.5f};
   const Intrinsics K{525.f, 525.f, 319.5f, 239.5f};
-  raycast_pinhole(grid, rots.R[3], t, 0.45f, K, 640, 480, depth, mask);
+  raycast_pinhole(grid, rots.R[3], t, scale, K, 640, 480, depth, mask);
   DepthImage img;
   img.width = 640;
   img.height = 480;
@@ -125,6 +127,7 @@ void BM_adapter(benchmark::State& state, bool rectify) {
     benchmark::ClobberMemory();
   }
   state.counters["mask_px"] = info.mask_pixels;
+  if (rectify) state.counters["stride"] = ri.stride;
 }
 
 }  // namespace
@@ -132,6 +135,8 @@ void BM_adapter(benchmark::State& state, bool rectify) {
 BENCHMARK_CAPTURE(BM_ortho, depth, true)->Name("raycast/ortho/32to64");
 BENCHMARK_CAPTURE(BM_ortho, sil, false)->Name("raycast/ortho_sil/32to64");
 BENCHMARK(BM_pinhole)->Name("raycast/pinhole/32to64");
-BENCHMARK_CAPTURE(BM_adapter, plain, false)->Name("adapter/640x480");
-BENCHMARK_CAPTURE(BM_adapter, rectify, true)->Name("adapter/640x480_rectify");
+BENCHMARK_CAPTURE(BM_adapter, plain, false, 0.45f)->Name("adapter/640x480");
+BENCHMARK_CAPTURE(BM_adapter, rectify, true, 0.45f)->Name("adapter/640x480_rectify");
+BENCHMARK_CAPTURE(BM_adapter, plain_near, false, 1.1f)->Name("adapter/640x480_near");
+BENCHMARK_CAPTURE(BM_adapter, rectify_near, true, 1.1f)->Name("adapter/640x480_near_rectify");
 BENCHMARK_MAIN();

@@ -442,7 +442,7 @@ int main(int argc, char** argv) {
   const hbeo::Result& r = e.result();
   if (r.status != hbeo::Status::kOk && r.status != hbeo::Status::kDeadline) {
     if (deadline_ms > 0 && r.steps_done == 0)
-      return fail(fmt("no pose: --deadline-ms %g ran out before the first step (the network alone took %.1f ms)",
+      return fail(fmt("no pose: --deadline-ms %g ran out before the first step (begin: adapter, network and shape took %.1f ms)",
                       deadline_ms, (t1 - t0) * 1e-6));
     return fail(fmt("no pose: %s (%s)", hbeo::status_message(r.status), e.message()));
   }
@@ -481,7 +481,7 @@ int main(int argc, char** argv) {
                                 c.log_post, c.log_lik, c.e_r) +
            pose_json(top[i]) + "}";
     }
-    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"ms_network\":%.3f,\"ms_total\":%.3f}", status, r.steps_done,
+    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"ms_begin\":%.3f,\"ms_total\":%.3f}", status, r.steps_done,
              ms_begin, ms_total);
     std::printf("%s\n", o.c_str());
   } else {
@@ -510,7 +510,7 @@ int main(int argc, char** argv) {
       std::printf("%-8s %4d %6d %10.4f %10.4f %8.4f  (%7.2f, %7.2f, %7.2f) %7.2f %7.2f\n", "", i + 1, c.step, c.log_post,
                   c.log_lik, c.e_r, p.r[0] * kDeg, p.r[1] * kDeg, p.r[2] * kDeg, p.va.az, p.va.el);
     }
-    std::printf("steps    %d of %lld (%s), %.2f ms (network %.2f ms)\n", r.steps_done, budget, status, ms_total, ms_begin);
+    std::printf("steps    %d of %lld (%s), %.2f ms (begin: adapter, network, shape %.2f ms)\n", r.steps_done, budget, status, ms_total, ms_begin);
   }
 
   if (!picture_path.empty()) {

@@ -624,6 +624,9 @@ TEST_CASE("rectify_view: error codes", "[adapter][rectify]") {
     AdapterParams q = p;
     q.splat = s;
     REQUIRE(rectify_view(v.image(), cam, q, info, crop, cm, &ri) == Status::kInvalidArgument);
+    q = p;
+    q.density = s == 4.5f ? 65.0f : s;
+    REQUIRE(rectify_view(v.image(), cam, q, info, crop, cm, &ri) == Status::kInvalidArgument);
   }
   {
     AdapterParams q = p;
@@ -635,6 +638,9 @@ TEST_CASE("rectify_view: error codes", "[adapter][rectify]") {
   REQUIRE(rectify_view(v.image(), cam, p, bad, crop, cm, &ri) == Status::kInvalidArgument);
   bad = info;
   bad.ray_R[4] = INFINITY;
+  REQUIRE(rectify_view(v.image(), cam, p, bad, crop, cm, &ri) == Status::kInvalidArgument);
+  bad = info;
+  bad.side_px = 0.0f;
   REQUIRE(rectify_view(v.image(), cam, p, bad, crop, cm, &ri) == Status::kInvalidArgument);
   // An object pixel with bad depth, and a box with no object pixel.
   View w = v;
@@ -659,7 +665,7 @@ TEST_CASE("rectify_view of a near pinhole view is the orthographic crop along it
   static float cp[64 * 64], cq[64 * 64];
   static uint8_t mp[64 * 64], mq[64 * 64];
   double sum_rect = 0, sum_plain = 0, sum_rect_d = 0, sum_plain_d = 0, worst = 0;
-  int cases = 0, gaps = 0;
+  int cases = 0, gaps = 0, max_stride = 0;
   for (int it = 0; it < 24; ++it) {
     float R[9];
     random_rotation(rng, R);
@@ -694,8 +700,11 @@ TEST_CASE("rectify_view of a near pinhole view is the orthographic crop along it
     sum_plain_d += plain.depth_diff;
     worst = std::max(worst, rect.mask_diff);
     gaps += ri.gaps_filled;
+    max_stride = std::max(max_stride, ri.stride);
+    REQUIRE(ri.stride >= 1);
     ++cases;
   }
+  REQUIRE(max_stride >= 3);  // the near views are sampled
   // On average nearer the orthographic crop than the keystoned one, in depth
   // by far.
   REQUIRE(sum_rect < 0.8 * sum_plain);
@@ -703,7 +712,7 @@ TEST_CASE("rectify_view of a near pinhole view is the orthographic crop along it
   WARN("rectify: mask difference vs orthographic along the ray, mean " << 100 * sum_rect / cases
        << " % (worst " << 100 * worst << " %), adapter's crop " << 100 * sum_plain / cases
        << " %; depth " << sum_rect_d / cases << " vs " << sum_plain_d / cases
-       << " crop widths; gaps filled " << gaps);
+       << " crop widths; gaps filled " << gaps << "; largest stride " << max_stride);
 }
 
 // Millimetre and metre inputs give the same bits, as adapt_view's do.

@@ -12,9 +12,9 @@ namespace {
 
 inline bool finitef(float x) { return x - x == 0.0f; }
 
-inline int floor_i(float x) {  // |x| < 2^31 only
-  int i = static_cast<int>(x);
-  return (static_cast<float>(i) > x) ? i - 1 : i;
+inline int floor_i(float x) {  // |x| < 2^31 only; branch-free (the fractions are random)
+  const int i = static_cast<int>(x);
+  return i - static_cast<int>(static_cast<float>(i) > x);
 }
 
 inline float depth_at(const DepthImage& img, int i) {
@@ -26,15 +26,42 @@ inline float depth_at(const DepthImage& img, int i) {
   return mm ? static_cast<float>(mm) * 0.001f : -1.0f;
 }
 
-// The point of pixel (x, y) at depth d in the ray frame: q = R^T p with
-// p = d ((x + 0.5 - cx) / fx, (y + 0.5 - cy) / fy, 1). The same expression in
-// both passes, so both see the same bits.
-inline void ray_point(const Camera& cam, const float R[9], int x, int y, float d, float q[3]) {
-  const float p0 = (static_cast<float>(x) + 0.5f - cam.cx) / cam.fx * d;
-  const float p1 = (static_cast<float>(y) + 0.5f - cam.cy) / cam.fy * d;
-  q[0] = R[0] * p0 + R[3] * p1 + R[6] * d;
-  q[1] = R[1] * p0 + R[4] * p1 + R[7] * d;
-  q[2] = R[2] * p0 + R[5] * p1 + R[8] * d;
+// The ray frame's direction of pixel (x, y): q = d * dir, dir = R^T ((x + 0.5
+// - cx) / fx, (y + 0.5 - cy) / fy, 1), with the divisions as products by the
+// reciprocals and the row's part of R^T's product taken once per row. Both
+// passes evaluate the same expressions, so they see the same bits.
+struct RayRow {
+  float c[3];  // R[3 + k] * b + R[6 + k], b = (y + 0.5 - cy) / fy
+};
+
+inline RayRow ray_row(const float R[9], float b) {
+  RayRow r;
+  for (int k = 0; k < 3; ++k) r.c[k] = R[3 + k] * b + R[6 + k];
+  return r;
+}
+
+inline void ray_point(const float R[9], const RayRow& row, float a, float d, float q[3]) {
+  q[0] = (R[0] * a + row.c[0]) * d;
+  q[1] = (R[1] * a + row.c[1]) * d;
+  q[2] = (R[2] * a + row.c[2]) * d;
+}
+
+// Next object pixel of row m at or after x in steps of st (past x1: none);
+// with st = 1, 8 empty mask bytes are skipped at a time.
+inline int next_object(const uint8_t* m, int x, int x1, int st) {
+  while (x <= x1) {
+    if (st == 1 && x + 8 <= x1 + 1) {
+      uint64_t word;
+      std::memcpy(&word, m + x, 8);
+      if (!word) {
+        x += 8;
+        continue;
+      }
+    }
+    if (m[x]) return x;
+    x += st;
+  }
+  return x;
 }
 
 }  // namespace
@@ -49,7 +76,7 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
     return Status::kInvalidArgument;
   if (params.crop <= 0 || !finitef(params.margin) || params.margin < 0.0f ||
       params.margin > 16.0f || !finitef(params.background) || !(params.splat >= 1.0f) ||
-      !(params.splat <= 4.0f))
+      !(params.splat <= 4.0f) || !(params.density >= 1.0f) || !(params.density <= 64.0f))
     return Status::kInvalidArgument;
   if (img.width <= 0 || img.height <= 0) return Status::kInvalidArgument;
   if (img.width > kAdapterMaxWidth || img.height > kAdapterMaxHeight ||
@@ -61,21 +88,32 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
     return Status::kInvalidArgument;
   for (int k = 0; k < 9; ++k)
     if (!finitef(info.ray_R[k])) return Status::kInvalidArgument;
+  if (!finitef(info.side_px) || !(info.side_px > 0.0f)) return Status::kInvalidArgument;
   const float* R = info.ray_R;
 
-  // Pass 1: the extent of the points, each widened by half its pixel's
-  // footprint (d / fx by d / fy metres), as a pixel's box is its whole pixel.
+  // Every s-th pixel of every s-th row, from the box's corner: a large view
+  // is sampled at params.density points per crop pixel (at the adapter's
+  // scale, the mean depth), each standing for its s x s block of pixels.
+  int st = static_cast<int>(info.side_px / (static_cast<float>(params.crop) * params.density));
+  if (!(st >= 1)) st = 1;
+  if (st > 64) st = 64;
+  const float sf = static_cast<float>(st);
+  // Pass 1: the extent of the points, each widened by half its block's
+  // footprint (s d / fx by s d / fy metres), as a pixel's box is its whole
+  // pixel.
+  const float ifx = 1.0f / cam.fx, ify = 1.0f / cam.fy;
+  const float hfx = 0.5f * sf * ifx, hfy = 0.5f * sf * ify;
   float lo[2] = {0.0f, 0.0f}, hi[2] = {0.0f, 0.0f}, z_min = 0.0f;
   int count = 0;
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
-      const int i = y * W + x;
-      if (!img.mask[i]) continue;
-      const float d = depth_at(img, i);
+  for (int y = y0; y <= y1; y += st) {
+    const uint8_t* m = img.mask + static_cast<long>(y) * W;
+    const RayRow row = ray_row(R, (static_cast<float>(y) + 0.5f - cam.cy) * ify);
+    for (int x = next_object(m, x0, x1, st); x <= x1; x = next_object(m, x + st, x1, st)) {
+      const float d = depth_at(img, y * W + x);
       if (!(d > 0.0f)) return Status::kBadDepth;
       float q[3];
-      ray_point(cam, R, x, y, d, q);
-      const float hx = 0.5f * d / cam.fx, hy = 0.5f * d / cam.fy;
+      ray_point(R, row, (static_cast<float>(x) + 0.5f - cam.cx) * ifx, d, q);
+      const float hx = d * hfx, hy = d * hfy;
       const float a0 = q[0] - hx, a1 = q[0] + hx, b0 = q[1] - hy, b1 = q[1] + hy;
       if (count == 0) {
         lo[0] = a0; hi[0] = a1; lo[1] = b0; hi[1] = b1; z_min = q[2];
@@ -88,6 +126,7 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
       }
       ++count;
     }
+  }
   if (count == 0) return Status::kEmptyMask;
   const float ex = hi[0] - lo[0], ey = hi[1] - lo[1];
   const float S = (ex > ey ? ex : ey) * (1.0f + 2.0f * params.margin);
@@ -104,16 +143,16 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
   // nearest point wins. Depths are raw ray-frame z until the end.
   std::memset(crop_mask, 0, static_cast<size_t>(n) * n);
   const float half = 0.5f * nf;
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
-      const int i = y * W + x;
-      if (!img.mask[i]) continue;
-      const float d = depth_at(img, i);
+  const float ku = 0.5f * params.splat * sf * ifx * scale, kv = 0.5f * params.splat * sf * ify * scale;
+  for (int y = y0; y <= y1; y += st) {
+    const uint8_t* m = img.mask + static_cast<long>(y) * W;
+    const RayRow row = ray_row(R, (static_cast<float>(y) + 0.5f - cam.cy) * ify);
+    for (int x = next_object(m, x0, x1, st); x <= x1; x = next_object(m, x + st, x1, st)) {
+      const float d = depth_at(img, y * W + x);
       float q[3];
-      ray_point(cam, R, x, y, d, q);
+      ray_point(R, row, (static_cast<float>(x) + 0.5f - cam.cx) * ifx, d, q);
       const float u = (q[0] - c0) * scale + half, v = (q[1] - c1) * scale + half;
-      const float hu = 0.5f * params.splat * d / cam.fx * scale;
-      const float hv = 0.5f * params.splat * d / cam.fy * scale;
+      const float hu = d * ku, hv = d * kv;
       if (!(u > -1.0f && u < nf + 1.0f && v > -1.0f && v < nf + 1.0f && hu < nf && hv < nf))
         continue;  // outside the crop (margin 0 edges) or a degenerate footprint
       int u0 = -floor_i(-(u - hu - 0.5f)), u1 = floor_i(u + hu - 0.5f);
@@ -133,6 +172,7 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
           }
         }
     }
+  }
 
   // A background pixel between two object pixels (left and right, or above
   // and below) is a gap between footprints: it takes the nearer of the pair.
@@ -180,6 +220,7 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
   out->z_min = z_min;
   out->crop_pixels = pixels;
   out->gaps_filled = filled;
+  out->stride = st;
   return Status::kOk;
 }
 

@@ -53,6 +53,10 @@ struct AdapterParams {
   // footprints (1..4; above 1 the footprints overlap and close the gaps a
   // slanted surface opens between neighbours).
   float splat = 1.25f;
+  // rectify_view only: points per crop pixel along each axis (1..64) that a
+  // large view is sampled at (every s-th pixel of every s-th row, s =
+  // max(1, floor(side_px / (crop * density)))).
+  float density = 2.0f;
 };
 
 struct AdapterInfo {
@@ -79,11 +83,15 @@ Status adapt_view(const DepthImage& img, const Camera& cam,
 // camera looking along the crop centre's ray (info.ray_R, from adapt_view on
 // the same image) would see orthographically. Each object pixel (x, y) with
 // depth d is the point q = ray_R^T d ((x + 0.5 - cx) / fx, (y + 0.5 - cy) /
-// fy, 1). The crop is square, centred on the points' box in (q_x, q_y), each
-// point widened by half its footprint (d / fx, d / fy); its side W is the
-// box's longer side times (1 + 2 margin), as adapt_view's. A point covers the
-// crop pixels whose centres lie in its footprint times params.splat (at least
-// the pixel it falls in); the least q_z wins. A background pixel between two
+// fy, 1). A view whose crop would take more than params.density source pixels
+// per crop pixel is sampled: every s-th pixel of every s-th row from the
+// box's corner, s = max(1, floor(info.side_px / (crop * density))), each
+// point standing for its s x s block. The crop is square, centred on the
+// points' box in (q_x, q_y), each point widened by half its block's footprint
+// (s d / fx, s d / fy); its side W is the box's longer side times (1 + 2
+// margin), as adapt_view's. A point covers the crop pixels whose centres lie
+// in its footprint times params.splat (at least the pixel it falls in); the
+// least q_z wins. A background pixel between two
 // covered ones (left and right, or above and below) takes the nearer one's
 // depth. Crop value: (q_z - min q_z) / W, background -> params.background.
 // Pinhole cameras only (kInvalidArgument otherwise); errors as adapt_view's.
@@ -93,6 +101,7 @@ struct RectifyInfo {
   float z_min;         // least q_z, metres
   int crop_pixels;     // object pixels in the crop
   int gaps_filled;     // of which filled between footprints
+  int stride;          // s
 };
 Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParams& params,
                     const AdapterInfo& info, float* crop_depth, uint8_t* crop_mask,
