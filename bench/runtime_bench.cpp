@@ -286,9 +286,11 @@ BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 10
 // The defaults (Options(): mirror, depth residual, completion of the top 8,
 // and these pinhole frames rectified), against the paper's posterior above:
 // the cost bound of docs/runtime.md is a ratio of the two.
-void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0) {
+void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0,
+                         bool rectify = true) {
   hbeo::Options o;
   o.perspective = perspective;
+  o.rectify = rectify;
   if (top_k > 0) o.top_k = top_k;
   run_estimates(st, o, steps);
 }
@@ -305,6 +307,10 @@ BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, false, 4)
 // defaults before rectification).
 BENCHMARK_CAPTURE(BM_estimate_default, perspective_N100, 100, true)
     ->Name("estimate/default_perspective_verifier/N100")->Unit(benchmark::kMillisecond);
+// The same without rectification: the orthographic verifier on the
+// adapter's own crop (what the rectified crop costs and saves).
+BENCHMARK_CAPTURE(BM_estimate_default, no_rectify_N100, 100, false, 0, false)
+    ->Name("estimate/default_no_rectify/N100")->Unit(benchmark::kMillisecond);
 // Parallel steps (Options::workers) through a caller's thread pool
 // (bench/thread_pool.h): the same result bits as one worker; wall time,
 // since the work is spread over threads.

@@ -103,7 +103,8 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
   // pixel.
   const float ifx = 1.0f / cam.fx, ify = 1.0f / cam.fy;
   const float hfx = 0.5f * sf * ifx, hfy = 0.5f * sf * ify;
-  float lo[2] = {0.0f, 0.0f}, hi[2] = {0.0f, 0.0f}, z_min = 0.0f;
+  constexpr float kInf = __builtin_huge_valf();
+  float lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf}, z_min = kInf;
   int count = 0;
   for (int y = y0; y <= y1; y += st) {
     const uint8_t* m = img.mask + static_cast<long>(y) * W;
@@ -115,15 +116,11 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
       ray_point(R, row, (static_cast<float>(x) + 0.5f - cam.cx) * ifx, d, q);
       const float hx = d * hfx, hy = d * hfy;
       const float a0 = q[0] - hx, a1 = q[0] + hx, b0 = q[1] - hy, b1 = q[1] + hy;
-      if (count == 0) {
-        lo[0] = a0; hi[0] = a1; lo[1] = b0; hi[1] = b1; z_min = q[2];
-      } else {
-        if (a0 < lo[0]) lo[0] = a0;
-        if (a1 > hi[0]) hi[0] = a1;
-        if (b0 < lo[1]) lo[1] = b0;
-        if (b1 > hi[1]) hi[1] = b1;
-        if (q[2] < z_min) z_min = q[2];
-      }
+      lo[0] = a0 < lo[0] ? a0 : lo[0];
+      hi[0] = a1 > hi[0] ? a1 : hi[0];
+      lo[1] = b0 < lo[1] ? b0 : lo[1];
+      hi[1] = b1 > hi[1] ? b1 : hi[1];
+      z_min = q[2] < z_min ? q[2] : z_min;
       ++count;
     }
   }
@@ -140,8 +137,11 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
 
   // Pass 2: each point covers the crop pixels whose centres lie in its
   // footprint (times params.splat), at least the pixel it falls in; the
-  // nearest point wins. Depths are raw ray-frame z until the end.
+  // nearest point wins. Depths are raw ray-frame z until the end, starting
+  // at +Inf, so the depth test is a minimum (no branch on the mask, whose
+  // bytes only say "covered").
   std::memset(crop_mask, 0, static_cast<size_t>(n) * n);
+  for (int o = 0; o < n * n; ++o) crop_depth[o] = kInf;
   const float half = 0.5f * nf;
   const float ku = 0.5f * params.splat * sf * ifx * scale, kv = 0.5f * params.splat * sf * ify * scale;
   for (int y = y0; y <= y1; y += st) {
@@ -155,6 +155,17 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
       const float hu = d * ku, hv = d * kv;
       if (!(u > -1.0f && u < nf + 1.0f && v > -1.0f && v < nf + 1.0f && hu < nf && hv < nf))
         continue;  // outside the crop (margin 0 edges) or a degenerate footprint
+      if (hu < 0.5f && hv < 0.5f) {
+        // A footprint under a crop pixel covers at most the centre of the
+        // pixel the point falls in, and that pixel is covered either way:
+        // the general rule below, without its branches.
+        const int a = floor_i(u), b = floor_i(v);
+        if (a < 0 || a > n - 1 || b < 0 || b > n - 1) continue;  // beside the crop, as below
+        const int o = b * n + a;
+        crop_depth[o] = q[2] < crop_depth[o] ? q[2] : crop_depth[o];
+        crop_mask[o] = 1;
+        continue;
+      }
       int u0 = -floor_i(-(u - hu - 0.5f)), u1 = floor_i(u + hu - 0.5f);
       int v0 = -floor_i(-(v - hv - 0.5f)), v1 = floor_i(v + hv - 0.5f);
       if (u0 > u1) u0 = u1 = floor_i(u);
@@ -166,10 +177,8 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
       for (int b = v0; b <= v1; ++b)
         for (int a = u0; a <= u1; ++a) {
           const int o = b * n + a;
-          if (!crop_mask[o] || q[2] < crop_depth[o]) {
-            crop_mask[o] = 1;
-            crop_depth[o] = q[2];
-          }
+          crop_depth[o] = q[2] < crop_depth[o] ? q[2] : crop_depth[o];
+          crop_mask[o] = 1;
         }
     }
   }
