@@ -228,6 +228,43 @@ TEST_CASE("build: a user manifest plus procedural shapes, deterministic over thr
   CHECK(err.find("grid") != std::string::npos);
 }
 
+// ProceduralOptions::table_long_z: the same table turned a quarter turn
+// about +Y, so its long side runs along Z (as the manifest's real tables)
+// instead of X; the other classes are untouched.
+TEST_CASE("procedural: table_long_z turns the table's long side to Z", "[procedural]") {
+  std::string err;
+  ProceduralOptions z;
+  z.table_long_z = true;
+  int longer_z = 0, longer_x = 0;
+  for (uint64_t seed = 1; seed <= 50; ++seed) {
+    SplitMix a{seed}, b{seed};
+    Mesh mx, mz;
+    REQUIRE(generate_shape("table", &a, &mx, &err));
+    REQUIRE(generate_shape("table", &b, &mz, &err, z));
+    REQUIRE(mx.v.size() == mz.v.size());
+    REQUIRE(mx.f == mz.f);
+    for (size_t k = 0; k + 2 < mx.v.size(); k += 3) {
+      REQUIRE(mz.v[k] == mx.v[k + 2]);
+      REQUIRE(mz.v[k + 1] == mx.v[k + 1]);
+      REQUIRE(mz.v[k + 2] == -mx.v[k]);
+    }
+    Aabb bx, bz;
+    REQUIRE(mesh_bounds(mx, &bx, &err));
+    REQUIRE(mesh_bounds(mz, &bz, &err));
+    const double ex = bx.hi[0] - bx.lo[0], ez = bx.hi[2] - bx.lo[2];
+    CHECK(ex >= ez - 1e-6);  // the generator's own: long (or square) along X
+    longer_x += ex > ez * 1.05;
+    longer_z += (bz.hi[2] - bz.lo[2]) > (bz.hi[0] - bz.lo[0]) * 1.05;
+    SplitMix c{seed}, d{seed};
+    Mesh sx, sz;
+    REQUIRE(generate_shape("sofa", &c, &sx, &err));
+    REQUIRE(generate_shape("sofa", &d, &sz, &err, z));
+    REQUIRE(sx.v == sz.v);
+  }
+  CHECK(longer_x > 25);
+  CHECK(longer_z == longer_x);
+}
+
 TEST_CASE("procedural: every generator gives valid, non-degenerate meshes", "[procedural]") {
   SplitMix rng{123};
   std::string err;

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -260,4 +261,54 @@ TEST_CASE("sensor_view: the crop-frame pose reproduces the crop", "[sensor]") {
   CHECK(crop_iou / n > 0.85);
   CHECK(crop_iou / n > real_iou / n + 0.01);
   CHECK(crop_iou / n > wrong_iou / n + 0.02);
+}
+
+// sensor_view(..., rectify = true): the crop is kernels::rectify_view's of the
+// same noisy image, the adapter's info (and so the label's frame) unchanged.
+TEST_CASE("sensor_view: rectify gives the rectified crop of the same image", "[sensor]") {
+  namespace k = hbeo::kernels;
+  data::SplitMix g{4};
+  data::Mesh mesh;
+  std::string err;
+  REQUIRE(data::generate_shape("chair", &g, &mesh, &err));
+  double ext[3];
+  REQUIRE(data::normalize_canonical(&mesh, ext, &err));
+  data::SensorParams p;
+  data::PinholeRenderer ren;
+  REQUIRE(ren.set_mesh(mesh, &err));
+  data::SensorBuffers buf;
+  buf.resize(p);
+  k::AdapterParams ap;
+  const int C = ap.crop;
+  std::vector<float> plain(C * C), rect(C * C), ref(C * C);
+  std::vector<uint8_t> pm(C * C), rm(C * C), refm(C * C);
+  data::SplitMix rng{9};
+  int n = 0;
+  for (int i = 0; i < 12; ++i) {
+    const auto R = data::view_rotation(data::sample_view(&rng));
+    data::SplitMix r1 = rng, r2 = rng;
+    data::SensorView s1, s2;
+    k::AdapterInfo i1, i2;
+    const bool ok1 = data::sensor_view(p, ren, mesh, R.data(), 0.8, &r1, uint64_t(i), &buf, ap, plain.data(),
+                                       pm.data(), &i1, &s1);
+    k::DepthImage img;
+    img.width = p.width;
+    img.height = p.height;
+    img.depth_mm = buf.depth_mm.data();
+    img.mask = buf.noisy_mask.data();
+    k::RectifyInfo ri;
+    const bool okr = ok1 && k::rectify_view(img, data::sensor_camera(p), ap, i1, ref.data(), refm.data(), &ri) ==
+                                hbeo::Status::kOk;
+    const bool ok2 = data::sensor_view(p, ren, mesh, R.data(), 0.8, &r2, uint64_t(i), &buf, ap, rect.data(),
+                                       rm.data(), &i2, &s2, /*rectify=*/true);
+    rng = r2;
+    REQUIRE(ok2 == okr);
+    if (!ok2) continue;
+    CHECK(std::memcmp(&i1, &i2, sizeof i1) == 0);
+    CHECK(std::memcmp(rect.data(), ref.data(), sizeof(float) * rect.size()) == 0);
+    CHECK(std::memcmp(rm.data(), refm.data(), rm.size()) == 0);
+    CHECK(std::memcmp(rect.data(), plain.data(), sizeof(float) * rect.size()) != 0);
+    ++n;
+  }
+  REQUIRE(n >= 8);
 }

@@ -26,7 +26,7 @@ int usage() {
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
-               "      [--sensor-fraction 0]\n"
+               "      [--sensor-fraction 0] [--sensor-rectify] [--table-long-z]\n"
                "      [--stretch-variants 0] [--stretch-max 1.25] [--stretch-views 100]\n"
                "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> pos;
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--skip-bad" || a == "--quiet" || a == "--no-torcs-wheels") {
+    if (a == "--skip-bad" || a == "--quiet" || a == "--no-torcs-wheels" || a == "--sensor-rectify" ||
+        a == "--table-long-z") {
       kv[a] = "1";
     } else if (a.rfind("--", 0) == 0) {
       if (i + 1 >= argc) {
@@ -138,6 +139,8 @@ int main(int argc, char** argv) {
   o.skip_bad = kv.count("--skip-bad") > 0;
   o.quiet = kv.count("--quiet") > 0;
   o.torcs_wheels = kv.count("--no-torcs-wheels") == 0;
+  o.sensor_rectify = kv.count("--sensor-rectify") > 0;
+  o.table_long_z = kv.count("--table-long-z") > 0;
   struct IntOpt { const char* name; int* dst; long lo, hi; };
   const IntOpt ints[] = {{"--grid", &o.grid, 4, 64},
                          {"--crop", &o.crop, 8, 128},
@@ -207,6 +210,7 @@ int main(int argc, char** argv) {
                                   "--views-per-object", "--test-views", "--procedural",
                                   "--views-per-procedural", "--threads", "--procedural-counts",
                                   "--sensor-fraction", "--no-torcs-wheels", "--stretch-variants",
+                                  "--sensor-rectify", "--table-long-z",
                                   "--stretch-max", "--stretch-views", "--stretch-classes"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;

@@ -150,7 +150,7 @@ bool render_object(const Mesh& in, const BuildOptions& o, uint64_t rng_seed, int
         const double scale = lo * std::pow(hi / lo, srng.uniform()) / max_extent;
         SensorView sv;
         ok = sensor_view(o.sensor, *pin, m, R.data(), scale, &srng, srng.next(), &sbuf, ap, crop.data(),
-                         cmask.data(), &info, &sv);
+                         cmask.data(), &info, &sv, o.sensor_rectify);
         // The label is the pose in the crop's virtual camera: ray_R^T R.
         if (ok) R = crop_frame_rotation(info.ray_R, R);
       }

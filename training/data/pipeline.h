@@ -41,6 +41,16 @@ struct BuildOptions {
   // log-uniform in sensor_size_m.
   double sensor_fraction = 0.0;
   double sensor_size_m[2] = {0.3, 5.0};
+  // Sensor views rectified (kernels::rectify_view after the adapter), the
+  // crop the runtime's network reads with Options::rectify (its default);
+  // false: the adapter's own pinhole crop, as hbeo-v1s .. hbeo-v1swx16 were
+  // built.
+  bool sensor_rectify = false;
+  // Procedural tables with their long side along Z (the front, +X, is a long
+  // side), as the manifest's real tables are (docs/data.md, "The procedural
+  // tables disagree ..."); false: along X, as every dataset of the committed
+  // models was built.
+  bool table_long_z = false;
   SensorParams sensor;
   int threads = 2;
   bool skip_bad = false;         // skip real meshes that fail to load instead of failing

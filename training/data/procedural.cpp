@@ -256,13 +256,22 @@ bool has_generator(const std::string& cls) {
   return cls == "car" || cls == "airplane" || cls == "sofa" || cls == "chair" || cls == "table" || cls == "bed";
 }
 
-bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error) {
+bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error,
+                    const ProceduralOptions& po) {
   Mesh m;
   if (cls == "car") car(rng, &m);
   else if (cls == "airplane") airplane(rng, &m);
   else if (cls == "sofa") sofa(rng, &m);
   else if (cls == "chair") chair(rng, &m);
-  else if (cls == "table") table(rng, &m);
+  else if (cls == "table") {
+    table(rng, &m);
+    if (po.table_long_z)  // a quarter turn about +Y: (x, y, z) -> (z, y, -x), a rotation
+      for (size_t k = 0; k + 2 < m.v.size(); k += 3) {
+        const float x = m.v[k];
+        m.v[k] = m.v[k + 2];
+        m.v[k + 2] = -x;
+      }
+  }
   else if (cls == "bed") bed(rng, &m);
   else {
     *error = "no procedural generator for class '" + cls + "'";

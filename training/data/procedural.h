@@ -12,8 +12,15 @@ namespace hbeo::data {
 
 // Classes with a generator: car, airplane, sofa, chair, table, bed.
 bool has_generator(const std::string& cls);
-// Deterministic for (cls, rng state). The result is not yet normalised.
-bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error);
+// Choices a generator makes beyond its random draws (BuildOptions).
+struct ProceduralOptions {
+  // Tables: the long side along Z (the shape turned 90 degrees about Y,
+  // x' = z, z' = -x) instead of along X.
+  bool table_long_z = false;
+};
+// Deterministic for (cls, rng state, options). The result is not yet normalised.
+bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error,
+                    const ProceduralOptions& po = ProceduralOptions{});
 
 // Primitives (exposed for tests).
 void add_box(Mesh* m, double cx, double cy, double cz, double hx, double hy, double hz);

@@ -160,7 +160,7 @@ kernels::Camera sensor_camera(const SensorParams& p) {
 bool sensor_view(const SensorParams& p, const PinholeRenderer& ren, const Mesh& mesh,
                  const double R[9], double scale, SplitMix* rng, uint64_t noise_seed,
                  SensorBuffers* buf, const kernels::AdapterParams& ap, float* crop,
-                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out) {
+                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out, bool rectify) {
   out->reject = nullptr;
   // The mesh scaled by s at distance z looks like the mesh at z / s with its
   // depth times s: place and render in mesh units, then scale the depth.
@@ -197,6 +197,13 @@ bool sensor_view(const SensorParams& p, const PinholeRenderer& ren, const Mesh& 
   img.mask = buf->noisy_mask.data();
   if (kernels::adapt_view(img, sensor_camera(p), ap, crop, crop_mask, info) != Status::kOk) {
     out->reject = "the adapter rejected every placement";
+    return false;
+  }
+  // The rectified crop replaces the adapter's (it needs only the adapter's
+  // box and ray); the label's frame, ray_R, is the same.
+  kernels::RectifyInfo ri;
+  if (rectify && kernels::rectify_view(img, sensor_camera(p), ap, *info, crop, crop_mask, &ri) != Status::kOk) {
+    out->reject = "the rectified crop failed";
     return false;
   }
   out->fill = double(y1 - y0 + 1) / p.height;

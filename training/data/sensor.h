@@ -85,7 +85,8 @@ struct SensorView {
 bool sensor_view(const SensorParams& p, const PinholeRenderer& ren, const Mesh& mesh,
                  const double R[9], double scale, SplitMix* rng, uint64_t noise_seed,
                  SensorBuffers* buf, const kernels::AdapterParams& ap, float* crop,
-                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out);
+                 uint8_t* crop_mask, kernels::AdapterInfo* info, SensorView* out,
+                 bool rectify = false);
 
 // The pose in the crop's virtual camera, ray_R^T R (adapter.h: pose in the
 // real camera = ray_R * pose in the crop): the label of a sensor view.

@@ -119,6 +119,7 @@ Options slot_options(int id, const EvalOptions& e) {
     o.top_k = e.default_top_k;
     o.rectify = e.default_rectify;
     o.perspective = e.default_perspective;
+    o.completion_weight = e.default_completion_weight;
   }
   return o;
 }

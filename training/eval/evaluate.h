@@ -85,6 +85,9 @@ struct EvalOptions {
   // (hbeo::Options::rectify, ::perspective): Options()'s own unless set.
   bool default_rectify = Options{}.rectify;
   bool default_perspective = Options{}.perspective;
+  // The default rows' completion weight (hbeo::Options::completion_weight;
+  // 0 re-ranks the top k by the completion residual alone).
+  float default_completion_weight = Options{}.completion_weight;
 };
 
 struct ViewRecord {

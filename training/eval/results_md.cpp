@@ -152,6 +152,10 @@ void intro_md(std::ostream& md, const RunInfo& info) {
      << (o.default_rectify != Options{}.rectify
              ? std::string("; default rows with rectify ") + (o.default_rectify ? "on" : "off") + " (not Options()'s)"
              : std::string())
+     << (o.default_completion_weight != Options{}.completion_weight
+             ? "; default rows with completion weight " + fmt("%g", o.default_completion_weight) +
+                   " (not Options()'s)"
+             : std::string())
      << (o.default_perspective != Options{}.perspective
              ? std::string("; default rows with perspective ") + (o.default_perspective ? "on" : "off") +
                    " (not Options()'s)"
