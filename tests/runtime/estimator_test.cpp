@@ -649,6 +649,33 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   CHECK(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
 }
 
+namespace {
+
+// An orthographic view of a slanted box in a crop-sized image: what an
+// option for pinhole views only must leave alone, bit for bit.
+struct OrthoBox {
+  static constexpr int C = model::kModel.input;
+  std::vector<float> depth = std::vector<float>(std::size_t(C) * C, 0.0f);
+  std::vector<uint8_t> mask = std::vector<uint8_t>(std::size_t(C) * C, 0);
+  OrthoBox() {
+    for (int y = 10; y < 50; ++y)
+      for (int x = 14; x < 44; ++x) {
+        mask[std::size_t(y) * C + x] = 1;
+        depth[std::size_t(y) * C + x] = 2.0f + 0.01f * float(x);
+      }
+  }
+  hbeo::View view() const {
+    hbeo::View v;
+    v.image.width = v.image.height = C;
+    v.image.depth_m = depth.data();
+    v.image.mask = mask.data();
+    v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
+    return v;
+  }
+};
+
+}  // namespace
+
 TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
   Frame f;
   REQUIRE(load_frame(kFrameNames[2], &f));
@@ -669,21 +696,9 @@ TEST_CASE("perspective verifier: pinhole views only, changes only the score") {
     CHECK(a.top[i].e_r > 0.0f);
   }
   // An orthographic view ignores the switch: the same bits.
-  const int C = model::kModel.input;
-  std::vector<float> depth(std::size_t(C) * C, 0.0f);
-  std::vector<uint8_t> mask(depth.size(), 0);
-  for (int y = 10; y < 50; ++y)
-    for (int x = 14; x < 44; ++x) {
-      mask[std::size_t(y) * C + x] = 1;
-      depth[std::size_t(y) * C + x] = 2.0f + 0.01f * float(x);
-    }
-  hbeo::View v;
-  v.image.width = v.image.height = C;
-  v.image.depth_m = depth.data();
-  v.image.mask = mask.data();
-  v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
-  REQUIRE(with.est.estimate(v, hbeo::Budget{10}, 5, &a) == Status::kOk);
-  REQUIRE(without.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
+  const OrthoBox box;
+  REQUIRE(with.est.estimate(box.view(), hbeo::Budget{10}, 5, &a) == Status::kOk);
+  REQUIRE(without.est.estimate(box.view(), hbeo::Budget{10}, 5, &b) == Status::kOk);
   CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
 }
 
@@ -745,20 +760,9 @@ TEST_CASE("rectify: pinhole views only; the network reads the rectified crop") {
   // Same ray, same rotation from the crop to the camera.
   CHECK(std::memcmp(a.ray_R, b.ray_R, sizeof a.ray_R) == 0);
   // An orthographic view ignores the switch: the same bits.
-  std::vector<float> depth(px, 0.0f);
-  std::vector<uint8_t> mask(px, 0);
-  for (int y = 12; y < 52; ++y)
-    for (int x = 10; x < 40; ++x) {
-      mask[std::size_t(y) * C + x] = 1;
-      depth[std::size_t(y) * C + x] = 2.0f + 0.01f * float(x) - 0.005f * float(y);
-    }
-  hbeo::View v;
-  v.image.width = v.image.height = C;
-  v.image.depth_m = depth.data();
-  v.image.mask = mask.data();
-  v.camera = k::Camera{float(C), float(C), 0.0f, 0.0f, 1};
-  REQUIRE(r0.est.estimate(v, hbeo::Budget{10}, 5, &a) == Status::kOk);
-  REQUIRE(r1.est.estimate(v, hbeo::Budget{10}, 5, &b) == Status::kOk);
+  const OrthoBox box;
+  REQUIRE(r0.est.estimate(box.view(), hbeo::Budget{10}, 5, &a) == Status::kOk);
+  REQUIRE(r1.est.estimate(box.view(), hbeo::Budget{10}, 5, &b) == Status::kOk);
   CHECK(hbeo::result_hash(a) == hbeo::result_hash(b));
 }
 

@@ -2,6 +2,7 @@
 // sampling, depth normalised by the crop's metric width. One pass to measure
 // the mask, one pass over the crop; no allocation.
 #include "hbeo/kernels/adapter.h"
+#include "adapter_internal.h"
 
 #include <algorithm>
 #include <cstring>
@@ -9,22 +10,9 @@
 namespace hbeo::kernels {
 namespace {
 
-inline bool finitef(float x) { return x - x == 0.0f; }
-
-inline int floor_i(float x) {  // bounded inputs only (|x| < 2^31); no libm
-  int i = static_cast<int>(x);
-  return (static_cast<float>(i) > x) ? i - 1 : i;
-}
-
-// Depth of pixel i in metres; <= 0 means invalid (also for NaN/Inf).
-inline float depth_at(const DepthImage& img, int i) {
-  if (img.depth_m) {
-    const float d = img.depth_m[i];
-    return (finitef(d) && d > 0.0f) ? d : -1.0f;
-  }
-  const uint16_t mm = img.depth_mm[i];
-  return mm ? static_cast<float>(mm) * 0.001f : -1.0f;
-}
+using adapter_detail::depth_at;
+using adapter_detail::finitef;
+using adapter_detail::floor_i;
 
 // Minimal rotation taking +Z to the unit vector n (Rodrigues with axis
 // z x n, cos = n_z): R = I + [v]x + [v]x^2 / (1 + n_z). n_z > 0 here.

@@ -6,25 +6,14 @@
 #include <cstring>
 
 #include "hbeo/kernels/adapter.h"
+#include "adapter_internal.h"
 
 namespace hbeo::kernels {
 namespace {
 
-inline bool finitef(float x) { return x - x == 0.0f; }
-
-inline int floor_i(float x) {  // |x| < 2^31 only; branch-free (the fractions are random)
-  const int i = static_cast<int>(x);
-  return i - static_cast<int>(static_cast<float>(i) > x);
-}
-
-inline float depth_at(const DepthImage& img, int i) {
-  if (img.depth_m) {
-    const float d = img.depth_m[i];
-    return (finitef(d) && d > 0.0f) ? d : -1.0f;
-  }
-  const uint16_t mm = img.depth_mm[i];
-  return mm ? static_cast<float>(mm) * 0.001f : -1.0f;
-}
+using adapter_detail::depth_at;
+using adapter_detail::finitef;
+using adapter_detail::floor_i;
 
 // The ray frame's direction of pixel (x, y): q = d * dir, dir = R^T ((x + 0.5
 // - cx) / fx, (y + 0.5 - cy) / fy, 1), with the divisions as products by the
