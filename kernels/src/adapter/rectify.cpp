@@ -144,25 +144,17 @@ Status rectify_view(const DepthImage& img, const Camera& cam, const AdapterParam
       const float hu = d * ku, hv = d * kv;
       if (!(u > -1.0f && u < nf + 1.0f && v > -1.0f && v < nf + 1.0f && hu < nf && hv < nf))
         continue;  // outside the crop (margin 0 edges) or a degenerate footprint
-      if (hu < 0.5f && hv < 0.5f) {
-        // A footprint under a crop pixel covers at most the centre of the
-        // pixel the point falls in, and that pixel is covered either way:
-        // the general rule below, without its branches.
-        const int a = floor_i(u), b = floor_i(v);
-        if (a < 0 || a > n - 1 || b < 0 || b > n - 1) continue;  // beside the crop, as below
-        const int o = b * n + a;
-        crop_depth[o] = q[2] < crop_depth[o] ? q[2] : crop_depth[o];
-        crop_mask[o] = 1;
-        continue;
-      }
-      int u0 = -floor_i(-(u - hu - 0.5f)), u1 = floor_i(u + hu - 0.5f);
-      int v0 = -floor_i(-(v - hv - 0.5f)), v1 = floor_i(v + hv - 0.5f);
-      if (u0 > u1) u0 = u1 = floor_i(u);
-      if (v0 > v1) v0 = v1 = floor_i(v);
-      if (u0 < 0) u0 = 0;
-      if (v0 < 0) v0 = 0;
-      if (u1 > n - 1) u1 = n - 1;
-      if (v1 > n - 1) v1 = n - 1;
+      // The pixel the point falls in, widened to the pixels whose centres lie
+      // in [u - hu, u + hu] when the footprint reaches past half a pixel (the
+      // pixel it falls in is among them then; below, that centre is the only
+      // one the range can hold). Per axis; dense views never widen.
+      int u0 = floor_i(u), u1 = u0, v0 = floor_i(v), v1 = v0;
+      if (hu >= 0.5f) u0 = -floor_i(-(u - hu - 0.5f)), u1 = floor_i(u + hu - 0.5f);
+      if (hv >= 0.5f) v0 = -floor_i(-(v - hv - 0.5f)), v1 = floor_i(v + hv - 0.5f);
+      u0 = u0 < 0 ? 0 : u0;
+      v0 = v0 < 0 ? 0 : v0;
+      u1 = u1 > n - 1 ? n - 1 : u1;
+      v1 = v1 > n - 1 ? n - 1 : v1;
       for (int b = v0; b <= v1; ++b)
         for (int a = u0; a <= u1; ++a) {
           const int o = b * n + a;
