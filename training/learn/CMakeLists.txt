@@ -20,7 +20,8 @@ add_library(hbeo_training_learn STATIC
   fit_state.cpp
   fit_epoch.cpp
   mirror.cpp
-  hbw.cpp)
+  hbw.cpp
+  import.cpp)
 target_include_directories(hbeo_training_learn PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/training)
 target_link_libraries(hbeo_training_learn PUBLIC hbeo::kernels Eigen3::Eigen ${TORCH_LIBRARIES})

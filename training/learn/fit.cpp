@@ -34,6 +34,31 @@ NetConfig net_config(const std::vector<int>& channels, int fc, int input, int sh
 
 }  // namespace
 
+namespace fit_epoch {
+
+ShapeTargets shape_targets(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt) {
+  const int d = sub.dim, nobj = int(ds.objects.size());
+  const int nrows = opt.mirror > 0 ? 2 * nobj : nobj;
+  ShapeTargets t;
+  t.rows = torch::zeros({nrows, d});
+  Eigen::MatrixXf T(d, nrows);
+  for (int i = 0; i < nobj; ++i) {
+    const Eigen::VectorXf o = voxel_vector(ds.objects[i], sub.grid);
+    T.col(i) = sub.basis.transpose() * o;
+    if (nrows > nobj) T.col(nobj + i) = sub.basis.transpose() * mirror_voxels_z(o, sub.grid);
+  }
+  std::memcpy(t.rows.data_ptr<float>(), T.data(), sizeof(float) * T.size());
+  std::vector<int64_t> tr_obj;
+  for (int i = 0; i < nobj; ++i)
+    if (ds.objects[i].split == data::Split::kTrain) tr_obj.push_back(i);
+  const auto tt = t.rows.index_select(0, torch::tensor(tr_obj));
+  t.mean = tt.mean(0);
+  t.std = tt.std(0, /*unbiased=*/false).clamp_min(1e-3);
+  return t;
+}
+
+}  // namespace fit_epoch
+
 EpochStats evaluate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub,
                     const std::vector<int>& views, const std::vector<float>& tmean,
                     const std::vector<float>& tstd) {
@@ -138,26 +163,6 @@ ViewSets view_sets(const data::Dataset& ds, const FitOptions& opt) {
   return s;
 }
 
-ShapeTargets shape_targets(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt) {
-  const int d = sub.dim, nobj = int(ds.objects.size());
-  const int nrows = opt.mirror > 0 ? 2 * nobj : nobj;
-  ShapeTargets t;
-  t.rows = torch::zeros({nrows, d});
-  Eigen::MatrixXf T(d, nrows);
-  for (int i = 0; i < nobj; ++i) {
-    const Eigen::VectorXf o = voxel_vector(ds.objects[i], sub.grid);
-    T.col(i) = sub.basis.transpose() * o;
-    if (nrows > nobj) T.col(nobj + i) = sub.basis.transpose() * mirror_voxels_z(o, sub.grid);
-  }
-  std::memcpy(t.rows.data_ptr<float>(), T.data(), sizeof(float) * T.size());
-  std::vector<int64_t> tr_obj;
-  for (int i = 0; i < nobj; ++i)
-    if (ds.objects[i].split == data::Split::kTrain) tr_obj.push_back(i);
-  const auto tt = t.rows.index_select(0, torch::tensor(tr_obj));
-  t.mean = tt.mean(0);
-  t.std = tt.std(0, /*unbiased=*/false).clamp_min(1e-3);
-  return t;
-}
 
 // Warm start (--init-from): another run's weights (same network), a fresh
 // optimiser; loaded only when not resuming (a resumed run has its own).

@@ -26,6 +26,8 @@ struct ShapeTargets {
   torch::Tensor rows;       // one per object; rows nobj..2 nobj-1: the objects mirrored in z (mirror.h), when used
   torch::Tensor mean, std;  // over the training objects' rows
 };
+// The targets of every object of ds in the subspace (mirrored rows when opt.mirror > 0).
+ShapeTargets shape_targets(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt);
 
 // What the epochs train with: fixed over a run.
 struct Trainer {

@@ -1,4 +1,4 @@
-// hbeo-train: subspace | fit | export (docs/training.md).
+// hbeo-train: subspace | fit | export | import (docs/training.md).
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -9,6 +9,7 @@
 #endif
 
 #include "fit.h"
+#include "import.h"
 #include "subspace.h"
 
 namespace {
@@ -107,6 +108,15 @@ int main(int argc, char** argv) {
                   "occupancy threshold of the decoded shape (the verifier's voxels)")
       ->check(CLI::Range(0.01f, 0.99f))->capture_default_str();
 
+  auto* imp = app.add_subcommand("import", "a .hbw file back into a run directory, for fit --init-from");
+  std::string i_hbw, i_dataset, i_out;
+  learn::ImportOptions io;
+  imp->add_option("--hbw", i_hbw, ".hbw file (hbeo-train export)")->required();
+  imp->add_option("--dataset", i_dataset, "the dataset the fine-tune will train on")->required();
+  imp->add_option("--out", i_out, "run directory to write (state.txt, checkpoint.pt, subspace.hbs)")->required();
+  imp->add_option("--calib-views", io.calib_views, "training views for the BatchNorm statistics")
+      ->check(CLI::Range(1, 1 << 20))->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   std::string err;
 
@@ -170,6 +180,30 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf("export: %s\n", e_out.c_str());
+    return 0;
+  }
+  if (*imp) {
+    data::Dataset ds;
+    if (!load_dataset(i_dataset, &ds)) return 1;
+    learn::HbwFile f;
+    if (!codegen::read_weights(i_hbw, &f, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    // The parent's own provenance travels in the command (export's train.init_command).
+    io.command = command;
+    for (const char* k : {"train.dataset_checksum", "train.command"})
+      if (const std::string* v = f.get(k)) io.command += std::string(" | parent ") + k + "=" + *v;
+    io.dataset_checksum = dataset_checksum(i_dataset);
+    learn::ImportReport rep;
+    if (!learn::import_hbw(f, ds, io, i_out, &rep, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("import: %s -> %s (subspace %s/subspace.hbs); BatchNorm from %d training views; "
+                "max |output - file's| %.3g eval mode, %.3g training mode (outputs up to %.3g)\n",
+                i_hbw.c_str(), i_out.c_str(), i_out.c_str(), rep.calib_views, rep.max_abs_diff_eval,
+                rep.max_abs_diff_train, rep.max_abs_output);
     return 0;
   }
   return 0;
