@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <unistd.h>
@@ -226,6 +227,47 @@ TEST_CASE("build: a user manifest plus procedural shapes, deterministic over thr
   e.grid = 30;
   CHECK_FALSE(build_dataset(e, &rep, &err));
   CHECK(err.find("grid") != std::string::npos);
+}
+
+// --extra-manifest: its rows come after the manifest's, must name a pkg:
+// source, and share the families' split check with the manifest.
+TEST_CASE("build: an extra manifest's rows follow the manifest's", "[build][manifest]") {
+  TempDir d("hbeo_pipeline_test");
+  d.file("box.obj", box_obj(4.0, 1.5, 2.0));
+  std::filesystem::create_directories(d.path + "/cache/mypkg/deep");
+  d.file("cache/mypkg/deep/box.obj", box_obj(0.5, 0.9, 0.5));
+  const std::string man = d.file("m.tsv", std::string(kHeader) + "mybox\tcar\ttrain\tbox\tdir:.\tbox.obj\tx,y,z\t-\tauto\n");
+  const std::string extra = d.file("x.tsv", std::string("# more\n") + kHeader +
+                                                "pkgchair\tchair\ttrain\tc\tpkg:mypkg\tdeep/box.obj\tx,y,z\t-\tauto\n");
+  BuildOptions o = small_build(man, d.path + "/a.hbds");
+  o.extra_manifest = extra;
+  o.cache = d.path + "/cache";
+  o.views_per_object = 3;
+  o.procedural_per_class = 0;
+  BuildReport rep;
+  std::string err;
+  REQUIRE(build_dataset(o, &rep, &err));
+  Dataset ds;
+  REQUIRE(read_dataset(o.out, &ds, &err));
+  REQUIRE(ds.objects.size() == 2);
+  CHECK(ds.objects[0].name == "mybox");
+  CHECK(ds.objects[1].name == "pkgchair");
+  CHECK(ds.classes[ds.objects[1].class_id] == "chair");
+  // Without it, the manifest alone.
+  o.extra_manifest.clear();
+  o.out = d.path + "/b.hbds";
+  REQUIRE(build_dataset(o, &rep, &err));
+  REQUIRE(read_dataset(o.out, &ds, &err));
+  CHECK(ds.objects.size() == 1);
+  // A dir: row in the extra manifest is refused with its file and line.
+  o.extra_manifest = d.file("y.tsv", std::string(kHeader) + "z\tcar\ttrain\tz\tdir:.\tbox.obj\tx,y,z\t-\tauto\n");
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("y.tsv:2") != std::string::npos);
+  CHECK(err.find("pkg:") != std::string::npos);
+  // A family on both sides of a split across the two files is refused.
+  o.extra_manifest = d.file("w.tsv", std::string(kHeader) + "w\tcar\tval\tbox\tpkg:mypkg\tdeep/box.obj\tx,y,z\t-\tauto\n");
+  CHECK_FALSE(build_dataset(o, &rep, &err));
+  CHECK(err.find("family 'box'") != std::string::npos);
 }
 
 // ProceduralOptions::table_long_z: the same table turned a quarter turn

@@ -68,6 +68,16 @@ bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, st
   *base_dir = ".";
   if (!o.manifest.empty()) {
     if (!read_manifest(o.manifest, entries, error)) return false;
+    if (!o.extra_manifest.empty()) {
+      std::vector<ManifestEntry> more;
+      if (!read_manifest(o.extra_manifest, &more, error)) return false;
+      for (const auto& e : more)
+        if (e.source.rfind("pkg:", 0) != 0) {
+          *error = entry_where(e) + ": rows of --extra-manifest must name a pkg: source";
+          return false;
+        }
+      entries->insert(entries->end(), more.begin(), more.end());
+    }
     const size_t sl = o.manifest.find_last_of('/');
     if (sl != std::string::npos) *base_dir = o.manifest.substr(0, sl);
     std::vector<std::string> known = o.classes;

@@ -22,7 +22,8 @@ int usage() {
   std::fprintf(stderr,
                "usage:\n"
                "  hbeo-data fetch --cache DIR\n"
-               "  hbeo-data build --manifest M [--cache DIR] --out FILE [--seed S] [--grid 32] [--crop 64]\n"
+               "  hbeo-data build --manifest M [--extra-manifest M2] [--cache DIR] --out FILE [--seed S]\n"
+               "      [--grid 32] [--crop 64]\n"
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
@@ -134,6 +135,11 @@ int main(int argc, char** argv) {
   if (cmd != "build") return usage();
   BuildOptions o;
   o.manifest = kv["--manifest"];
+  o.extra_manifest = kv["--extra-manifest"];
+  if (!o.extra_manifest.empty() && o.manifest.empty()) {
+    std::fprintf(stderr, "hbeo-data: --extra-manifest needs --manifest\n");
+    return 2;
+  }
   o.cache = kv["--cache"];
   o.out = kv["--out"];
   o.skip_bad = kv.count("--skip-bad") > 0;
@@ -205,7 +211,7 @@ int main(int argc, char** argv) {
   if (kv.count("--classes")) split_list(kv["--classes"], &o.classes);
   if (kv.count("--stretch-classes")) split_list(kv["--stretch-classes"], &o.stretch_classes);
   for (const auto& k : kv) {
-    static const char* known[] = {"--manifest", "--cache", "--out", "--seed", "--margin", "--classes",
+    static const char* known[] = {"--manifest", "--extra-manifest", "--cache", "--out", "--seed", "--margin", "--classes",
                                   "--skip-bad", "--quiet", "--grid", "--crop", "--render-res",
                                   "--views-per-object", "--test-views", "--procedural",
                                   "--views-per-procedural", "--threads", "--procedural-counts",

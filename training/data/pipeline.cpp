@@ -36,6 +36,8 @@ std::vector<std::string> extract_patterns(const std::string& pkg) {
   if (pkg == "sweethome3d-furniture") return {"./usr/share/sweethome3d/furniture/*", "./usr/share/doc/*"};
   if (pkg == "torcs-data") return {"./usr/share/games/torcs/cars/*", "./usr/share/games/torcs/wheels/*", "./usr/share/doc/*"};
   if (pkg == "flightgear-data-ai") return {"./usr/share/games/flightgear/AI/Aircraft/*", "./usr/share/doc/*"};
+  // The application: its jar holds the default furniture catalog's models.
+  if (pkg == "sweethome3d") return {"./usr/share/sweethome3d/sweethome3d.jar", "./usr/share/doc/*"};
   return {};
 }
 

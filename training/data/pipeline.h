@@ -14,7 +14,7 @@ namespace hbeo::data {
 
 struct FetchOptions {
   std::string cache;
-  std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai"};
+  std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai", "sweethome3d"};
 };
 // Resumable: a package whose folder holds the .hbeo-extracted marker is skipped,
 // a downloaded .deb is not downloaded again.
@@ -22,6 +22,8 @@ bool fetch_packages(const FetchOptions& o, std::string* error);
 
 struct BuildOptions {
   std::string manifest, cache, out;
+  // More rows after the manifest's, same format (--extra-manifest; docs/data.md).
+  std::string extra_manifest;
   uint64_t seed = 1;
   int grid = 32, crop = 64;
   int render_res = 160;          // pixels across the ortho window
