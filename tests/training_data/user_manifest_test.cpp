@@ -211,30 +211,42 @@ TEST_CASE("the committed manifest parses unchanged: metres, known classes, catal
   }
 }
 
-// The sweethome3d default catalog's rows (--extra-manifest): train only,
-// pkg: sources, catalog sizes in range, and no family shared with a row of
-// the same class in hbeo-v1.tsv.
-TEST_CASE("the committed extra manifest parses: train rows of sofas and chairs, own families", "[manifest][user]") {
+// The extra manifest's rows (--extra-manifest): the sweethome3d default
+// catalog's sofas and chairs with catalog sizes in range, the Trigger Rally
+// cars in metres; train only, pkg: sources, and no name or family shared
+// with a row of hbeo-v1.tsv.
+TEST_CASE("the committed extra manifest parses: train rows, own families", "[manifest][user]") {
   const std::string dir = std::string(HBEO_SOURCE_DIR) + "/training/manifest/";
   std::vector<ManifestEntry> es, v1;
   std::string err;
-  REQUIRE(read_manifest(dir + "hbeo-v1-sh3d.tsv", &es, &err));
+  REQUIRE(read_manifest(dir + "hbeo-v1-more.tsv", &es, &err));
   REQUIRE(read_manifest(dir + "hbeo-v1.tsv", &v1, &err));
-  CHECK(es.size() == 8);
+  CHECK(es.size() == 11);
+  int sh3d = 0, trigger = 0;
   for (const auto& e : es) {
     INFO(e.name);
     CHECK(e.split == Split::kTrain);
-    CHECK(e.source == "pkg:sweethome3d");
-    CHECK((e.cls == "sofa" || e.cls == "chair"));
-    CHECK(e.size_mode == SizeMode::kFit);
-    std::string warning;
-    size_report(e, std::max({e.size[0], e.size[1], e.size[2]}), &warning);
-    CHECK(warning.empty());
+    if (e.source == "pkg:sweethome3d") {
+      ++sh3d;
+      CHECK((e.cls == "sofa" || e.cls == "chair"));
+      CHECK(e.size_mode == SizeMode::kFit);
+      std::string warning;
+      size_report(e, std::max({e.size[0], e.size[1], e.size[2]}), &warning);
+      CHECK(warning.empty());
+    } else {
+      ++trigger;
+      CHECK(e.source == "pkg:trigger-rally-data");
+      CHECK(e.cls == "car");
+      CHECK(e.size_mode == SizeMode::kAuto);
+      CHECK(e.unit_m == 1.0);
+    }
     for (const auto& o : v1) {
       CHECK(o.name != e.name);
       CHECK(o.family != e.family);
     }
   }
+  CHECK(sh3d == 8);
+  CHECK(trigger == 3);
   v1.insert(v1.end(), es.begin(), es.end());
   std::vector<std::string> notes;
   CHECK(resolve_classes(&v1, standard_classes(), &notes, &err));

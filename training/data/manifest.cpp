@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include "torcs.h"
+#include "trigger.h"
 
 namespace hbeo::data {
 namespace {
@@ -354,7 +355,10 @@ bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std
       *error = e.name + ": archive " + zip + " not found";
       return false;
     }
-    if (!load_mesh_zip(zip, e.mesh.substr(bang + 1), &m, &err)) {
+    const std::string inner = e.mesh.substr(bang + 1);
+    // A Trigger Rally vehicle: body and wheels from its XML (trigger.h).
+    const bool vehicle = inner.size() > 8 && inner.compare(inner.size() - 8, 8, ".vehicle") == 0;
+    if (!(vehicle ? load_trigger_vehicle(zip, inner, &m, &err) : load_mesh_zip(zip, inner, &m, &err))) {
       *error = e.name + ": " + err;
       return false;
     }

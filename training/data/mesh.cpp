@@ -74,8 +74,8 @@ bool load_mesh_memory(const void* data, size_t size, const std::string& hint,
   return from_scene(sc, label, out, error);
 }
 
-bool load_mesh_zip(const std::string& zip_path, const std::string& inner, Mesh* out,
-                   std::string* error) {
+bool read_zip_entry(const std::string& zip_path, const std::string& inner, std::vector<char>* out,
+                    std::string* error) {
   int zerr = 0;
   zip_t* z = zip_open(zip_path.c_str(), ZIP_RDONLY, &zerr);
   if (!z) {
@@ -101,6 +101,14 @@ bool load_mesh_zip(const std::string& zip_path, const std::string& inner, Mesh* 
     *error = zip_path + ": cannot read entry '" + inner + "'";
     return false;
   }
+  out->swap(buf);
+  return true;
+}
+
+bool load_mesh_zip(const std::string& zip_path, const std::string& inner, Mesh* out,
+                   std::string* error) {
+  std::vector<char> buf;
+  if (!read_zip_entry(zip_path, inner, &buf, error)) return false;
   std::string ext = inner.substr(inner.find_last_of('.') + 1);
   return load_mesh_memory(buf.data(), buf.size(), ext, zip_path + "!" + inner, out, error);
 }

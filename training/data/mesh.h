@@ -26,6 +26,10 @@ struct Aabb {
 bool load_mesh_file(const std::string& path, Mesh* out, std::string* error);
 bool load_mesh_memory(const void* data, size_t size, const std::string& hint,
                       const std::string& label, Mesh* out, std::string* error);
+// The bytes of one entry of a zip archive (a leading '/' in the archive's
+// names is accepted).
+bool read_zip_entry(const std::string& zip_path, const std::string& inner, std::vector<char>* out,
+                    std::string* error);
 // "archive.sh3f" + "inner/path.obj": reads the OBJ out of the zip.
 bool load_mesh_zip(const std::string& zip_path, const std::string& inner,
                    Mesh* out, std::string* error);

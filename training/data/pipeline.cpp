@@ -38,6 +38,7 @@ std::vector<std::string> extract_patterns(const std::string& pkg) {
   if (pkg == "flightgear-data-ai") return {"./usr/share/games/flightgear/AI/Aircraft/*", "./usr/share/doc/*"};
   // The application: its jar holds the default furniture catalog's models.
   if (pkg == "sweethome3d") return {"./usr/share/sweethome3d/sweethome3d.jar", "./usr/share/doc/*"};
+  if (pkg == "trigger-rally-data") return {"./usr/share/games/trigger-rally/data.zip", "./usr/share/doc/*"};
   return {};
 }
 

@@ -14,7 +14,8 @@ namespace hbeo::data {
 
 struct FetchOptions {
   std::string cache;
-  std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai", "sweethome3d"};
+  std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai", "sweethome3d",
+                                       "trigger-rally-data"};
 };
 // Resumable: a package whose folder holds the .hbeo-extracted marker is skipped,
 // a downloaded .deb is not downloaded again.
