@@ -10,11 +10,13 @@
 
 #include "manifest.h"
 #include "procedural.h"
+#include "box_obj.h"
 #include "temp_dir.h"
 #include "trigger.h"
 
 using namespace hbeo::data;
 using hbeo::data::testing::TempDir;
+using hbeo::data::testing::box_obj;
 
 namespace {
 
@@ -33,19 +35,6 @@ std::string vehicle_xml(const std::string& part_extra = "", const std::string& w
          "    <clip type=\"body\" pos=\"1.0, 1.5, 1.0\" />\n  </part>\n</vehicle>\n";
 }
 
-// A box as OBJ text, extents sx, sy, sz centred on the origin.
-std::string box_obj(double sx, double sy, double sz) {
-  Mesh m;
-  add_box(&m, 0, 0, 0, sx / 2, sy / 2, sz / 2);
-  std::string s;
-  for (size_t i = 0; i < m.num_vertices(); ++i)
-    s += "v " + std::to_string(m.v[3 * i]) + " " + std::to_string(m.v[3 * i + 1]) + " " +
-         std::to_string(m.v[3 * i + 2]) + "\n";
-  for (size_t t = 0; t < m.num_triangles(); ++t)
-    s += "f " + std::to_string(m.f[3 * t] + 1) + " " + std::to_string(m.f[3 * t + 1] + 1) + " " +
-         std::to_string(m.f[3 * t + 2] + 1) + "\n";
-  return s;
-}
 
 void write_zip(const std::string& path, const std::vector<std::pair<std::string, std::string>>& entries) {
   int err = 0;

@@ -13,28 +13,17 @@
 #include "preview.h"
 #include "procedural.h"
 #include "render.h"
+#include "box_obj.h"
 #include "temp_dir.h"
 
 using namespace hbeo::data;
 using hbeo::data::testing::TempDir;
+using hbeo::data::testing::box_obj;
 
 namespace {
 
 const char* kHeader = "name\tclass\tsplit\tfamily\tsource\tmesh\taxis\trotation\tsize\n";
 
-// A closed box as OBJ text, sx x sy x sz mesh units.
-std::string box_obj(double sx, double sy, double sz) {
-  Mesh m;
-  add_box(&m, 0, 0, 0, sx / 2, sy / 2, sz / 2);
-  std::string s;
-  for (size_t i = 0; i < m.num_vertices(); ++i)
-    s += "v " + std::to_string(m.v[3 * i]) + " " + std::to_string(m.v[3 * i + 1]) + " " +
-         std::to_string(m.v[3 * i + 2]) + "\n";
-  for (size_t t = 0; t < m.num_triangles(); ++t)
-    s += "f " + std::to_string(m.f[3 * t] + 1) + " " + std::to_string(m.f[3 * t + 1] + 1) + " " +
-         std::to_string(m.f[3 * t + 2] + 1) + "\n";
-  return s;
-}
 
 BuildOptions tiny(const std::string& manifest, const std::string& out) {
   BuildOptions o;

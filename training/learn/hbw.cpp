@@ -19,7 +19,9 @@ torch::Tensor to_tensor(const codegen::Tensor& t) {
   return torch::from_blob(const_cast<uint8_t*>(t.data.data()), shape, torch::kFloat32).clone();
 }
 
-std::map<std::string, std::string> parse_fields(const std::string& s, std::string* kind) {
+}  // namespace
+
+std::map<std::string, std::string> layer_fields(const std::string& s, std::string* kind) {
   std::istringstream is(s);
   is >> *kind;
   std::map<std::string, std::string> out;
@@ -30,8 +32,6 @@ std::map<std::string, std::string> parse_fields(const std::string& s, std::strin
   }
   return out;
 }
-
-}  // namespace
 
 HbwFile export_hbw(HbeoNet& net, const Subspace& sub, const ExportInfo& info) {
   torch::NoGradGuard ng;
@@ -128,7 +128,7 @@ bool HbwModule::load(const HbwFile& f, std::string* error) {
     const codegen::Tensor* b = f.find("layer." + std::to_string(i) + ".bias");
     if (!desc || !w || !b || w->dtype != codegen::DType::kF32 || b->dtype != codegen::DType::kF32) return fail("layer " + std::to_string(i) + " incomplete");
     std::string kind;
-    auto fields = parse_fields(*desc, &kind);
+    auto fields = layer_fields(*desc, &kind);
     Layer l;
     l.relu = fields["act"] == "relu";
     l.b = to_tensor(*b).reshape({-1});

@@ -31,6 +31,10 @@ struct ExportInfo {
   std::vector<std::pair<std::string, std::string>> provenance;  // train.* keys
 };
 
+// A layer descriptor ("conv k=3 s=2 ... act=relu"): its kind ("conv", "fc")
+// and its key=value fields.
+std::map<std::string, std::string> layer_fields(const std::string& desc, std::string* kind);
+
 // Builds the file contents from a trained network (eval-mode BatchNorm).
 HbwFile export_hbw(HbeoNet& net, const Subspace& sub, const ExportInfo& info);
 

@@ -17,18 +17,6 @@ using fit_state::join_ints;
 using fit_state::join_strs;
 using fit_state::split_str;
 
-std::map<std::string, std::string> fields_of(const std::string& desc, std::string* kind) {
-  std::istringstream is(desc);
-  is >> *kind;
-  std::map<std::string, std::string> out;
-  std::string tok;
-  while (is >> tok) {
-    const auto eq = tok.find('=');
-    if (eq != std::string::npos) out[tok.substr(0, eq)] = tok.substr(eq + 1);
-  }
-  return out;
-}
-
 int to_int(const std::string* s) {
   if (!s) return -1;
   try {
@@ -69,7 +57,7 @@ bool net_of(const HbwFile& f, NetConfig* cfg, std::string* why) {
   for (int i = 0; i < layers - 2; ++i) {
     std::string kind;
     const std::string* d = f.get("layer." + std::to_string(i));
-    auto fl = fields_of(d ? *d : "", &kind);
+    auto fl = layer_fields(d ? *d : "", &kind);
     if (kind != "conv" || fl["k"] != "3" || fl["p"] != "1" || fl["act"] != "relu" ||
         fl["cin"] != std::to_string(cin)) {
       *why = "layer " + std::to_string(i) + " is not a 3x3 pad-1 ReLU conv of the trainer's network";
@@ -81,8 +69,8 @@ bool net_of(const HbwFile& f, NetConfig* cfg, std::string* why) {
   std::string k1, k2;
   const std::string* d1 = f.get("layer." + std::to_string(layers - 2));
   const std::string* d2 = f.get("layer." + std::to_string(layers - 1));
-  auto f1 = fields_of(d1 ? *d1 : "", &k1);
-  auto f2 = fields_of(d2 ? *d2 : "", &k2);
+  auto f1 = layer_fields(d1 ? *d1 : "", &k1);
+  auto f2 = layer_fields(d2 ? *d2 : "", &k2);
   cfg->fc = std::stoi(f1.count("out") ? f1["out"] : "0");
   if (k1 != "fc" || k2 != "fc" || f1["act"] != "relu" || f2["act"] != "none" ||
       f1["in"] != std::to_string(cfg->flat()) || f2["in"] != std::to_string(cfg->fc)) {
