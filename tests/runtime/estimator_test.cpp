@@ -937,37 +937,56 @@ TEST_CASE("test-time mirror: the second pass reads the column-mirrored crop") {
       REQUIRE(pa.est.estimate(v[0], hbeo::Budget{5}, seed, &ra) == Status::kOk);
       REQUIRE(pb.est.estimate(v[1], hbeo::Budget{5}, seed, &rb) == Status::kOk);
       CHECK(ra.steps_done == 1);
-      auto mixed = [&](const float r[3]) {
+      // The mixed density of a view whose passes are (p0, p1), and its best
+      // and second-best of the 2K means; the mirrored view's passes are this
+      // view's swapped, so its candidates are these mirrored, but its density
+      // carries the map's Jacobian (the lateral mirror does not keep the
+      // rotation angle), so its answer is its own argmax, not always this
+      // one's mirrored.
+      auto mixed = [&](const k::Gmm3& p0, const k::Gmm3& p1, const float r[3]) {
         float rm[3];
         k::so3_mirror_lateral(r, rm);
-        return std::log(0.5 * std::exp(double(k::gmm3_log_density(g, r))) +
-                        0.5 * std::exp(double(k::gmm3_log_density(gm, rm))) * haar_h(r) / haar_h(rm));
+        return std::log(0.5 * std::exp(double(k::gmm3_log_density(p0, r))) +
+                        0.5 * std::exp(double(k::gmm3_log_density(p1, rm))) * haar_h(r) / haar_h(rm));
       };
-      double best = -1e300, second = -1e300;
-      float want[3] = {0, 0, 0};
-      for (int j = 0; j < 2 * g.k; ++j) {
-        float rj[3];
-        if (j < g.k)
-          std::memcpy(rj, g.mean[j], sizeof rj);
-        else
-          k::so3_mirror_lateral(gm.mean[j - g.k], rj);
-        const double d = mixed(rj);
-        if (d > best) {
-          second = best;
-          best = d;
-          std::memcpy(want, rj, sizeof want);
-        } else if (d > second) {
-          second = d;
+      auto best_mean = [&](const k::Gmm3& p0, const k::Gmm3& p1, float out[3], double* gap) {
+        double best = -1e300, second = -1e300;
+        for (int j = 0; j < 2 * p0.k; ++j) {
+          float rj[3];
+          if (j < p0.k)
+            std::memcpy(rj, p0.mean[j], sizeof rj);
+          else
+            k::so3_mirror_lateral(p1.mean[j - p0.k], rj);
+          const double d = mixed(p0, p1, rj);
+          if (d > best) {
+            second = best;
+            best = d;
+            std::memcpy(out, rj, 3 * sizeof(float));
+          } else if (d > second) {
+            second = d;
+          }
         }
-      }
+        *gap = best - second;
+        return best;
+      };
+      float want[3] = {0, 0, 0}, want_b[3] = {0, 0, 0};
+      double gap = 0, gap_b = 0;
+      const double best = best_mean(g, gm, want, &gap);
+      const k::Gmm3 &gb = pb.est.frame().density.pass[0], &gbm = pb.est.frame().density.pass[1];
+      const double best_b = best_mean(gb, gbm, want_b, &gap_b);
       CHECK(ra.top[0].log_lik == Approx(best).margin(1e-4));
-      if (best - second > 1e-3) {
+      CHECK(rb.top[0].log_lik == Approx(best_b).margin(1e-4));
+      if (gap > 1e-3 && gap_b > 1e-3) {
         ++point_decided;
         for (int a3 = 0; a3 < 3; ++a3) CHECK(ra.top[0].r_crop[a3] == Approx(want[a3]).margin(1e-5));
-        // The mirrored view's answer is this answer mirrored.
+        for (int a3 = 0; a3 < 3; ++a3) CHECK(rb.top[0].r_crop[a3] == Approx(want_b[a3]).margin(1e-5));
+        // The mirrored view's answer, mirrored back, is one of this view's
+        // candidates, and its density there differs from this view's by the
+        // Jacobian alone: ln b(m r) = ln a(r) - ln h(|r|) + ln h(|m r|).
         float back[3];
         k::so3_mirror_lateral(rb.top[0].r_crop, back);
-        for (int a3 = 0; a3 < 3; ++a3) CHECK(back[a3] == Approx(want[a3]).margin(1e-4));
+        CHECK(std::log(haar_h(back)) - std::log(haar_h(rb.top[0].r_crop)) + best_b ==
+              Approx(mixed(g, gm, back)).margin(1e-4));
       }
     }
     CHECK(point_decided >= 6);
