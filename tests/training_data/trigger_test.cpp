@@ -57,7 +57,6 @@ TEST_CASE("trigger: the .vehicle XML gives body, scale, position and wheels", "[
   CHECK(v.model == "t.obj");
   CHECK(v.wheel_model == "t_wheel.obj");
   CHECK(v.scale == 0.01);
-  CHECK(v.wheel_scale == 0.033);
   CHECK(v.part_pos[1] == 0.1);
   CHECK(v.part_pos[2] == 0.2);
   REQUIRE(v.wheels.size() == 4);
@@ -65,6 +64,16 @@ TEST_CASE("trigger: the .vehicle XML gives body, scale, position and wheels", "[
   CHECK(v.wheels[2].pos[1] == -1.1);
   CHECK(v.wheels[3].radius == 0.3);
 
+  // Attributes on lines of their own, as the package's files have them.
+  std::string lines = vehicle_xml();
+  lines.replace(lines.find(" wheelmodel="), 1, "\n\t\t");
+  lines.replace(lines.find(" model="), 1, "\n\t");
+  REQUIRE(parse_trigger_vehicle(lines, &v, &err));
+  CHECK(v.wheel_model == "t_wheel.obj");
+  CHECK(v.model == "t.obj");
+  std::string zero_scale = vehicle_xml();
+  const std::string body_scale = " scale=\"0.01\"";
+  zero_scale.replace(zero_scale.find(body_scale), body_scale.size(), " scale=\"0\"");
   struct Bad {
     std::string xml, says;
   };
@@ -76,6 +85,7 @@ TEST_CASE("trigger: the .vehicle XML gives body, scale, position and wheels", "[
       {vehicle_xml("", "    <wheel pos=\"0.6, 1.2, 0\" />\n"), "radius"},
       {vehicle_xml("", " "), "no <wheel>"},
       {"<vehicle><genparams wheelmodel=\"w.obj\" wheelscale=\"1\" /></vehicle>", "no <part>"},
+      {zero_scale, "scale must be positive"},
       {"<vehicle><genparams wheelscale=\"1\" /><part pos=\"0,0,0\" model=\"a.obj\" scale=\"1\"></part></vehicle>",
        "wheelmodel"},
   };

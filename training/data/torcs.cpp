@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "procedural.h"
+#include "xml_attr.h"
 
 namespace hbeo::data {
 namespace {
@@ -18,17 +19,6 @@ std::string section(const std::string& xml, const std::string& name) {
   if (a == std::string::npos) return {};
   const size_t b = xml.find("</section>", a);
   return b == std::string::npos ? std::string() : xml.substr(a, b - a);
-}
-
-// The quoted value of `key="…"` inside one tag.
-bool tag_attr(const std::string& tag, const std::string& key, std::string* v) {
-  const std::string k = " " + key + "=\"";
-  const size_t a = tag.find(k);
-  if (a == std::string::npos) return false;
-  const size_t s = a + k.size(), e = tag.find('"', s);
-  if (e == std::string::npos) return false;
-  *v = tag.substr(s, e - s);
-  return true;
 }
 
 double unit_scale(const std::string& u) {  // to metres; 0 = unknown unit
@@ -55,14 +45,14 @@ bool attnum(const std::string& sec, const std::string& sec_name, const std::stri
     p = e;
     if (tag.find(key) == std::string::npos) continue;
     std::string val, unit;
-    if (!tag_attr(tag, "val", &val)) break;
+    if (!xml_attr(tag, "val", &val)) break;
     char* end = nullptr;
     const double v = std::strtod(val.c_str(), &end);
     if (end == val.c_str() || !std::isfinite(v)) {
       *error = "section '" + sec_name + "': '" + name + "' has no number (val=\"" + val + "\")";
       return false;
     }
-    if (!tag_attr(tag, "unit", &unit)) unit = default_unit;
+    if (!xml_attr(tag, "unit", &unit)) unit = default_unit;
     if (unit.empty()) {
       *out = v;
       return true;

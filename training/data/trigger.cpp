@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "procedural.h"
+#include "xml_attr.h"
 
 namespace hbeo::data {
 namespace {
@@ -26,18 +27,6 @@ std::string tag_at(const std::string& xml, const std::string& name, size_t from,
   return xml.substr(p, e - p);
 }
 
-// The quoted value of key="…" (key preceded by white space) inside one tag.
-bool attr(const std::string& tag, const std::string& key, std::string* v) {
-  for (size_t p = 0; (p = tag.find(key + "=\"", p)) != std::string::npos; p += key.size()) {
-    if (p == 0 || !std::isspace(static_cast<unsigned char>(tag[p - 1]))) continue;
-    const size_t s = p + key.size() + 2, e = tag.find('"', s);
-    if (e == std::string::npos) return false;
-    *v = tag.substr(s, e - s);
-    return true;
-  }
-  return false;
-}
-
 // n numbers separated by commas and/or spaces, all finite.
 bool numbers(const std::string& s, int n, double* out) {
   const char* p = s.c_str();
@@ -55,7 +44,7 @@ bool numbers(const std::string& s, int n, double* out) {
 bool number_attr(const std::string& tag, const std::string& tag_name, const std::string& key, int n,
                  double* out, std::string* error) {
   std::string v;
-  if (!attr(tag, key, &v)) {
+  if (!xml_attr(tag, key, &v)) {
     *error = "<" + tag_name + "> has no " + key + "=\"...\"";
     return false;
   }
@@ -76,18 +65,17 @@ bool parse_trigger_vehicle(const std::string& xml, TriggerVehicle* out, std::str
     *error = "no <genparams> tag";
     return false;
   }
-  if (!attr(gen, "wheelmodel", &v.wheel_model) || v.wheel_model.empty()) {
+  if (!xml_attr(gen, "wheelmodel", &v.wheel_model) || v.wheel_model.empty()) {
     *error = "<genparams> has no wheelmodel=\"...\"";
     return false;
   }
-  if (!number_attr(gen, "genparams", "wheelscale", 1, &v.wheel_scale, error)) return false;
   size_t part_at = 0;
   const std::string part = tag_at(xml, "part", 0, &part_at);
   if (part.empty()) {
     *error = "no <part> tag";
     return false;
   }
-  if (!attr(part, "model", &v.model) || v.model.empty()) {
+  if (!xml_attr(part, "model", &v.model) || v.model.empty()) {
     *error = "<part> has no model=\"...\"";
     return false;
   }
@@ -95,7 +83,7 @@ bool parse_trigger_vehicle(const std::string& xml, TriggerVehicle* out, std::str
       !number_attr(part, "part", "scale", 1, &v.scale, error))
     return false;
   std::string ori;
-  if (attr(part, "orientation", &ori)) {
+  if (xml_attr(part, "orientation", &ori)) {
     double q[4];
     if (!numbers(ori, 4, q) || q[0] != 1 || q[1] != 0 || q[2] != 0 || q[3] != 0) {
       *error = "<part> orientation=\"" + ori + "\" is not the identity (1, 0, 0, 0)";
@@ -122,8 +110,8 @@ bool parse_trigger_vehicle(const std::string& xml, TriggerVehicle* out, std::str
     *error = "<part> has no <wheel>";
     return false;
   }
-  if (!(v.scale > 0) || !(v.wheel_scale > 0)) {
-    *error = "scale and wheelscale must be positive";
+  if (!(v.scale > 0)) {
+    *error = "<part> scale must be positive";
     return false;
   }
   *out = v;

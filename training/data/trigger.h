@@ -2,7 +2,7 @@
 // vehicle's .vehicle XML names its body OBJ with a scale and a position
 // (<part pos=".." scale=".." model="..">) and places four wheels in that
 // part's frame (<wheel pos=".." radius="..">), the wheel mesh being a
-// separate OBJ (<genparams wheelmodel=".." wheelscale="..">). As for TORCS
+// separate OBJ (<genparams wheelmodel="..">). As for TORCS
 // (torcs.h), the body alone has no wheels; this builds the body and puts the
 // wheels back as closed cylinders with the XML's radius and the wheel mesh's
 // proportions (its width over its diameter; the mesh's own size does not
@@ -25,14 +25,13 @@ struct TriggerVehicle {
   std::string model;            // body OBJ, relative to the .vehicle's folder
   double part_pos[3] = {0, 0, 0};
   double scale = 1;             // body mesh units to metres
-  std::string wheel_model;      // wheel OBJ, same folder
-  double wheel_scale = 1;       // parsed and checked; the game's own scale of the wheel mesh
+  std::string wheel_model;      // wheel OBJ, same folder (only its proportions are used)
   std::vector<TriggerWheel> wheels;
 };
 
 // Parses the first <part> of the XML (its pos, scale, model, orientation,
 // which must be the identity quaternion "1, 0, 0, 0" when given, and its
-// <wheel> tags) and <genparams>' wheelmodel and wheelscale. A missing or
+// <wheel> tags) and <genparams>' wheelmodel. A missing or
 // malformed attribute, no wheel, or a non-positive scale or radius is an
 // error naming it.
 bool parse_trigger_vehicle(const std::string& xml, TriggerVehicle* out, std::string* error);

@@ -14,12 +14,13 @@ void add_f32(HbwFile* f, const std::string& name, const torch::Tensor& t) {
   f->add_f32(name, shape, c.data_ptr<float>());
 }
 
-torch::Tensor to_tensor(const codegen::Tensor& t) {
+
+}  // namespace
+
+torch::Tensor f32_tensor(const codegen::Tensor& t) {
   std::vector<int64_t> shape(t.shape, t.shape + t.ndim);
   return torch::from_blob(const_cast<uint8_t*>(t.data.data()), shape, torch::kFloat32).clone();
 }
-
-}  // namespace
 
 std::map<std::string, std::string> layer_fields(const std::string& s, std::string* kind) {
   std::istringstream is(s);
@@ -131,14 +132,14 @@ bool HbwModule::load(const HbwFile& f, std::string* error) {
     auto fields = layer_fields(*desc, &kind);
     Layer l;
     l.relu = fields["act"] == "relu";
-    l.b = to_tensor(*b).reshape({-1});
+    l.b = f32_tensor(*b).reshape({-1});
     if (kind == "conv") {
       l.conv = true;
       l.stride = std::stoi(fields["s"]);
       l.pad = std::stoi(fields["p"]);
-      l.w = to_tensor(*w).permute({3, 2, 0, 1}).contiguous();  // HWIO -> OIHW
+      l.w = f32_tensor(*w).permute({3, 2, 0, 1}).contiguous();  // HWIO -> OIHW
     } else if (kind == "fc") {
-      l.w = to_tensor(*w).reshape({std::stoi(fields["in"]), std::stoi(fields["out"])}).t().contiguous();
+      l.w = f32_tensor(*w).reshape({std::stoi(fields["in"]), std::stoi(fields["out"])}).t().contiguous();
     } else {
       return fail("unknown layer kind " + kind);
     }

@@ -31,6 +31,9 @@ struct ExportInfo {
   std::vector<std::pair<std::string, std::string>> provenance;  // train.* keys
 };
 
+// An f32 tensor of the file as a libtorch tensor of its shape (a copy).
+torch::Tensor f32_tensor(const codegen::Tensor& t);
+
 // A layer descriptor ("conv k=3 s=2 ... act=relu"): its kind ("conv", "fc")
 // and its key=value fields.
 std::map<std::string, std::string> layer_fields(const std::string& desc, std::string* kind);

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <sstream>
 
 #include "fit_epoch.h"
 #include "fit_state.h"
@@ -26,10 +25,6 @@ int to_int(const std::string* s) {
   }
 }
 
-torch::Tensor f32_tensor(const codegen::Tensor& t) {
-  std::vector<int64_t> shape(t.shape, t.shape + t.ndim);
-  return torch::from_blob(const_cast<float*>(t.f32()), shape, torch::kFloat32).clone();
-}
 
 // The network the file describes, checked against the trainer's layout
 // (convs 3x3 pad 1 with ReLU, then fc ReLU, then the linear head).
@@ -232,29 +227,23 @@ bool import_hbw(const HbwFile& f, const data::Dataset& ds, const ImportOptions& 
   if (!ref.load(f, &why)) return fail(why);
   {
     torch::NoGradGuard ng;
+    net->eval();
     for (size_t b0 = 0; b0 < views.size(); b0 += 256) {
       const size_t b1 = std::min(views.size(), b0 + 256);
       const torch::Tensor x = fit_epoch::make_input(ds, views, b0, b1);
       const torch::Tensor want = ref.forward(x);
-      net->eval();
       const torch::Tensor got = destandardised(net->forward(x), t.mean, t.std);
       rep.max_abs_diff_eval = std::max(rep.max_abs_diff_eval, (got - want).abs().max().item<double>());
       rep.max_abs_output = std::max(rep.max_abs_output, want.abs().max().item<double>());
       if (b0 == 0) {
-        // Training mode without touching the running statistics: a copy.
-        HbeoNet probe(cfg);
-        {
-          torch::serialize::OutputArchive a;
-          net->save(a);
-          std::ostringstream os;
-          a.save_to(os);
-          torch::serialize::InputArchive in;
-          std::istringstream is(os.str());
-          in.load_from(is);
-          probe->load(in);
-        }
-        probe->train();
-        const torch::Tensor tr = destandardised(probe->forward(x), t.mean, t.std);
+        // Training mode on this batch, the BatchNorm buffers put back after.
+        std::vector<torch::Tensor> kept;
+        for (const auto& buf : net->buffers()) kept.push_back(buf.clone());
+        net->train();
+        const torch::Tensor tr = destandardised(net->forward(x), t.mean, t.std);
+        net->eval();
+        const auto bufs = net->buffers();
+        for (size_t i = 0; i < kept.size(); ++i) bufs[i].copy_(kept[i]);
         rep.max_abs_diff_train = (tr - want).abs().max().item<double>();
       }
     }
