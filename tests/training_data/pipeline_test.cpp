@@ -299,10 +299,13 @@ TEST_CASE("procedural: table_long_z turns the table's long side to Z", "[procedu
 TEST_CASE("procedural: every generator gives valid, non-degenerate meshes", "[procedural]") {
   SplitMix rng{123};
   std::string err;
+  for (int version : {1, 2})
   for (const char* cls : {"car", "airplane", "sofa", "chair", "table", "bed"}) {
+    ProceduralOptions po;
+    po.version = version;
     for (int i = 0; i < 1000; ++i) {
       Mesh m;
-      REQUIRE(generate_shape(cls, &rng, &m, &err));
+      REQUIRE(generate_shape(cls, &rng, &m, &err, po));
       REQUIRE(m.num_triangles() > 10);
       for (uint32_t f : m.f) REQUIRE(f < m.num_vertices());
       double ext[3];

@@ -9,7 +9,7 @@ find_package(Threads REQUIRED)
 
 add_library(hbeo_training_data STATIC
   dataset.cpp mesh.cpp voxelize.cpp embree_scene.cpp render.cpp procedural.cpp manifest.cpp sensor.cpp torcs.cpp trigger.cpp
-  pipeline.cpp build_dataset.cpp build_jobs.cpp preview.cpp)
+  pipeline.cpp build_dataset.cpp aspects.cpp build_jobs.cpp preview.cpp)
 target_include_directories(hbeo_training_data PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hbeo_training_data PUBLIC hbeo::kernels
   PRIVATE assimp::assimp embree libzip::zip Eigen3::Eigen Threads::Threads)

@@ -116,6 +116,7 @@ Slot run_job(const Job& j, size_t i, const BuildOptions& o, const std::string& b
     SplitMix g{j.gen_seed};
     ProceduralOptions po;
     po.table_long_z = o.table_long_z;
+    po.version = o.generators;
     ok = generate_shape(j.cls, &g, &m, &err, po);
   }
   if (ok) ok = render_object(m, o, mix_seed(o.seed, 0x5EEDull, uint64_t(i)), j.views, &s.r, &err);

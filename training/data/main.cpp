@@ -1,6 +1,7 @@
 // hbeo-data: fetch mesh packages, build the training dataset, inspect it.
 //   hbeo-data fetch --cache DIR
 //   hbeo-data build --manifest M [--cache DIR] --out FILE [options]
+//   hbeo-data aspects --manifest M [--cache DIR] [options]
 //   hbeo-data info FILE
 //   hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "aspects.h"
 #include "dataset.h"
 #include "pipeline.h"
 #include "preview.h"
@@ -27,11 +29,13 @@ int usage() {
                "      [--render-res 160] [--margin 0.1] [--views-per-object 200] [--test-views 100]\n"
                "      [--procedural 300] [--procedural-counts table=150,bed=150] [--views-per-procedural 120]\n"
                "      [--classes car,airplane,...]\n"
-               "      [--sensor-fraction 0] [--sensor-rectify] [--table-long-z]\n"
+               "      [--sensor-fraction 0] [--sensor-rectify] [--table-long-z] [--generators 1]\n"
                "      [--stretch-variants 0] [--stretch-max 1.25] [--stretch-views 100]\n"
                "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
                "      (--cache: the fetch folder, needed only for the manifest's pkg: sources)\n"
+               "  hbeo-data aspects --manifest M [--cache DIR] [--procedural 300] [--classes car,...]\n"
+               "      [--seed 1] [--table-long-z]\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]\n");
   return 2;
@@ -83,6 +87,56 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
       return 1;
     }
+    return 0;
+  }
+  if (cmd == "aspects") {
+    // Proportions of the real meshes against the procedural generators (aspects.h, docs/data.md).
+    if (!pos.empty() || !kv.count("--manifest")) return usage();
+    for (const auto& k : kv) {
+      static const char* known[] = {"--manifest", "--cache", "--procedural", "--classes", "--seed", "--table-long-z"};
+      bool ok = false;
+      for (const char* n : known) ok |= k.first == n;
+      if (!ok) {
+        std::fprintf(stderr, "hbeo-data: aspects: unknown option %s\n", k.first.c_str());
+        return 2;
+      }
+    }
+    std::vector<ManifestEntry> entries;
+    if (!read_manifest(kv["--manifest"], &entries, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    std::vector<std::string> notes;
+    if (!resolve_classes(&entries, standard_classes(), &notes, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    AspectOptions ao;
+    ao.cache = kv["--cache"];
+    const std::string& mf = kv["--manifest"];
+    ao.base_dir = mf.find('/') == std::string::npos ? "." : mf.substr(0, mf.find_last_of('/'));
+    ao.table_long_z = kv.count("--table-long-z") > 0;
+    long n = ao.procedural;
+    if (kv.count("--procedural") && !to_int(kv["--procedural"], 1, 100000, &n)) return usage();
+    ao.procedural = int(n);
+    if (kv.count("--seed")) ao.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
+    if (kv.count("--classes")) {
+      std::string cur;
+      for (char ch : kv["--classes"] + ",") {
+        if (ch == ',') {
+          if (!cur.empty()) ao.classes.push_back(cur);
+          cur.clear();
+        } else {
+          cur += ch;
+        }
+      }
+    }
+    std::vector<AspectRow> rows;
+    if (!aspect_rows(entries, ao, &rows, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    std::fputs(format_aspect_rows(rows).c_str(), stdout);
     return 0;
   }
   if (cmd == "info") {
@@ -157,7 +211,8 @@ int main(int argc, char** argv) {
                          {"--views-per-procedural", &o.views_per_procedural, 0, 100000},
                          {"--stretch-variants", &o.stretch_variants, 0, 64},
                          {"--stretch-views", &o.stretch_views, 1, 100000},
-                         {"--threads", &o.threads, 1, 64}};
+                         {"--threads", &o.threads, 1, 64},
+                         {"--generators", &o.generators, 1, 2}};
   for (const auto& io : ints) {
     if (!kv.count(io.name)) continue;
     long v;
@@ -216,7 +271,7 @@ int main(int argc, char** argv) {
                                   "--views-per-object", "--test-views", "--procedural",
                                   "--views-per-procedural", "--threads", "--procedural-counts",
                                   "--sensor-fraction", "--no-torcs-wheels", "--stretch-variants",
-                                  "--sensor-rectify", "--table-long-z",
+                                  "--sensor-rectify", "--table-long-z", "--generators",
                                   "--stretch-max", "--stretch-views", "--stretch-classes"};
     bool ok = false;
     for (const char* n : known) ok |= k.first == n;

@@ -54,6 +54,10 @@ struct BuildOptions {
   // tables disagree ..."); false: along X, as every dataset of the committed
   // models was built.
   bool table_long_z = false;
+  // Procedural generator version (procedural.h ProceduralOptions::version):
+  // 1 as every dataset of the committed models was built, 2 the wider
+  // generators (docs/data.md).
+  int generators = 1;
   SensorParams sensor;
   int threads = 2;
   bool skip_bad = false;         // skip real meshes that fail to load instead of failing

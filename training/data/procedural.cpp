@@ -1,6 +1,9 @@
 #include "procedural.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <initializer_list>
 #include <vector>
 
 namespace hbeo::data {
@@ -182,6 +185,294 @@ void bed(SplitMix* r, Mesh* m) {
   if (coin(r, 0.7)) add_box(m, -L / 2 + 0.12, leg + bh + mh + 0.03, 0, 0.07, 0.03, W * 0.4);  // pillow
 }
 
+// ---- Version 2 (docs/data.md, "Procedural shapes"): each class's real
+// range of proportions and topologies. Version 1 above stays as it was: the
+// committed datasets are rebuilt from it bit for bit.
+
+// A draw from a discrete distribution given by weights summing to 1.
+int pick(SplitMix* r, std::initializer_list<double> w) {
+  const double u = r->uniform();
+  double acc = 0;
+  int i = 0;
+  for (double x : w) {
+    acc += x;
+    if (u < acc) return i;
+    ++i;
+  }
+  return i - 1;
+}
+
+// Four wheels along Z, touching the ground (y = 0), set into the body's sides.
+void wheels(Mesh* m, double wb, double wx, double wr, double ww, double W) {
+  for (int i = 0; i < 4; ++i) {
+    const double c[3] = {wx + ((i & 1) ? wb / 2 : -wb / 2), wr, ((i & 2) ? 1 : -1) * (W / 2 - ww * 0.3)};
+    add_cylinder(m, 2, c, wr, ww / 2, 14);
+  }
+}
+
+// Body types from low sports cars to vans, pickups and round city cars; the
+// length is 1, total heights about 0.17 .. 0.65 and widths 0.37 .. 0.68 of
+// it, as the manifest's real cars span.
+void car_v2(SplitMix* r, Mesh* m) {
+  enum { kSedan, kSports, kSuv, kVan, kPickup, kRound, kCity };
+  const int type = pick(r, {0.3, 0.12, 0.16, 0.12, 0.1, 0.1, 0.1});
+  const double L = 1.0;
+  double W, clear, H, ch, cl, cx, tf, tb, nose, tail;
+  switch (type) {
+    case kSports:
+      W = U(r, 0.40, 0.48), clear = U(r, 0.015, 0.03), H = U(r, 0.09, 0.13), ch = U(r, 0.06, 0.10);
+      cl = U(r, 0.3, 0.45), cx = U(r, -0.12, 0.02), tf = U(r, 0.3, 0.5), tb = U(r, 0.2, 0.45);
+      nose = U(r, 0.03, 0.06), tail = U(r, 0.0, 0.04);
+      break;
+    case kSuv:
+      W = U(r, 0.38, 0.46), clear = U(r, 0.05, 0.09), H = U(r, 0.15, 0.22), ch = U(r, 0.12, 0.18);
+      cl = U(r, 0.55, 0.8), cx = U(r, -0.12, 0.0), tf = U(r, 0.1, 0.3), tb = U(r, 0.0, 0.1);
+      nose = U(r, 0.02, 0.06), tail = U(r, 0.0, 0.03);
+      break;
+    case kVan:
+      W = U(r, 0.36, 0.44), clear = U(r, 0.03, 0.06), H = U(r, 0.16, 0.24), ch = U(r, 0.16, 0.28);
+      cl = U(r, 0.72, 0.9), cx = U(r, -0.06, 0.04), tf = U(r, 0.05, 0.25), tb = U(r, 0.0, 0.05);
+      nose = U(r, 0.02, 0.08), tail = U(r, 0.0, 0.02);
+      break;
+    case kPickup:
+      W = U(r, 0.36, 0.44), clear = U(r, 0.05, 0.09), H = U(r, 0.14, 0.2), ch = U(r, 0.12, 0.17);
+      cl = U(r, 0.28, 0.42), cx = U(r, 0.05, 0.18), tf = U(r, 0.1, 0.3), tb = U(r, 0.0, 0.08);
+      nose = U(r, 0.02, 0.06), tail = 0.0;
+      break;
+    case kCity:
+      W = U(r, 0.52, 0.66), clear = U(r, 0.03, 0.06), H = U(r, 0.2, 0.3), ch = U(r, 0.18, 0.28);
+      cl = U(r, 0.6, 0.85), cx = U(r, -0.08, 0.05), tf = U(r, 0.1, 0.35), tb = U(r, 0.0, 0.15);
+      nose = U(r, 0.04, 0.1), tail = U(r, 0.0, 0.05);
+      break;
+    default:  // sedan, hatchback, estate; the round body reuses its cabin
+      W = U(r, 0.36, 0.47), clear = U(r, 0.02, 0.05), H = U(r, 0.12, 0.18), ch = U(r, 0.09, 0.15);
+      cl = U(r, 0.4, 0.7), cx = U(r, -0.15, 0.05), tf = U(r, 0.1, 0.45) * 0.5, tb = U(r, 0.0, 0.35) * 0.5;
+      nose = U(r, 0.02, 0.1), tail = U(r, 0.0, 0.08);
+      break;
+  }
+  const double y0 = clear, y1 = clear + H;
+  if (type == kRound) {  // a round body and cabin (beetle-like)
+    const double bh = U(r, 0.16, 0.24), rh = U(r, 0.12, 0.18), rl = U(r, 0.25, 0.38);
+    add_ellipsoid(m, 0, y0 + bh / 2, 0, L / 2, bh / 2, W / 2, 20, 10);
+    add_ellipsoid(m, U(r, -0.08, 0.02), y0 + bh * 0.75, 0, rl, rh + bh * 0.25, W * 0.42, 16, 8);
+  } else {
+    const double body[] = {-L / 2, y0, L / 2, y0, L / 2, y1 - nose * 1.5, L / 2 - nose * 1.2, y1,
+                           -L / 2 + tail, y1, -L / 2, y1 - tail};
+    add_prism(m, 2, body, 6, -W / 2, W / 2);
+    const double cw = W * U(r, 0.8, 0.97);
+    const double fx = std::min(cx + cl / 2, L / 2 - 0.02), bx = std::max(cx - cl / 2, -L / 2);
+    const double cab[] = {bx, y1, fx, y1, fx - tf * (fx - bx), y1 + ch, bx + tb * (fx - bx), y1 + ch};
+    add_prism(m, 2, cab, 4, -cw / 2, cw / 2);
+    if (type == kPickup) {  // the bed's walls behind the cabin
+      const double wh = U(r, 0.05, 0.09), bl = bx + L / 2;
+      for (int s = -1; s <= 1; s += 2) add_box(m, -L / 2 + bl / 2, y1 + wh / 2, s * (W / 2 - 0.01), bl / 2, wh / 2, 0.01);
+      add_box(m, -L / 2 + 0.01, y1 + wh / 2, 0, 0.01, wh / 2, W / 2);
+    }
+  }
+  const double wr = U(r, 0.06, 0.1) * (type == kSuv || type == kPickup ? 1.2 : 1.0);
+  const double wb = U(r, 0.56, 0.72) * L, wx = U(r, -0.04, 0.04), ww = U(r, 0.04, 0.07);
+  wheels(m, wb, wx, wr, ww, W);
+  if (type == kSports && coin(r, 0.5)) add_box(m, -L / 2 + 0.05, y1 + U(r, 0.03, 0.06), 0, 0.04, 0.006, W * 0.45);
+}
+
+// One wing pair: a planform quadrilateral in (x, z) per side, extruded
+// thinly in y. span_half: root to tip; sweep: how far back the tip sits.
+void wing_pair(Mesh* m, double span_half, double root, double tip, double sweep, double wx, double wy, double th,
+               double dihedral) {
+  for (int s = -1; s <= 1; s += 2) {
+    const double q[8] = {wx + root / 2, 0, wx - root / 2, 0, wx - sweep - tip / 2, s * span_half,
+                         wx - sweep + tip / 2, s * span_half};
+    // add_prism along Y takes (u, w) = (z, x), counter-clockwise seen down +Y.
+    double uw[8];
+    for (int i = 0; i < 4; ++i) {
+      const int k = s > 0 ? i : 3 - i;
+      uw[2 * i] = q[2 * k + 1];
+      uw[2 * i + 1] = q[2 * k];
+    }
+    add_prism(m, 1, uw, 4, wy - th / 2 + dihedral, wy + th / 2 + dihedral);
+  }
+}
+
+// A fin in the (x, y) plane at the tail: chord c at its root y0, height h.
+void fin(Mesh* m, double x_back, double y0, double c, double h, double sweep, double th, double z = 0) {
+  const double f[] = {x_back, y0, x_back + c, y0, x_back + sweep + c * 0.45, y0 + h, x_back + sweep, y0 + h};
+  add_prism(m, 2, f, 4, z - th / 2, z + th / 2);
+}
+
+// Airliners and transports, fighters, light aircraft, gliders, flying wings
+// and canards: span 0.45 .. 3.2 of the length (the manifest's real ones run
+// 0.45 .. 3.1).
+void airplane_v2(SplitMix* r, Mesh* m) {
+  enum { kTransport, kFighter, kLight, kGlider, kFlyingWing, kCanard };
+  const int type = pick(r, {0.4, 0.18, 0.15, 0.1, 0.07, 0.1});
+  const double L = 1.0, th = U(r, 0.008, 0.022);
+  if (type == kFlyingWing) {  // a swept planform, a small centre body, no tail
+    const double span = U(r, 0.75, 1.3) * L, root = U(r, 0.6, 0.95) * L, tip = U(r, 0.05, 0.2) * L;
+    wing_pair(m, span, root, tip, U(r, 0.3, 0.6) * span, root / 2 - L / 2 + 0.02, 0, th * 1.5, U(r, 0.0, 0.05) * span);
+    add_ellipsoid(m, 0, 0, 0, L / 2, U(r, 0.03, 0.07), U(r, 0.08, 0.18), 16, 8);
+    if (coin(r, 0.4))
+      for (int s = -1; s <= 1; s += 2) fin(m, -L / 2 + 0.05, 0, U(r, 0.1, 0.2), U(r, 0.05, 0.12), 0.03, th, s * span * 0.3);
+    return;
+  }
+  double fr, span_half, root, taper, sweep, wx, wy, dihed;
+  switch (type) {
+    case kFighter:
+      fr = U(r, 0.04, 0.07), span_half = U(r, 0.22, 0.38), root = U(r, 0.3, 0.5), taper = U(r, 0.05, 0.4);
+      sweep = U(r, 0.4, 1.0) * span_half, wx = U(r, -0.2, -0.05), wy = U(r, -0.2, 0.3) * fr, dihed = U(r, -0.05, 0.03);
+      break;
+    case kLight:
+      fr = U(r, 0.05, 0.08), span_half = U(r, 0.55, 0.8), root = U(r, 0.12, 0.2), taper = U(r, 0.5, 1.0);
+      sweep = U(r, -0.03, 0.05) * span_half, wx = U(r, 0.05, 0.2), wy = (coin(r, 0.5) ? 0.9 : -0.7) * fr,
+      dihed = U(r, 0.0, 0.06);
+      break;
+    case kGlider:
+      fr = U(r, 0.025, 0.05), span_half = U(r, 0.9, 1.6), root = U(r, 0.07, 0.12), taper = U(r, 0.3, 0.7);
+      sweep = U(r, -0.02, 0.04) * span_half, wx = U(r, 0.05, 0.18), wy = U(r, 0.3, 0.9) * fr, dihed = U(r, 0.0, 0.05);
+      break;
+    case kCanard:
+      fr = U(r, 0.04, 0.07), span_half = U(r, 0.3, 0.55), root = U(r, 0.25, 0.45), taper = U(r, 0.1, 0.5);
+      sweep = U(r, 0.3, 0.8) * span_half, wx = U(r, -0.3, -0.15), wy = U(r, -0.3, 0.3) * fr, dihed = U(r, -0.03, 0.05);
+      break;
+    default:  // transport: airliners, freighters, turboprops
+      fr = U(r, 0.04, 0.075), span_half = U(r, 0.4, 0.65), root = U(r, 0.12, 0.28), taper = U(r, 0.2, 0.6);
+      sweep = U(r, -0.02, 0.4) * span_half, wx = U(r, -0.1, 0.08), wy = U(r, -0.7, 0.8) * fr, dihed = U(r, 0.0, 0.08);
+      break;
+  }
+  add_ellipsoid(m, 0.0, 0.0, 0.0, L / 2, fr, fr * U(r, 0.9, 1.1), 20, 10);
+  if (type != kGlider) add_cylinder(m, 0, std::array<double, 3>{U(r, -0.1, 0.05), 0, 0}.data(), fr * 0.97, L * U(r, 0.2, 0.33), 14);
+  wing_pair(m, span_half * L, root, root * taper, sweep, wx, wy, th, dihed * span_half);
+  if (type == kTransport && coin(r, 0.7)) {  // engines under the wings, one or two per side
+    const int per = coin(r, 0.3) ? 2 : 1;
+    for (int s = -1; s <= 1; s += 2)
+      for (int k = 0; k < per; ++k) {
+        const double f = per == 1 ? U(r, 0.25, 0.45) : (k ? 0.6 : 0.3);
+        const double c[3] = {wx + root * 0.4 - sweep * f, wy - fr * 0.8, s * span_half * f};
+        add_cylinder(m, 0, c, fr * U(r, 0.3, 0.5), root * U(r, 0.3, 0.5), 12);
+      }
+  }
+  if (type == kLight && coin(r, 0.8)) add_cylinder(m, 0, std::array<double, 3>{L / 2, 0, 0}.data(), fr * 2.2, 0.004, 16);
+  if (type == kCanard) {  // a foreplane, no tailplane
+    wing_pair(m, span_half * U(r, 0.3, 0.5), root * 0.35, root * 0.15, 0.05, L * 0.3, wy + fr * 0.3, th, 0.0);
+  } else {  // the tailplane, low or on top of the fin (T-tail)
+    const bool t_tail = coin(r, type == kGlider ? 0.7 : 0.25);
+    const double fh = U(r, 0.12, 0.28) * (type == kGlider ? 1.2 : 1.0), fc = U(r, 0.1, 0.22);
+    const double hs = U(r, 0.12, 0.25) * (type == kGlider ? 0.9 : 1.0), hc = U(r, 0.06, 0.14);
+    const bool twin = type == kFighter && coin(r, 0.5);
+    if (twin)
+      for (int s = -1; s <= 1; s += 2) fin(m, -L / 2 + 0.02, fr * 0.3, fc, fh, U(r, -0.04, 0.02), th, s * fr * 0.8);
+    else
+      fin(m, -L / 2 + 0.01, fr * 0.4, fc, fh, -U(r, 0.0, 0.1), th);
+    const double ty = t_tail && !twin ? fr * 0.4 + fh : U(r, -0.3, 0.5) * fr;
+    wing_pair(m, hs, hc, hc * U(r, 0.4, 0.9), U(r, 0.0, 0.5) * hs, -L / 2 + hc * 0.7, ty, th, 0.0);
+  }
+}
+
+// Two- to four-seat sofas, loveseats, corner sofas with a long second leg and
+// chaises, with square or round arms and loose cushions.
+void sofa_v2(SplitMix* r, Mesh* m) {
+  const double W = 1.0, D = U(r, 0.3, 0.6), sh = U(r, 0.15, 0.3), bh = U(r, 0.32, 0.6);
+  const double bt = U(r, 0.06, 0.18), at = coin(r, 0.15) ? 0.0 : U(r, 0.04, 0.16), ah = sh + U(r, 0.05, 0.22);
+  const double leg = coin(r, 0.5) ? U(r, 0.02, 0.08) : 0.0;
+  add_box(m, 0, leg + sh / 2, 0, D / 2, sh / 2, W / 2);                // seat base
+  add_box(m, -D / 2 + bt / 2, leg + bh / 2, 0, bt / 2, bh / 2, W / 2);  // back at -X
+  const bool round_arms = coin(r, 0.3);
+  for (int s = -1; s <= 1 && at > 0; s += 2) {
+    if (round_arms) {
+      add_box(m, 0, leg + (ah - at / 2) / 2, s * (W / 2 - at / 2), D / 2, (ah - at / 2) / 2, at / 2);
+      const double c[3] = {0, leg + ah - at / 2, s * (W / 2 - at / 2)};
+      add_cylinder(m, 0, c, at / 2, D / 2, 12);
+    } else {
+      add_box(m, 0, leg + ah / 2, s * (W / 2 - at / 2), D / 2, ah / 2, at / 2);
+    }
+  }
+  if (leg > 0)
+    for (int i = 0; i < 4; ++i)
+      add_box(m, ((i & 1) ? 1 : -1) * (D / 2 - 0.03), leg / 2, ((i & 2) ? 1 : -1) * (W / 2 - 0.03), 0.02, leg / 2, 0.02);
+  const int corner = pick(r, {0.7, 0.18, 0.12});  // none, chaise, corner sofa
+  if (corner) {
+    const double ext = corner == 1 ? U(r, 0.2, 0.5) : U(r, 0.4, 0.8), ew = U(r, 0.25, 0.45);
+    const double s = coin(r, 0.5) ? 1 : -1;
+    add_box(m, D / 2 + ext / 2, leg + sh / 2, s * (W / 2 - ew / 2), ext / 2, sh / 2, ew / 2);
+    if (corner == 2)  // the second leg's own back along its outer side
+      add_box(m, D / 2 + ext / 2, leg + bh / 2, s * (W / 2 - bt / 2), ext / 2, bh / 2, bt / 2);
+  }
+  const int seats = 1 + int(r->uniform() * 4);  // loose seat cushions
+  if (coin(r, 0.6)) {
+    const double inner = W - 2 * at, cw = inner / seats, ct = U(r, 0.03, 0.07);
+    for (int k = 0; k < seats; ++k)
+      add_box(m, bt / 2, leg + sh + ct / 2, -inner / 2 + cw * (k + 0.5), (D - bt) / 2 - 0.01, ct / 2, cw / 2 - 0.008);
+  }
+  if (coin(r, 0.6))  // back cushions
+    add_box(m, -D / 2 + bt + 0.04, leg + sh + (bh - sh) * 0.4, 0, 0.04, (bh - sh) * 0.35, W / 2 - at - 0.01);
+}
+
+// Four-legged chairs, stools and bar stools, upholstered armchairs and office
+// chairs on a five-star base.
+void chair_v2(SplitMix* r, Mesh* m) {
+  enum { kLegs, kStool, kArmchair, kOffice };
+  const int type = pick(r, {0.48, 0.12, 0.2, 0.2});
+  if (type == kArmchair) {  // a block seat to the floor, thick back and arms
+    const double W = U(r, 0.6, 0.9), D = U(r, 0.55, 0.8), sy = U(r, 0.3, 0.45), bh = U(r, 0.35, 0.6);
+    const double bt = U(r, 0.1, 0.2), at = U(r, 0.08, 0.18), ah = U(r, 0.12, 0.25), leg = coin(r, 0.5) ? U(r, 0.03, 0.1) : 0;
+    add_box(m, 0, leg + (sy - leg) / 2, 0, D / 2, (sy - leg) / 2, W / 2);
+    add_box(m, -D / 2 + bt / 2, (sy + bh) / 2 + leg / 2, 0, bt / 2, (sy + bh - leg) / 2, W / 2);
+    for (int s = -1; s <= 1; s += 2) add_box(m, 0, (sy + ah + leg) / 2, s * (W / 2 - at / 2), D / 2, (sy + ah - leg) / 2, at / 2);
+    if (leg > 0)
+      for (int i = 0; i < 4; ++i)
+        add_box(m, ((i & 1) ? 1 : -1) * (D / 2 - 0.04), leg / 2, ((i & 2) ? 1 : -1) * (W / 2 - 0.04), 0.02, leg / 2, 0.02);
+    return;
+  }
+  const double W = U(r, 0.35, 0.6), D = U(r, 0.35, 0.6), st = U(r, 0.02, 0.07), lt = U(r, 0.015, 0.04);
+  const double sy = type == kStool ? (coin(r, 0.4) ? U(r, 0.6, 0.85) : U(r, 0.35, 0.5)) : U(r, 0.35, 0.55);
+  if (type == kStool && coin(r, 0.4)) {
+    const double c[3] = {0, sy - st / 2, 0};
+    add_cylinder(m, 1, c, std::min(W, D) / 2, st / 2, 20);
+  } else {
+    add_box(m, 0, sy - st / 2, 0, D / 2, st / 2, W / 2);
+  }
+  if (type == kOffice) {  // a column on a five-star base with casters
+    const double c[3] = {0, (sy - st) / 2, 0};
+    add_cylinder(m, 1, c, lt * 1.2, (sy - st) / 2, 10);
+    const double reach = U(r, 0.25, 0.35);
+    for (int k = 0; k < 5; ++k) {
+      const double a = 2 * kPi * k / 5 + 0.3;
+      add_box(m, std::cos(a) * reach / 2, 0.04, std::sin(a) * reach / 2, 0.015 + std::fabs(std::cos(a)) * reach / 2, 0.015,
+              0.015 + std::fabs(std::sin(a)) * reach / 2);
+      add_box(m, std::cos(a) * reach, 0.02, std::sin(a) * reach, 0.02, 0.02, 0.02);
+    }
+  } else {
+    const double splay = U(r, 0.0, 0.05);
+    for (int i = 0; i < 4; ++i) {
+      const double sx = (i & 1) ? 1 : -1, sz = (i & 2) ? 1 : -1;
+      add_box(m, sx * (D / 2 - lt + splay * 0.5), (sy - st) / 2, sz * (W / 2 - lt + splay * 0.5), lt, (sy - st) / 2, lt);
+    }
+    if (coin(r, 0.4))  // stretchers between the legs
+      for (int s = -1; s <= 1; s += 2) add_box(m, 0, sy * 0.3, s * (W / 2 - lt), D / 2 - lt, lt * 0.6, lt * 0.6);
+  }
+  if (type == kStool && coin(r, 0.7)) return;  // no back
+  const double bh = type == kStool ? U(r, 0.1, 0.25) : U(r, 0.25, 0.6), bt = U(r, 0.02, 0.06);
+  const double tilt = U(r, 0.0, 0.12);  // back leans towards -X
+  const double gap = type == kOffice ? U(r, 0.03, 0.1) : 0.0;
+  const double back[] = {-D / 2, sy + gap, -D / 2 + bt, sy + gap, -D / 2 + bt - tilt, sy + bh, -D / 2 - tilt, sy + bh};
+  const double bw = type == kOffice ? W * U(r, 0.7, 1.0) : W;
+  if (type == kOffice) add_box(m, -D / 2 + bt / 2, sy + gap / 2, 0, bt / 2, gap / 2 + 0.01, 0.03);
+  if (type == kLegs && coin(r, 0.35)) {  // slatted back: two posts and a top rail
+    for (int s = -1; s <= 1; s += 2) add_prism(m, 2, back, 4, s * W / 2 - (s > 0 ? lt * 2 : 0), s * W / 2 + (s < 0 ? lt * 2 : 0));
+    const double rail[] = {-D / 2 - tilt * 0.8, sy + bh * 0.8, -D / 2 + bt - tilt * 0.8, sy + bh * 0.8,
+                           -D / 2 + bt - tilt, sy + bh, -D / 2 - tilt, sy + bh};
+    add_prism(m, 2, rail, 4, -W / 2, W / 2);
+  } else {
+    add_prism(m, 2, back, 4, -bw / 2, bw / 2);
+  }
+  if (type != kStool && coin(r, type == kOffice ? 0.6 : 0.3)) {  // arms
+    const double ah = U(r, 0.12, 0.25);
+    for (int s = -1; s <= 1; s += 2) {
+      add_box(m, 0, sy + ah, s * (W / 2 - 0.02), D / 2 * 0.8, 0.015, 0.025);
+      add_box(m, D / 2 - 0.06, sy + ah / 2, s * (W / 2 - 0.02), 0.015, ah / 2, 0.015);
+    }
+  }
+}
+
 }  // namespace
 
 void add_box(Mesh* m, double cx, double cy, double cz, double hx, double hy, double hz) {
@@ -258,11 +549,16 @@ bool has_generator(const std::string& cls) {
 
 bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error,
                     const ProceduralOptions& po) {
+  if (po.version != 1 && po.version != 2) {
+    *error = "procedural generator version " + std::to_string(po.version) + " (known: 1, 2)";
+    return false;
+  }
+  const bool v2 = po.version == 2;
   Mesh m;
-  if (cls == "car") car(rng, &m);
-  else if (cls == "airplane") airplane(rng, &m);
-  else if (cls == "sofa") sofa(rng, &m);
-  else if (cls == "chair") chair(rng, &m);
+  if (cls == "car") v2 ? car_v2(rng, &m) : car(rng, &m);
+  else if (cls == "airplane") v2 ? airplane_v2(rng, &m) : airplane(rng, &m);
+  else if (cls == "sofa") v2 ? sofa_v2(rng, &m) : sofa(rng, &m);
+  else if (cls == "chair") v2 ? chair_v2(rng, &m) : chair(rng, &m);
   else if (cls == "table") {
     table(rng, &m);
     if (po.table_long_z)  // a quarter turn about +Y: (x, y, z) -> (z, y, -x), a rotation

@@ -17,8 +17,14 @@ struct ProceduralOptions {
   // Tables: the long side along Z (the shape turned 90 degrees about Y,
   // x' = z, z' = -x) instead of along X.
   bool table_long_z = false;
+  // Generator version: 1, the generators of every committed dataset; 2,
+  // wider ones that span each class's real range of proportions and
+  // topologies (docs/data.md, "Procedural shapes"). Tables and beds are the
+  // same in both.
+  int version = 1;
 };
-// Deterministic for (cls, rng state, options). The result is not yet normalised.
+// Deterministic for (cls, rng state, options); a version other than 1 or 2
+// is an error. The result is not yet normalised.
 bool generate_shape(const std::string& cls, SplitMix* rng, Mesh* out, std::string* error,
                     const ProceduralOptions& po = ProceduralOptions{});
 
