@@ -208,3 +208,44 @@ TEST_CASE("dataset: depth encoding matches the format and keeps masked pixels no
     REQUIRE(std::fabs(decode_depth(q) - x) <= 0.5f / 16384.0f + 1e-6f);
   }
 }
+
+TEST_CASE("select_classes keeps a selection's objects and views, renumbered", "[dataset]") {
+  Dataset ds;
+  ds.classes = {"car", "chair", "table"};
+  for (uint32_t c : {2u, 0u, 1u, 2u, 1u}) {
+    Object o;
+    o.name = "o" + std::to_string(ds.objects.size());
+    o.class_id = c;
+    ds.objects.push_back(o);
+  }
+  for (uint32_t i = 0; i < 10; ++i) {
+    View v;
+    v.object = i % 5;
+    v.axis_angle[0] = float(i);
+    ds.views.push_back(v);
+  }
+  std::string err;
+  Dataset a = ds;
+  REQUIRE(select_classes(&a, {"chair", "car"}, &err));
+  CHECK(a.classes == std::vector<std::string>{"chair", "car"});
+  REQUIRE(a.objects.size() == 3);
+  CHECK(a.objects[0].name == "o1");
+  CHECK(a.objects[0].class_id == 1);  // car
+  CHECK(a.objects[1].name == "o2");
+  CHECK(a.objects[1].class_id == 0);  // chair
+  CHECK(a.objects[2].name == "o4");
+  REQUIRE(a.views.size() == 6);
+  for (const auto& v : a.views) {
+    const int i = int(v.axis_angle[0]);
+    REQUIRE(v.object < a.objects.size());
+    CHECK(a.objects[v.object].name == "o" + std::to_string(i % 5));
+  }
+  Dataset b = ds;
+  CHECK_FALSE(select_classes(&b, {"boat"}, &err));
+  CHECK(err.find("'boat'") != std::string::npos);
+  CHECK(err.find("car, chair, table") != std::string::npos);
+  CHECK_FALSE(select_classes(&b, {"car", "car"}, &err));
+  CHECK(err.find("twice") != std::string::npos);
+  CHECK_FALSE(select_classes(&b, {}, &err));
+  CHECK(b.views.size() == 10);
+}

@@ -209,6 +209,50 @@ TEST_CASE("warm start: --init-from begins at the other run's weights", "[fit]") 
   std::filesystem::remove_all(tmpdir("bad"));
 }
 
+// fit --classes: a run on some of the classes warm-starts from a run of all
+// of them; its class logits are the other run's rows for its classes, every
+// other weight the other run's own.
+TEST_CASE("warm start onto a selection of the classes keeps their rows", "[fit][classes]") {
+  const data::Dataset ds = make_dataset(4, 1, 40, 10);
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 1;
+  std::string err;
+  const std::string base = tmpdir("cls_base"), warm = tmpdir("cls_warm");
+  FitResult rb, rw;
+  REQUIRE(fit(ds, sub, o, base, &rb, &err));
+  data::Dataset chairs = ds;
+  REQUIRE(data::select_classes(&chairs, {"chair"}, &err));
+  REQUIRE(chairs.classes == std::vector<std::string>{"chair"});
+  FitOptions z = o;
+  z.lambda_p = z.lambda_s = z.lambda_c = 0;
+  z.init_from = base;
+  REQUIRE(fit(chairs, sub, z, warm, &rw, &err));
+  const auto tb = checkpoint_tensors(base, sub, o, kCrop, 2), tw = checkpoint_tensors(warm, sub, o, kCrop, 1);
+  HbeoNet probe(net_config(sub, o, kCrop, 1));
+  const auto named = probe->named_parameters();
+  REQUIRE(named.size() <= tw.size());
+  std::vector<int64_t> rows;
+  for (int64_t i = 0; i < sub.dim; ++i) rows.push_back(i);
+  rows.push_back(sub.dim + 1);  // chair, the second class of the base run
+  for (int64_t i = 0; i < 35; ++i) rows.push_back(sub.dim + 2 + i);
+  const torch::Tensor idx = torch::tensor(rows, torch::kLong);
+  for (size_t i = 0; i < named.size(); ++i) {
+    const bool head = named[i].key().rfind("fc2.", 0) == 0;
+    INFO(named[i].key());
+    REQUIRE(torch::equal(tw[i], head ? tb[i].index_select(0, idx) : tb[i]));
+  }
+  // A run of fewer classes cannot start a run of more.
+  FitOptions back = o;
+  back.init_from = warm;
+  CHECK_FALSE(fit(ds, sub, back, tmpdir("cls_bad"), &rw, &err));
+  CHECK(err.find("class 'car'") != std::string::npos);
+  std::filesystem::remove_all(base);
+  std::filesystem::remove_all(warm);
+  std::filesystem::remove_all(tmpdir("cls_bad"));
+}
+
 TEST_CASE("loss weights, voxel shape loss and lr schedule: trained, resumable, checked", "[fit]") {
   const data::Dataset ds = make_dataset(4, 1, 40, 10);
   const Subspace sub = make_subspace(ds);

@@ -84,6 +84,50 @@ uint16_t encode_depth(float x) {
   return uint16_t(q);
 }
 
+bool select_classes(Dataset* ds, const std::vector<std::string>& keep, std::string* error) {
+  if (keep.empty()) {
+    *error = "class selection: no class named";
+    return false;
+  }
+  std::vector<int> new_id(ds->classes.size(), -1);
+  for (size_t k = 0; k < keep.size(); ++k) {
+    size_t c = 0;
+    while (c < ds->classes.size() && ds->classes[c] != keep[k]) ++c;
+    if (c == ds->classes.size()) {
+      std::string have;
+      for (const auto& n : ds->classes) have += (have.empty() ? "" : ", ") + n;
+      *error = "class selection: '" + keep[k] + "' is not a class of the dataset (" + have + ")";
+      return false;
+    }
+    if (new_id[c] >= 0) {
+      *error = "class selection: '" + keep[k] + "' named twice";
+      return false;
+    }
+    new_id[c] = int(k);
+  }
+  std::vector<int64_t> new_obj(ds->objects.size(), -1);
+  std::vector<Object> objects;
+  for (size_t i = 0; i < ds->objects.size(); ++i) {
+    Object& o = ds->objects[i];
+    if (o.class_id >= new_id.size() || new_id[o.class_id] < 0) continue;
+    o.class_id = uint32_t(new_id[o.class_id]);
+    new_obj[i] = int64_t(objects.size());
+    objects.push_back(std::move(o));
+  }
+  size_t w = 0;
+  for (size_t i = 0; i < ds->views.size(); ++i) {
+    View& v = ds->views[i];
+    if (v.object >= new_obj.size() || new_obj[v.object] < 0) continue;
+    v.object = uint32_t(new_obj[v.object]);
+    if (w != i) ds->views[w] = std::move(v);
+    ++w;
+  }
+  ds->views.resize(w);
+  ds->objects = std::move(objects);
+  ds->classes = keep;
+  return true;
+}
+
 size_t object_record_bytes(uint32_t grid) { return 64 + 4 * 3 + 12 + (size_t(grid) * grid * grid + 7) / 8; }
 size_t view_record_bytes(uint32_t crop) { return 4 + 12 + 2 * size_t(crop) * crop; }
 

@@ -74,6 +74,13 @@ struct Dataset {
 bool write_dataset(const std::string& path, const Dataset& ds, std::string* error);
 bool read_dataset(const std::string& path, Dataset* ds, std::string* error);
 
+// Keeps the objects of the classes named in keep (each a class of ds, named
+// once) and their views, in the file's order: ds->classes becomes keep, the
+// objects' class ids are remapped to it, the views' object indices
+// renumbered. The training side's class selection (hbeo-train fit
+// --classes); false with *error on an unknown, repeated or empty selection.
+bool select_classes(Dataset* ds, const std::vector<std::string>& keep, std::string* error);
+
 // Record sizes of the format above, in bytes.
 size_t object_record_bytes(uint32_t grid);
 size_t view_record_bytes(uint32_t crop);

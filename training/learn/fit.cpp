@@ -174,12 +174,44 @@ std::string warm_start(const data::Dataset& ds, const FitOptions& opt, const Net
   if (!read_state(opt.init_from + "/state.txt", &m)) return opt.init_from + "/state.txt: cannot read (--init-from)";
   if (m["head"] != head_name(opt.head) || m["channels"] != join_ints(cfg.channels) ||
       m["fc"] != std::to_string(cfg.fc) || m["shape_dim"] != std::to_string(cfg.shape_dim) ||
-      m["input"] != std::to_string(cfg.input) || m["classes"] != join_strs(ds.classes))
-    return "--init-from: head/network/classes differ from this run's";
+      m["input"] != std::to_string(cfg.input))
+    return "--init-from: head/network differ from this run's";
+  // The run's classes: the other run's, or a selection of them (fit
+  // --classes), whose class logits are the other run's rows for them.
+  const std::vector<std::string> from = split_str(m["classes"]);
+  std::vector<int64_t> rows;
+  for (const auto& c : ds.classes) {
+    const auto it = std::find(from.begin(), from.end(), c);
+    if (it == from.end())
+      return "--init-from: class '" + c + "' is not one of the other run's (" + m["classes"] + ")";
+    rows.push_back(int64_t(it - from.begin()));
+  }
   init->epochs = m["epochs_done"];
   init->wall_s = m["wall_s"];
   init->command = m["command"];
-  if (!opt.resume) load_model(opt.init_from, net, &t->mean, &t->std);
+  if (opt.resume) return "";
+  if (from == ds.classes) {
+    load_model(opt.init_from, net, &t->mean, &t->std);
+    return "";
+  }
+  NetConfig fcfg = cfg;
+  fcfg.num_classes = int(from.size());
+  HbeoNet other(fcfg);
+  load_model(opt.init_from, other, &t->mean, &t->std);
+  // fc2's outputs: [shape_dim | classes | pose]; the rows of the kept classes.
+  std::vector<int64_t> keep;
+  for (int64_t i = 0; i < cfg.shape_dim; ++i) keep.push_back(i);
+  for (int64_t r : rows) keep.push_back(cfg.shape_dim + r);
+  for (int64_t i = 0; i < cfg.pose_outputs(); ++i) keep.push_back(fcfg.shape_dim + fcfg.num_classes + i);
+  const torch::Tensor idx = torch::tensor(keep, torch::kLong);
+  torch::NoGradGuard ng;
+  auto src = other->named_parameters(), dst = net->named_parameters();
+  for (auto& p : dst) {
+    const torch::Tensor& v = src[p.key()];
+    p.value().copy_(p.key().rfind("fc2.", 0) == 0 ? v.index_select(0, idx) : v);
+  }
+  auto sb = other->named_buffers(), db = net->named_buffers();
+  for (auto& b : db) b.value().copy_(sb[b.key()]);
   return "";
 }
 

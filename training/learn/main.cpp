@@ -9,6 +9,7 @@
 #endif
 
 #include "fit.h"
+#include "fit_state.h"
 #include "import.h"
 #include "subspace.h"
 
@@ -94,6 +95,10 @@ int main(int argc, char** argv) {
   fit->add_option("--mirror", fo.mirror, "share of samples seen mirrored (0..1; training/learn/mirror.h)");
   fit->add_option("--real-weight", fo.real_weight, "each real training view counts this many times in the epoch's pool (1..100)");
   fit->add_option("--init-from", fo.init_from, "start from this run directory's weights (fresh optimiser)");
+  std::string f_classes;
+  fit->add_option("--classes", f_classes,
+                  "train on these of the dataset's classes only, e.g. car,airplane,sofa,chair (default: all); "
+                  "--init-from may name a run of more classes");
   fit->add_option("--channels", f_channels, "conv widths (default network: 16,32,64,128,64)");
   fit->add_option("--fc", fo.fc);
   fit->add_flag("--resume", fo.resume, "continue from the run directory's last checkpoint");
@@ -156,6 +161,10 @@ int main(int argc, char** argv) {
     data::Dataset ds;
     learn::Subspace s;
     if (!load_dataset(f_dataset, &ds)) return 1;
+    if (!f_classes.empty() && !data::select_classes(&ds, learn::fit_state::split_str(f_classes), &err)) {
+      std::fprintf(stderr, "hbeo-train: --classes: %s\n", err.c_str());
+      return 2;
+    }
     if (!learn::load_subspace(f_sub, &s, &err)) {
       std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
       return 1;
