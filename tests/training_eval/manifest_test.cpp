@@ -56,6 +56,12 @@ TEST_CASE("load_test_objects reads a dir: manifest, its test (or val) rows and c
   REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", data::Split::kVal, {}, &objs, &skipped, &err));
   REQUIRE(objs.size() == 1);
   CHECK(objs[0].name == "box-val");
+  // The train split (hbeo-eval --split train: a manifest the model never saw).
+  objs.clear();
+  skipped.clear();
+  REQUIRE(eval::load_test_objects((root / "objects.tsv").string(), "", data::Split::kTrain, {}, &objs, &skipped, &err));
+  REQUIRE(objs.size() == 1);
+  CHECK(objs[0].name == "box-train");
   // A missing manifest is an error, not a crash.
   CHECK_FALSE(eval::load_test_objects((root / "nope.tsv").string(), "", data::Split::kTest, {}, &objs, &skipped, &err));
   CHECK_FALSE(err.empty());

@@ -253,6 +253,45 @@ TEST_CASE("warm start onto a selection of the classes keeps their rows", "[fit][
   std::filesystem::remove_all(tmpdir("cls_bad"));
 }
 
+TEST_CASE("validate_run: a run's checkpoint per class and kind on the val views", "[fit][validate]") {
+  const data::Dataset ds = make_dataset(4, 2, 40, 10);
+  const Subspace sub = make_subspace(ds);
+  FitOptions o = small_options();
+  o.views_per_epoch = 96;
+  o.epochs = 1;
+  std::string err;
+  const std::string dir = tmpdir("validate");
+  FitResult r;
+  REQUIRE(fit(ds, sub, o, dir, &r, &err));
+  std::vector<ValidationRow> rows;
+  REQUIRE(validate_run(dir, ds, sub, 1000, &rows, &err));
+  // The fixture's objects are all real: car, chair and all, each real and all.
+  REQUIRE(rows.size() == 6);
+  size_t per_class = 0;
+  for (const auto& row : rows) {
+    CHECK(row.kind != "procedural");
+    CHECK((row.s.val_acc >= 0 && row.s.val_acc <= 1));
+    CHECK((row.s.val_iou >= 0 && row.s.val_iou <= 1));
+    if (row.cls != "all" && row.kind == "all") per_class += row.views;
+  }
+  CHECK(rows.back().cls == "all");
+  CHECK(rows.back().views == 2 * 2 * 10);
+  CHECK(per_class == rows.back().views);
+  // The fit's own last validation is the same network on the same views.
+  CHECK(rows.back().s.val_iou == Approx(r.history.back().val_iou).margin(1e-9));
+  CHECK(rows.back().s.val_mean_deg == Approx(r.history.back().val_mean_deg).margin(1e-6));
+  // At most max_views per row.
+  rows.clear();
+  REQUIRE(validate_run(dir, ds, sub, 7, &rows, &err));
+  for (const auto& row : rows) CHECK(row.views <= 7);
+  // Another dataset's classes are refused.
+  data::Dataset chairs = ds;
+  REQUIRE(data::select_classes(&chairs, {"chair"}, &err));
+  CHECK_FALSE(validate_run(dir, chairs, sub, 1000, &rows, &err));
+  CHECK(err.find("classes") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("loss weights, voxel shape loss and lr schedule: trained, resumable, checked", "[fit]") {
   const data::Dataset ds = make_dataset(4, 1, 40, 10);
   const Subspace sub = make_subspace(ds);

@@ -67,8 +67,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-range", o.sensor_params.max_range_m, "sensor track: farthest object distance (m)")->capture_default_str();
   app.add_option("--noise", o.sensor_params.noise_mm_per_m2, "sensor track: depth sigma in mm per m^2")->capture_default_str();
   std::string split = "test";
-  app.add_option("--split", split, "manifest split to evaluate: test (the report) or val (to choose options)")
-      ->check(CLI::IsMember({"test", "val"}))->capture_default_str();
+  app.add_option("--split", split,
+                 "manifest split to evaluate: test (the report), val (to choose options) or train (only for a "
+                 "manifest of objects the model never saw, e.g. training/manifest/hbeo-v1-more.tsv for the "
+                 "committed model: an independent set)")
+      ->check(CLI::IsMember({"test", "val", "train"}))->capture_default_str();
   app.add_option("--depth-residual-weight", o.depth_residual_weight,
                  "weight w of the depth-residual ablation row")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--depth-residual-clip", o.depth_residual_clip,
@@ -116,7 +119,8 @@ int main(int argc, char** argv) {
   if (classes.empty())
     for (int i = 0; i < mdn->desc.n_classes; ++i) classes.push_back(mdn->desc.class_names[i]);
 
-  o.split = split == "val" ? hbeo::data::Split::kVal : hbeo::data::Split::kTest;
+  o.split = split == "val" ? hbeo::data::Split::kVal
+                            : (split == "train" ? hbeo::data::Split::kTrain : hbeo::data::Split::kTest);
   hbeo::eval::LoadedObjects loaded;
   if (!hbeo::eval::load_eval_objects(manifest, cache, o.split, classes, &loaded, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());

@@ -130,8 +130,9 @@ void intro_md(std::ostream& md, const RunInfo& info) {
     }
   }
   md << "; " << info.objects
-     << (o.split == data::Split::kVal ? " validation objects (the manifest's val split), "
-                                      : " held-out objects (the manifest's test split), ")
+     << (o.split == data::Split::kVal     ? " validation objects (the manifest's val split), "
+         : o.split == data::Split::kTrain ? " objects of the manifest's train split (a manifest the model was not trained on), "
+                                          : " held-out objects (the manifest's test split), ")
      << o.views_per_object << " views per object and track, seed " << o.seed
      << ", anytime budget " << o.steps << " steps; "
      << (info.threads == 1 ? std::string("one worker thread") : std::to_string(info.threads) + " worker threads")

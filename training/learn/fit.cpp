@@ -382,6 +382,59 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   return true;
 }
 
+bool validate_run(const std::string& dir, const data::Dataset& ds, const Subspace& sub, int max_views,
+                  std::vector<ValidationRow>* rows, std::string* error) {
+  std::map<std::string, std::string> m;
+  if (!read_state(dir + "/state.txt", &m)) {
+    *error = dir + "/state.txt: cannot read";
+    return false;
+  }
+  NetConfig cfg = net_config(split_ints(m["channels"]), std::stoi(m["fc"]), std::stoi(m["input"]),
+                             std::stoi(m["shape_dim"]));
+  cfg.num_classes = int(split_str(m["classes"]).size());
+  if (!parse_head(m["head"], &cfg.head) || cfg.shape_dim != sub.dim || cfg.input != int(ds.crop)) {
+    *error = dir + ": head, shape_dim or input does not match the subspace or the dataset";
+    return false;
+  }
+  if (m["classes"] != join_strs(ds.classes)) {
+    *error = dir + ": the run's classes (" + m["classes"] + ") are not the dataset's (" + join_strs(ds.classes) + ")";
+    return false;
+  }
+  HbeoNet net(cfg);
+  torch::Tensor tmean, tstd;
+  load_model(dir, net, &tmean, &tstd);
+  const std::vector<float> vmean = to_vec(tmean), vstd = to_vec(tstd);
+  std::vector<int> held, test;
+  for (size_t i = 0; i < ds.views.size(); ++i) {
+    const auto sp = ds.objects[ds.views[i].object].split;
+    if (sp == data::Split::kVal) held.push_back(int(i));
+    if (sp == data::Split::kTest) test.push_back(int(i));
+  }
+  if (held.empty()) held = test;
+  std::vector<std::string> names = ds.classes;
+  names.push_back("all");
+  for (size_t c = 0; c < names.size(); ++c)
+    for (const char* kind : {"real", "procedural", "all"}) {
+      std::vector<int> v;
+      for (int i : held) {
+        const auto& o = ds.objects[ds.views[i].object];
+        if (c < ds.classes.size() && o.class_id != c) continue;
+        const bool real = o.source == data::Source::kReal;
+        if ((kind[0] == 'r' && !real) || (kind[0] == 'p' && real)) continue;
+        v.push_back(i);
+      }
+      if (v.empty()) continue;
+      cap_views(&v, max_views);
+      ValidationRow r;
+      r.cls = names[c];
+      r.kind = kind;
+      r.views = v.size();
+      r.s = evaluate(net, ds, sub, v, vmean, vstd);
+      rows->push_back(r);
+    }
+  return true;
+}
+
 bool export_run(const std::string& dir, const Subspace& sub, const std::string& out_path,
                 std::string* error, float shape_threshold) {
   std::map<std::string, std::string> m;

@@ -80,4 +80,19 @@ EpochStats evaluate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub,
                     const std::vector<int>& views, const std::vector<float>& tmean,
                     const std::vector<float>& tstd);
 
+// The network of a run directory's checkpoint on the dataset's val views
+// (its test views when it has no val split), per class and kind (real
+// meshes, procedural shapes; stretched copies count as real), and over all
+// (class "all"): class accuracy, shape IoU of the decoded prediction, pose
+// error of the top component's mean. At most max_views views per class and
+// kind, evenly strided. The dataset's classes must be the run's (select them
+// first: data::select_classes). hbeo-train validate prints it.
+struct ValidationRow {
+  std::string cls, kind;  // kind: "real", "procedural", "all"
+  size_t views = 0;
+  EpochStats s;
+};
+bool validate_run(const std::string& run_dir, const data::Dataset& ds, const Subspace& sub, int max_views,
+                  std::vector<ValidationRow>* rows, std::string* error);
+
 }  // namespace hbeo::learn

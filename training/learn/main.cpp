@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -122,6 +123,15 @@ int main(int argc, char** argv) {
   imp->add_option("--calib-views", io.calib_views, "training views for the BatchNorm statistics")
       ->check(CLI::Range(1, 1 << 20))->capture_default_str();
 
+  auto* val = app.add_subcommand("validate", "a run's network on the dataset's val views, per class and kind");
+  std::string v_run, v_dataset, v_sub;
+  int v_views = 2000;
+  val->add_option("--run", v_run, "run directory of hbeo-train fit")->required();
+  val->add_option("--dataset", v_dataset)->required();
+  val->add_option("--subspace", v_sub)->required();
+  val->add_option("--views", v_views, "at most this many views per class and kind, evenly strided")
+      ->check(CLI::Range(1, 1 << 24))->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   std::string err;
 
@@ -180,6 +190,33 @@ int main(int argc, char** argv) {
     }
     std::printf("fit: %d epochs, %.0f s, %.1f img/s (%.1f per CPU-s), %s/model.hbw%s\n", res.epochs_done,
                 res.wall_s, res.img_per_s, res.img_per_cpu_s, f_out.c_str(), res.stopped_by_budget ? " (budget)" : "");
+    return 0;
+  }
+  if (*val) {
+    data::Dataset ds;
+    learn::Subspace s;
+    if (!load_dataset(v_dataset, &ds)) return 1;
+    std::map<std::string, std::string> st;
+    if (!learn::fit_state::read_state(v_run + "/state.txt", &st)) {
+      std::fprintf(stderr, "hbeo-train: %s/state.txt: cannot read\n", v_run.c_str());
+      return 1;
+    }
+    // A run of some of the dataset's classes (fit --classes) sees only those.
+    if (st["classes"] != learn::fit_state::join_strs(ds.classes) &&
+        !data::select_classes(&ds, learn::fit_state::split_str(st["classes"]), &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::vector<learn::ValidationRow> rows;
+    if (!learn::load_subspace(v_sub, &s, &err) || !learn::validate_run(v_run, ds, s, v_views, &rows, &err)) {
+      std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("%-10s %-11s %6s %6s %6s %8s %8s %6s\n", "class", "kind", "views", "acc", "IoU", "pose", "median",
+                ">15");
+    for (const auto& r : rows)
+      std::printf("%-10s %-11s %6zu %6.3f %6.3f %8.2f %8.2f %5.1f%%\n", r.cls.c_str(), r.kind.c_str(), r.views,
+                  r.s.val_acc, r.s.val_iou, r.s.val_mean_deg, r.s.val_median_deg, 100 * r.s.val_gross);
     return 0;
   }
   if (*exp) {
