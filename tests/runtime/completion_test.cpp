@@ -139,15 +139,16 @@ TEST_CASE("completion options are checked at init") {
 // completion (default lambda): result_hash with every top candidate's
 // residual bits folded in. The same on scalar, SSE2 and AVX2 kernels and
 // with the completion kernel built at -O0 or -O3 -mavx2 (x86-64), and on
-// aarch64 under qemu (2026-12-18). Regenerated for the stage-11 model
-// (the runtime unchanged; scalar, SSE2, AVX2 and AVX-512 agree).
+// aarch64 under qemu (2026-12-18). Regenerated for the stage-11 and the
+// stage-12 models (the runtime unchanged; scalar, SSE2, AVX2 and AVX-512
+// agree).
 TEST_CASE("completion golden runs on the committed frames") {
   const auto& m = model::kModel;
   Arena a(hbeo::arena_bytes(m));
   hbeo::Estimator est;
   REQUIRE(est.init(a.base, a.size, &m, completion_options()) == hbeo::Status::kOk);
-  const uint64_t golden[4] = {0xf4975c155ff68293ull, 0x2b3a87b66da89234ull, 0x04f501a0930a417dull,
-                              0xb9c245ec7d6a16dbull};
+  const uint64_t golden[4] = {0x369903a32e5196acull, 0xf4cac72f11d70481ull, 0x4675d50bfdbe6b25ull,
+                              0x2b1fec83ffb793e0ull};
   for (int f = 0; f < 4; ++f) {
     Frame fr;
     REQUIRE(load_frame(kFrameNames[f], &fr));
