@@ -42,21 +42,30 @@ void ratios(const char* cls, int version, int n, std::vector<double>* height, st
 
 }  // namespace
 
-// The hash of the first 20 shapes of every class: a change to version 1 would
-// silently change the datasets scripts/train-default rebuilds.
-TEST_CASE("procedural: version 1 is the committed datasets' generator, bit for bit", "[procedural]") {
+// The hash of the first 20 shapes of every class and version: a change to
+// version 1 would silently change the datasets scripts/train-default
+// rebuilds, one to version 2 hbeo-v1swx16rg (docs/data.md). The generators
+// name each random draw before the call that uses it, so the bits do not
+// depend on a compiler's argument order (GCC 12 and clang 14 agree).
+TEST_CASE("procedural: each version keeps its shapes, bit for bit", "[procedural]") {
   CHECK(ProceduralOptions{}.version == 1);
   std::string err;
-  uint64_t h = 0xCBF29CE484222325ull;
-  for (const char* cls : {"car", "airplane", "sofa", "chair", "table", "bed"})
-    for (uint64_t seed = 1; seed <= 20; ++seed) {
-      SplitMix g{seed};
-      Mesh m;
-      REQUIRE(generate_shape(cls, &g, &m, &err));
-      h = fnv(h, m.v.data(), m.v.size() * sizeof(float));
-      h = fnv(h, m.f.data(), m.f.size() * sizeof(uint32_t));
-    }
-  CHECK(h == 0xae2edd8ce0a0191full);
+  const uint64_t golden[2] = {0xae2edd8ce0a0191full, 0x531ab6bd9eaa892dull};
+  for (int version : {1, 2}) {
+    ProceduralOptions po;
+    po.version = version;
+    uint64_t h = 0xCBF29CE484222325ull;
+    for (const char* cls : {"car", "airplane", "sofa", "chair", "table", "bed"})
+      for (uint64_t seed = 1; seed <= 20; ++seed) {
+        SplitMix g{seed};
+        Mesh m;
+        REQUIRE(generate_shape(cls, &g, &m, &err, po));
+        h = fnv(h, m.v.data(), m.v.size() * sizeof(float));
+        h = fnv(h, m.f.data(), m.f.size() * sizeof(uint32_t));
+      }
+    INFO("version " << version << " hash " << std::hex << h);
+    CHECK(h == golden[version - 1]);
+  }
 }
 
 TEST_CASE("procedural: an unknown generator version is refused", "[procedural]") {

@@ -24,6 +24,23 @@ void tri(Mesh* m, uint32_t a, uint32_t b, uint32_t c) {
   m->f.push_back(c);
 }
 
+// One wing on side s (-1 or 1): a planform quadrilateral in (x, z) from the
+// root chord at z = 0 to the tip chord at z = s * span_half, the tip `sweep`
+// further back, extruded thinly in y around wy + lift.
+void wing(Mesh* m, int s, double span_half, double root, double tip, double sweep, double wx, double wy, double th,
+          double lift) {
+  const double zr = 0, zt = s * span_half;
+  const double q[8] = {wx + root / 2, zr, wx - root / 2, zr, wx - sweep - tip / 2, zt, wx - sweep + tip / 2, zt};
+  // add_prism along Y takes (u, w) = (z, x), counter-clockwise seen down +Y.
+  double uw[8];
+  for (int i = 0; i < 4; ++i) {
+    const int k = s > 0 ? i : 3 - i;
+    uw[2 * i] = q[2 * k + 1];
+    uw[2 * i + 1] = q[2 * k];
+  }
+  add_prism(m, 1, uw, 4, wy - th / 2 + lift, wy + th / 2 + lift);
+}
+
 // Wheels: four cylinders along Z.
 void car(SplitMix* r, Mesh* m) {
   const double L = 1.0, W = U(r, 0.36, 0.55), H = U(r, 0.14, 0.30);
@@ -56,27 +73,20 @@ void car(SplitMix* r, Mesh* m) {
 void airplane(SplitMix* r, Mesh* m) {
   const double L = 1.0, fr = U(r, 0.035, 0.09);  // fuselage radius
   add_ellipsoid(m, 0.0, 0.0, 0.0, L / 2, fr, fr * U(r, 0.9, 1.1), 20, 10);
-  add_cylinder(m, 0, std::array<double, 3>{U(r, -0.1, 0.05), 0, 0}.data(), fr * 0.97, L * U(r, 0.2, 0.33), 14);
+  // Draws are named before the call: the order of a call's arguments is
+  // unspecified, and each compiler would draw them in its own (these keep
+  // GCC's, the committed datasets').
+  const double sec_half = L * U(r, 0.2, 0.33), sec_x = U(r, -0.1, 0.05);
+  add_cylinder(m, 0, std::array<double, 3>{sec_x, 0, 0}.data(), fr * 0.97, sec_half, 14);
   const double span = U(r, 0.5, 1.1) * L / 2, root = U(r, 0.12, 0.3), taper = U(r, 0.2, 1.0);
   const double sweep = U(r, -0.05, 0.35) * span, wx = U(r, -0.15, 0.1), th = U(r, 0.008, 0.025);
   const double wy = U(r, -0.7, 0.7) * fr, dihed = U(r, -0.05, 0.12) * span;
-  // Each wing is a planform quadrilateral in (x, z), extruded thinly in y.
   for (int s = -1; s <= 1; s += 2) {
-    const double tip = root * taper;
-    const double zr = 0, zt = s * span;
-    double q[8] = {wx + root / 2, zr, wx - root / 2, zr, wx - sweep - tip / 2, zt, wx - sweep + tip / 2, zt};
-    // add_prism along Y takes (u, w) = (z, x): convert and orient counter-clockwise.
-    double uw[8];
-    for (int i = 0; i < 4; ++i) { uw[2 * i] = q[2 * i + 1]; uw[2 * i + 1] = q[2 * i]; }
-    if (s < 0) {
-      double t[8];
-      for (int i = 0; i < 4; ++i) { t[2 * i] = uw[2 * (3 - i)]; t[2 * i + 1] = uw[2 * (3 - i) + 1]; }
-      for (int i = 0; i < 8; ++i) uw[i] = t[i];
-    }
-    add_prism(m, 1, uw, 4, wy - th / 2 + dihed * 0.5, wy + th / 2 + dihed * 0.5);
+    wing(m, s, span, root, root * taper, sweep, wx, wy, th, dihed * 0.5);
     if (coin(r, 0.6)) {  // engine under the wing
       const double c[3] = {wx + root * 0.3 - sweep * 0.4, wy - fr * 0.8, s * span * U(r, 0.25, 0.45)};
-      add_cylinder(m, 0, c, fr * U(r, 0.35, 0.6), root * U(r, 0.3, 0.5), 12);
+      const double half = root * U(r, 0.3, 0.5), radius = fr * U(r, 0.35, 0.6);
+      add_cylinder(m, 0, c, radius, half, 12);
     }
   }
   // Horizontal tail and fin at the back (-X).
@@ -275,22 +285,10 @@ void car_v2(SplitMix* r, Mesh* m) {
   if (type == kSports && coin(r, 0.5)) add_box(m, -L / 2 + 0.05, y1 + U(r, 0.03, 0.06), 0, 0.04, 0.006, W * 0.45);
 }
 
-// One wing pair: a planform quadrilateral in (x, z) per side, extruded
-// thinly in y. span_half: root to tip; sweep: how far back the tip sits.
+// One wing pair (wing on each side, s = -1 and 1).
 void wing_pair(Mesh* m, double span_half, double root, double tip, double sweep, double wx, double wy, double th,
-               double dihedral) {
-  for (int s = -1; s <= 1; s += 2) {
-    const double q[8] = {wx + root / 2, 0, wx - root / 2, 0, wx - sweep - tip / 2, s * span_half,
-                         wx - sweep + tip / 2, s * span_half};
-    // add_prism along Y takes (u, w) = (z, x), counter-clockwise seen down +Y.
-    double uw[8];
-    for (int i = 0; i < 4; ++i) {
-      const int k = s > 0 ? i : 3 - i;
-      uw[2 * i] = q[2 * k + 1];
-      uw[2 * i + 1] = q[2 * k];
-    }
-    add_prism(m, 1, uw, 4, wy - th / 2 + dihedral, wy + th / 2 + dihedral);
-  }
+               double lift) {
+  for (int s = -1; s <= 1; s += 2) wing(m, s, span_half, root, tip, sweep, wx, wy, th, lift);
 }
 
 // A fin in the (x, y) plane at the tail: chord c at its root y0, height h.
@@ -308,10 +306,17 @@ void airplane_v2(SplitMix* r, Mesh* m) {
   const double L = 1.0, th = U(r, 0.008, 0.022);
   if (type == kFlyingWing) {  // a swept planform, a small centre body, no tail
     const double span = U(r, 0.75, 1.3) * L, root = U(r, 0.6, 0.95) * L, tip = U(r, 0.05, 0.2) * L;
-    wing_pair(m, span, root, tip, U(r, 0.3, 0.6) * span, root / 2 - L / 2 + 0.02, 0, th * 1.5, U(r, 0.0, 0.05) * span);
-    add_ellipsoid(m, 0, 0, 0, L / 2, U(r, 0.03, 0.07), U(r, 0.08, 0.18), 16, 8);
+    // Draws are named before each call: the order of a call's arguments is
+    // unspecified, and each compiler would draw them in its own.
+    const double lift = U(r, 0.0, 0.05) * span, sweep = U(r, 0.3, 0.6) * span;
+    wing_pair(m, span, root, tip, sweep, root / 2 - L / 2 + 0.02, 0, th * 1.5, lift);
+    const double bz = U(r, 0.08, 0.18), by = U(r, 0.03, 0.07);
+    add_ellipsoid(m, 0, 0, 0, L / 2, by, bz, 16, 8);
     if (coin(r, 0.4))
-      for (int s = -1; s <= 1; s += 2) fin(m, -L / 2 + 0.05, 0, U(r, 0.1, 0.2), U(r, 0.05, 0.12), 0.03, th, s * span * 0.3);
+      for (int s = -1; s <= 1; s += 2) {
+        const double h = U(r, 0.05, 0.12), c = U(r, 0.1, 0.2);
+        fin(m, -L / 2 + 0.05, 0, c, h, 0.03, th, s * span * 0.3);
+      }
     return;
   }
   double fr, span_half, root, taper, sweep, wx, wy, dihed;
@@ -339,7 +344,10 @@ void airplane_v2(SplitMix* r, Mesh* m) {
       break;
   }
   add_ellipsoid(m, 0.0, 0.0, 0.0, L / 2, fr, fr * U(r, 0.9, 1.1), 20, 10);
-  if (type != kGlider) add_cylinder(m, 0, std::array<double, 3>{U(r, -0.1, 0.05), 0, 0}.data(), fr * 0.97, L * U(r, 0.2, 0.33), 14);
+  if (type != kGlider) {
+    const double sec_half = L * U(r, 0.2, 0.33), sec_x = U(r, -0.1, 0.05);
+    add_cylinder(m, 0, std::array<double, 3>{sec_x, 0, 0}.data(), fr * 0.97, sec_half, 14);
+  }
   wing_pair(m, span_half * L, root, root * taper, sweep, wx, wy, th, dihed * span_half);
   if (type == kTransport && coin(r, 0.7)) {  // engines under the wings, one or two per side
     const int per = coin(r, 0.3) ? 2 : 1;
@@ -347,7 +355,8 @@ void airplane_v2(SplitMix* r, Mesh* m) {
       for (int k = 0; k < per; ++k) {
         const double f = per == 1 ? U(r, 0.25, 0.45) : (k ? 0.6 : 0.3);
         const double c[3] = {wx + root * 0.4 - sweep * f, wy - fr * 0.8, s * span_half * f};
-        add_cylinder(m, 0, c, fr * U(r, 0.3, 0.5), root * U(r, 0.3, 0.5), 12);
+        const double half = root * U(r, 0.3, 0.5), radius = fr * U(r, 0.3, 0.5);
+        add_cylinder(m, 0, c, radius, half, 12);
       }
   }
   if (type == kLight && coin(r, 0.8)) add_cylinder(m, 0, std::array<double, 3>{L / 2, 0, 0}.data(), fr * 2.2, 0.004, 16);
@@ -363,7 +372,8 @@ void airplane_v2(SplitMix* r, Mesh* m) {
     else
       fin(m, -L / 2 + 0.01, fr * 0.4, fc, fh, -U(r, 0.0, 0.1), th);
     const double ty = t_tail && !twin ? fr * 0.4 + fh : U(r, -0.3, 0.5) * fr;
-    wing_pair(m, hs, hc, hc * U(r, 0.4, 0.9), U(r, 0.0, 0.5) * hs, -L / 2 + hc * 0.7, ty, th, 0.0);
+    const double tsweep = U(r, 0.0, 0.5) * hs, ttip = hc * U(r, 0.4, 0.9);
+    wing_pair(m, hs, hc, ttip, tsweep, -L / 2 + hc * 0.7, ty, th, 0.0);
   }
 }
 
