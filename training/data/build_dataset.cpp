@@ -58,56 +58,6 @@ bool check_options(const BuildOptions& o, std::string* error) {
   return true;
 }
 
-// The manifest's entries (none without --manifest) with their classes
-// checked against --classes and the standard ones, the folder its relative
-// paths start from, and the package cache when an entry needs it. *notes
-// gets the classes read in another case and the rows left out because their
-// class is not in --classes.
-bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, std::string* base_dir,
-                  std::vector<std::string>* notes, std::string* error) {
-  *base_dir = ".";
-  if (!o.manifest.empty()) {
-    if (!read_manifest(o.manifest, entries, error)) return false;
-    if (!o.extra_manifest.empty()) {
-      std::vector<ManifestEntry> more;
-      if (!read_manifest(o.extra_manifest, &more, error)) return false;
-      for (const auto& e : more)
-        if (e.source.rfind("pkg:", 0) != 0) {
-          *error = entry_where(e) + ": rows of --extra-manifest must name a pkg: source";
-          return false;
-        }
-      entries->insert(entries->end(), more.begin(), more.end());
-    }
-    const size_t sl = o.manifest.find_last_of('/');
-    if (sl != std::string::npos) *base_dir = o.manifest.substr(0, sl);
-    std::vector<std::string> known = o.classes;
-    for (const auto& c : standard_classes())
-      if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
-    if (!resolve_classes(entries, known, notes, error)) return false;
-    std::map<std::string, int> left_out;
-    for (const auto& e : *entries)
-      if (std::find(o.classes.begin(), o.classes.end(), e.cls) == o.classes.end()) left_out[e.cls]++;
-    if (!left_out.empty()) {
-      std::string l;
-      int n = 0;
-      for (const auto& kv : left_out) {
-        l += (l.empty() ? "" : ", ") + kv.first + " " + std::to_string(kv.second);
-        n += kv.second;
-      }
-      notes->push_back(o.manifest + ": " + std::to_string(n) + (n == 1 ? " row" : " rows") +
-                       " of classes not in --classes left out (" + l + ")");
-    }
-  }
-  bool needs_cache = false;
-  for (const auto& e : *entries) needs_cache |= e.source.rfind("pkg:", 0) == 0;
-  struct stat st;
-  if (needs_cache && (o.cache.empty() || ::stat(o.cache.c_str(), &st) != 0)) {
-    *error = "build: package cache '" + o.cache + "' not found (run 'hbeo-data fetch --cache DIR' first)";
-    return false;
-  }
-  return true;
-}
-
 Dataset dataset_header(const BuildOptions& o) {
   Dataset header;
   header.crop = uint32_t(o.crop);
@@ -280,12 +230,11 @@ bool write_final(const std::string& out, const Dataset& header, size_t views, co
 // Lines counting objects and views per class, split and source, appended to *lines.
 void add_count_lines(const Dataset& header, const std::vector<uint32_t>& view_count,
                      std::vector<std::string>* lines) {
-  const char* sp[3] = {"train", "val", "test"};
   const char* so[2] = {"real", "procedural"};
   std::map<std::string, std::pair<size_t, size_t>> counts;
   for (size_t i = 0; i < header.objects.size(); ++i) {
     const Object& ob = header.objects[i];
-    const std::string k = header.classes[ob.class_id] + " " + sp[uint32_t(ob.split)] + " " + so[uint32_t(ob.source)];
+    const std::string k = header.classes[ob.class_id] + " " + split_name(ob.split) + " " + so[uint32_t(ob.source)];
     counts[k].first += 1;
     counts[k].second += view_count[i];
   }
@@ -295,6 +244,56 @@ void add_count_lines(const Dataset& header, const std::vector<uint32_t>& view_co
 }
 
 }  // namespace
+
+// The manifest's entries (none without --manifest) with their classes
+// checked against --classes and the standard ones, the folder its relative
+// paths start from, and the package cache when an entry needs it. *notes
+// gets the classes read in another case and the rows left out because their
+// class is not in --classes.
+bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, std::string* base_dir,
+                  std::vector<std::string>* notes, std::string* error) {
+  *base_dir = ".";
+  if (!o.manifest.empty()) {
+    if (!read_manifest(o.manifest, entries, error)) return false;
+    if (!o.extra_manifest.empty()) {
+      std::vector<ManifestEntry> more;
+      if (!read_manifest(o.extra_manifest, &more, error)) return false;
+      for (const auto& e : more)
+        if (e.source.rfind("pkg:", 0) != 0) {
+          *error = entry_where(e) + ": rows of --extra-manifest must name a pkg: source";
+          return false;
+        }
+      entries->insert(entries->end(), more.begin(), more.end());
+    }
+    const size_t sl = o.manifest.find_last_of('/');
+    if (sl != std::string::npos) *base_dir = o.manifest.substr(0, sl);
+    std::vector<std::string> known = o.classes;
+    for (const auto& c : standard_classes())
+      if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
+    if (!resolve_classes(entries, known, notes, error)) return false;
+    std::map<std::string, int> left_out;
+    for (const auto& e : *entries)
+      if (std::find(o.classes.begin(), o.classes.end(), e.cls) == o.classes.end()) left_out[e.cls]++;
+    if (!left_out.empty()) {
+      std::string l;
+      int n = 0;
+      for (const auto& kv : left_out) {
+        l += (l.empty() ? "" : ", ") + kv.first + " " + std::to_string(kv.second);
+        n += kv.second;
+      }
+      notes->push_back(o.manifest + ": " + std::to_string(n) + (n == 1 ? " row" : " rows") +
+                       " of classes not in --classes left out (" + l + ")");
+    }
+  }
+  bool needs_cache = false;
+  for (const auto& e : *entries) needs_cache |= e.source.rfind("pkg:", 0) == 0;
+  struct stat st;
+  if (needs_cache && (o.cache.empty() || ::stat(o.cache.c_str(), &st) != 0)) {
+    *error = "build: package cache '" + o.cache + "' not found (run 'hbeo-data fetch --cache DIR' first)";
+    return false;
+  }
+  return true;
+}
 
 bool build_dataset(const BuildOptions& o, BuildReport* rep, std::string* error) {
   const auto t0 = Clock::now();

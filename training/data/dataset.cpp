@@ -84,6 +84,24 @@ uint16_t encode_depth(float x) {
   return uint16_t(q);
 }
 
+const char* split_name(Split s) {
+  switch (s) {
+    case Split::kTrain: return "train";
+    case Split::kVal: return "val";
+    case Split::kTest: return "test";
+  }
+  return "?";
+}
+
+bool parse_split(const std::string& name, Split* s) {
+  for (Split k : {Split::kTrain, Split::kVal, Split::kTest})
+    if (name == split_name(k)) {
+      *s = k;
+      return true;
+    }
+  return false;
+}
+
 bool select_classes(Dataset* ds, const std::vector<std::string>& keep, std::string* error) {
   if (keep.empty()) {
     *error = "class selection: no class named";

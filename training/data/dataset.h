@@ -37,6 +37,10 @@ constexpr uint32_t kDatasetVersion = 1;
 
 enum class Split : uint32_t { kTrain = 0, kVal = 1, kTest = 2 };
 enum class Source : uint32_t { kReal = 0, kProcedural = 1 };
+// "train", "val", "test" (the manifest's spelling); parse_split is false for
+// anything else.
+const char* split_name(Split s);
+bool parse_split(const std::string& name, Split* s);
 
 struct Object {
   std::string name;

@@ -34,7 +34,8 @@ int usage() {
                "      [--stretch-classes car,airplane,...]\n"
                "      [--threads 2] [--skip-bad] [--quiet] [--no-torcs-wheels]\n"
                "      (--cache: the fetch folder, needed only for the manifest's pkg: sources)\n"
-               "  hbeo-data aspects --manifest M [--cache DIR] [--procedural 300] [--classes car,...]\n"
+               "  hbeo-data aspects --manifest M [--extra-manifest M2] [--cache DIR] [--procedural 300]\n"
+               "      [--classes car,...]\n"
                "      [--seed 1] [--table-long-z]\n"
                "  hbeo-data info FILE\n"
                "  hbeo-data preview FILE OUT.png [--objects 24] [--views 8] [--scale 2]\n");
@@ -55,6 +56,20 @@ bool to_double(const std::string& s, double lo, double hi, double* v) {
   if (s.empty() || *end || !(x >= lo && x <= hi)) return false;
   *v = x;
   return true;
+}
+
+// "a,b,,c" -> {a, b, c}.
+void split_list(const std::string& s, std::vector<std::string>* out) {
+  out->clear();
+  std::string cur;
+  for (char ch : s + ",") {
+    if (ch == ',') {
+      if (!cur.empty()) out->push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
 }
 
 }  // namespace
@@ -93,7 +108,8 @@ int main(int argc, char** argv) {
     // Proportions of the real meshes against the procedural generators (aspects.h, docs/data.md).
     if (!pos.empty() || !kv.count("--manifest")) return usage();
     for (const auto& k : kv) {
-      static const char* known[] = {"--manifest", "--cache", "--procedural", "--classes", "--seed", "--table-long-z"};
+      static const char* known[] = {"--manifest", "--extra-manifest", "--cache", "--procedural", "--classes",
+                                    "--seed", "--table-long-z"};
       bool ok = false;
       for (const char* n : known) ok |= k.first == n;
       if (!ok) {
@@ -101,36 +117,26 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    std::vector<ManifestEntry> entries;
-    if (!read_manifest(kv["--manifest"], &entries, &error)) {
-      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
-      return 1;
-    }
-    std::vector<std::string> notes;
-    if (!resolve_classes(&entries, standard_classes(), &notes, &error)) {
-      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
-      return 1;
-    }
+    BuildOptions bo;  // the build's manifest reading: the same rows, paths and checks
+    bo.manifest = kv["--manifest"];
+    bo.extra_manifest = kv["--extra-manifest"];
+    bo.cache = kv["--cache"];
     AspectOptions ao;
-    ao.cache = kv["--cache"];
-    const std::string& mf = kv["--manifest"];
-    ao.base_dir = mf.find('/') == std::string::npos ? "." : mf.substr(0, mf.find_last_of('/'));
+    ao.cache = bo.cache;
+    if (kv.count("--classes")) split_list(kv["--classes"], &ao.classes);
+    if (!ao.classes.empty()) bo.classes = ao.classes;
+    std::vector<ManifestEntry> entries;
+    std::vector<std::string> notes;
+    if (!read_entries(bo, &entries, &ao.base_dir, &notes, &error)) {
+      std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
+      return 1;
+    }
+    for (const auto& n : notes) std::fprintf(stderr, "hbeo-data: note: %s\n", n.c_str());
     ao.table_long_z = kv.count("--table-long-z") > 0;
     long n = ao.procedural;
     if (kv.count("--procedural") && !to_int(kv["--procedural"], 1, 100000, &n)) return usage();
     ao.procedural = int(n);
     if (kv.count("--seed")) ao.seed = std::strtoull(kv["--seed"].c_str(), nullptr, 10);
-    if (kv.count("--classes")) {
-      std::string cur;
-      for (char ch : kv["--classes"] + ",") {
-        if (ch == ',') {
-          if (!cur.empty()) ao.classes.push_back(cur);
-          cur.clear();
-        } else {
-          cur += ch;
-        }
-      }
-    }
     std::vector<AspectRow> rows;
     if (!aspect_rows(entries, ao, &rows, &error)) {
       std::fprintf(stderr, "hbeo-data: %s\n", error.c_str());
@@ -151,11 +157,10 @@ int main(int argc, char** argv) {
     std::map<std::string, std::pair<size_t, size_t>> c;
     std::vector<size_t> per(ds.objects.size(), 0);
     for (const auto& v : ds.views) per[v.object]++;
-    const char* sp[3] = {"train", "val", "test"};
     const char* so[2] = {"real", "procedural"};
     for (size_t i = 0; i < ds.objects.size(); ++i) {
       const auto& o = ds.objects[i];
-      auto& e = c[ds.classes[o.class_id] + " " + sp[uint32_t(o.split)] + " " + so[uint32_t(o.source)]];
+      auto& e = c[ds.classes[o.class_id] + " " + split_name(o.split) + " " + so[uint32_t(o.source)]];
       e.first++;
       e.second += per[i];
     }
@@ -251,18 +256,6 @@ int main(int argc, char** argv) {
       cur.clear();
     }
   }
-  auto split_list = [](const std::string& s, std::vector<std::string>* out) {
-    out->clear();
-    std::string cur;
-    for (char ch : s + ",") {
-      if (ch == ',') {
-        if (!cur.empty()) out->push_back(cur);
-        cur.clear();
-      } else {
-        cur += ch;
-      }
-    }
-  };
   if (kv.count("--classes")) split_list(kv["--classes"], &o.classes);
   if (kv.count("--stretch-classes")) split_list(kv["--stretch-classes"], &o.stretch_classes);
   for (const auto& k : kv) {

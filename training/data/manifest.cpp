@@ -168,10 +168,7 @@ bool parse_manifest_line(const std::string& raw, int line_no, ManifestEntry* e, 
     *error = where + "class name longer than 31 bytes";
     return false;
   }
-  if (c[2] == "train") m.split = Split::kTrain;
-  else if (c[2] == "val") m.split = Split::kVal;
-  else if (c[2] == "test") m.split = Split::kTest;
-  else {
+  if (!parse_split(c[2], &m.split)) {
     *error = where + "split '" + c[2] + "' is not train, val or test";
     return false;
   }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dataset.h"
+#include "manifest.h"
 #include "mesh.h"
 #include "sensor.h"
 
@@ -89,6 +90,15 @@ struct BuildReport {
 };
 
 bool build_dataset(const BuildOptions& o, BuildReport* report, std::string* error);
+
+// The first step of build_dataset: the rows of o.manifest and
+// o.extra_manifest (none without --manifest), their classes checked against
+// o.classes and the standard ones, the folder the manifest's relative paths
+// start from (*base_dir), and the package cache checked when a row needs it.
+// *notes gets the classes read in another case and the rows left out because
+// their class is not in o.classes.
+bool read_entries(const BuildOptions& o, std::vector<ManifestEntry>* entries, std::string* base_dir,
+                  std::vector<std::string>* notes, std::string* error);
 
 // One object, end to end (mesh already in canonical axes): normalise,
 // voxelize, render n views with seeds from rng_seed. Exposed for tests.

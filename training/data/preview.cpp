@@ -94,9 +94,8 @@ std::string view_label(const View& v) {
 }
 
 std::string object_label(const Dataset& ds, const Object& ob) {
-  static const char* sp[3] = {"train", "val", "test"};
   const std::string cls = ob.class_id < ds.classes.size() ? ds.classes[ob.class_id] : "?";
-  std::string s = ob.name + "  " + cls + "  " + sp[uint32_t(ob.split) % 3] + "  ";
+  std::string s = ob.name + "  " + cls + "  " + split_name(ob.split) + "  ";
   if (ob.source == Source::kReal) {
     char b[48];
     std::snprintf(b, sizeof b, "real, longest extent %.2f m",

@@ -119,8 +119,7 @@ int main(int argc, char** argv) {
   if (classes.empty())
     for (int i = 0; i < mdn->desc.n_classes; ++i) classes.push_back(mdn->desc.class_names[i]);
 
-  o.split = split == "val" ? hbeo::data::Split::kVal
-                            : (split == "train" ? hbeo::data::Split::kTrain : hbeo::data::Split::kTest);
+  hbeo::data::parse_split(split, &o.split);  // one of the three: checked by --split's IsMember
   hbeo::eval::LoadedObjects loaded;
   if (!hbeo::eval::load_eval_objects(manifest, cache, o.split, classes, &loaded, &err)) {
     std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());

@@ -60,7 +60,7 @@ json config_json(const RunInfo& info) {
             {"views_per_object", o.views_per_object},
             {"seed", o.seed},
             {"steps", o.steps},
-            {"split", o.split == data::Split::kVal ? "val" : (o.split == data::Split::kTrain ? "train" : "test")},
+            {"split", data::split_name(o.split)},
             {"depth_residual", {{"weight", o.depth_residual_weight}, {"clip", o.depth_residual_clip}}},
             {"sdf_weight", o.sdf_weight},
             {"default_top_k", o.default_top_k},

@@ -84,7 +84,7 @@ bool load_eval_objects(const std::string& manifest, const std::string& cache, da
       n += kv.second;
     }
     out->notes.push_back(manifest + ": " + std::to_string(n) + " " +
-                         (split == data::Split::kVal ? "val" : (split == data::Split::kTrain ? "train" : "test")) + (n == 1 ? " row" : " rows") + " of classes not evaluated left out (" + l + "; --classes names the classes)");
+                         data::split_name(split) + (n == 1 ? " row" : " rows") + " of classes not evaluated left out (" + l + "; --classes names the classes)");
   }
   return true;
 }
