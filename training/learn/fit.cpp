@@ -382,27 +382,46 @@ bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
   return true;
 }
 
+namespace {
+
+// A run directory's state and the network of its checkpoint (eval mode),
+// for export and validation; false with *error when the state cannot be read
+// or its head or d does not fit the subspace.
+bool load_run(const std::string& dir, const Subspace& sub, std::map<std::string, std::string>* m, HbeoNet* net,
+              torch::Tensor* tmean, torch::Tensor* tstd, std::string* error) {
+  if (!read_state(dir + "/state.txt", m)) {
+    if (error) *error = dir + "/state.txt: cannot read";
+    return false;
+  }
+  NetConfig cfg = net_config(split_ints((*m)["channels"]), std::stoi((*m)["fc"]), std::stoi((*m)["input"]),
+                             std::stoi((*m)["shape_dim"]));
+  cfg.num_classes = int(split_str((*m)["classes"]).size());
+  if (!parse_head((*m)["head"], &cfg.head) || cfg.shape_dim != sub.dim) {
+    if (error) *error = dir + ": head or shape_dim does not match the subspace";
+    return false;
+  }
+  *net = HbeoNet(cfg);
+  load_model(dir, *net, tmean, tstd);
+  (*net)->eval();
+  return true;
+}
+
+}  // namespace
+
 bool validate_run(const std::string& dir, const data::Dataset& ds, const Subspace& sub, int max_views,
                   std::vector<ValidationRow>* rows, std::string* error) {
   std::map<std::string, std::string> m;
-  if (!read_state(dir + "/state.txt", &m)) {
-    *error = dir + "/state.txt: cannot read";
-    return false;
-  }
-  NetConfig cfg = net_config(split_ints(m["channels"]), std::stoi(m["fc"]), std::stoi(m["input"]),
-                             std::stoi(m["shape_dim"]));
-  cfg.num_classes = int(split_str(m["classes"]).size());
-  if (!parse_head(m["head"], &cfg.head) || cfg.shape_dim != sub.dim || cfg.input != int(ds.crop)) {
-    *error = dir + ": head, shape_dim or input does not match the subspace or the dataset";
+  HbeoNet net{nullptr};
+  torch::Tensor tmean, tstd;
+  if (!load_run(dir, sub, &m, &net, &tmean, &tstd, error)) return false;
+  if (net->cfg.input != int(ds.crop)) {
+    *error = dir + ": the network's input is not the dataset's crop";
     return false;
   }
   if (m["classes"] != join_strs(ds.classes)) {
     *error = dir + ": the run's classes (" + m["classes"] + ") are not the dataset's (" + join_strs(ds.classes) + ")";
     return false;
   }
-  HbeoNet net(cfg);
-  torch::Tensor tmean, tstd;
-  load_model(dir, net, &tmean, &tstd);
   const std::vector<float> vmean = to_vec(tmean), vstd = to_vec(tstd);
   std::vector<int> held, test;
   for (size_t i = 0; i < ds.views.size(); ++i) {
@@ -438,23 +457,11 @@ bool validate_run(const std::string& dir, const data::Dataset& ds, const Subspac
 bool export_run(const std::string& dir, const Subspace& sub, const std::string& out_path,
                 std::string* error, float shape_threshold) {
   std::map<std::string, std::string> m;
-  if (!read_state(dir + "/state.txt", &m)) {
-    if (error) *error = dir + "/state.txt: cannot read";
-    return false;
-  }
-  NetConfig cfg = net_config(split_ints(m["channels"]), std::stoi(m["fc"]), std::stoi(m["input"]),
-                             std::stoi(m["shape_dim"]));
+  HbeoNet net{nullptr};
+  torch::Tensor tmean, tstd;
+  if (!load_run(dir, sub, &m, &net, &tmean, &tstd, error)) return false;
   ExportInfo info;
   info.classes = split_str(m["classes"]);
-  cfg.num_classes = int(info.classes.size());
-  if (!parse_head(m["head"], &cfg.head) || cfg.shape_dim != sub.dim) {
-    if (error) *error = dir + ": head or shape_dim does not match the subspace";
-    return false;
-  }
-  HbeoNet net(cfg);
-  torch::Tensor tmean, tstd;
-  load_model(dir, net, &tmean, &tstd);
-  net->eval();
   info.target_mean = to_vec(tmean);
   info.target_std = to_vec(tstd);
   info.adapter_margin = std::stof(m["adapter_margin"]);
