@@ -190,7 +190,14 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
   h += "    hbeo::HeadType::" + std::string(spec.mdn ? "kMdn" : "kRegression") + ", " +
        std::to_string(spec.mdn ? spec.mdn_k : 0) + ", " + hex_float(spec.mdn_var_eps) + ",\n";
   h += "    subspace_basis, subspace_scale, " + std::string(spec.has_mean ? "subspace_mean" : "nullptr") + ",\n";
-  h += "    " + std::string(crc_hex) + ",\n};\n\n";
+  h += "    " + std::string(crc_hex) + ",\n";
+  char mask_hex[16];
+  std::snprintf(mask_hex, sizeof mask_hex, "0x%Xu", spec.no_pose_classes);
+  std::string no_pose;
+  for (std::size_t i = 0; i < spec.classes.size(); ++i)
+    if (spec.no_pose_classes >> i & 1u) no_pose += (no_pose.empty() ? "" : ", ") + spec.classes[i];
+  h += "    " + std::string(mask_hex) + ",  // classes without a pose: " +
+       (no_pose.empty() ? std::string("none") : no_pose) + "\n};\n\n";
   h += "// Bytes hbeo::Estimator::init needs for this model with the reference\n"
        "// backend: hbeo::arena_bytes(kModel), computed by hbeo-codegen.\n";
   h += "inline constexpr std::size_t kArenaBytes = " + std::to_string(plan.total) + ";\n\n";
@@ -258,6 +265,7 @@ bool load_model(const WeightsFile& wf, const std::string& name, LoadedModel* out
   const Tensor* mean = m.wf.find("subspace.mean");
   d.shape_mean = mean ? mean->f32() : nullptr;
   d.weights_crc = crc32_ieee(bytes.data(), bytes.size() - 4);  // = the stored CRC
+  d.no_pose_classes = m.spec.no_pose_classes;
   const char* why = nullptr;
   if (!ok(validate_model(&d, &why))) return fail(err, std::string("runtime check: ") + why);
   return true;

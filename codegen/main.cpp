@@ -1,7 +1,9 @@
 // hbeo-codegen: weights file -> NAME_model.h / NAME_model.cpp (docs/runtime.md).
 //   hbeo-codegen WEIGHTS --name NAME --out DIR
 //   hbeo-codegen --make-random --seed S --out FILE.hbw [--regression]
+//   hbeo-codegen WEIGHTS --set-pose-classes LIST --out FILE.hbw
 // Exit codes: 0 ok, 1 refused input (message on stderr), 2 usage.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -15,12 +17,17 @@ namespace {
 const char* kUsage =
     "usage: hbeo-codegen WEIGHTS.hbw --name NAME --out DIR\n"
     "       hbeo-codegen --make-random --seed S --out FILE.hbw [--regression]\n"
+    "       hbeo-codegen WEIGHTS.hbw --set-pose-classes LIST --out FILE.hbw\n"
     "\n"
     "Writes DIR/NAME_model.h and DIR/NAME_model.cpp: alignas(64) const weight\n"
     "arrays, the constexpr hbeo::ModelDesc hbeo::models::NAME_model::kModel and\n"
     "kArenaBytes, the exact arena size of hbeo::Estimator for this model.\n"
     "--make-random writes a deterministic random model of the default network\n"
-    "(docs/weights-format.md) for builds before a trained model exists.\n";
+    "(docs/weights-format.md) for builds before a trained model exists.\n"
+    "--set-pose-classes writes a copy of WEIGHTS whose metadata 'pose_classes'\n"
+    "is LIST (comma-separated class names, or 'all' to remove the key): the\n"
+    "runtime answers an object of any other class with its class and\n"
+    "Status::kPoseUnsupported. Tensors are copied unchanged.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "hbeo-codegen: %s\n%s", why.c_str(), kUsage);
@@ -50,7 +57,8 @@ std::string base_name(const std::string& p) {
 
 int main(int argc, char** argv) {
   std::string weights, name, out;
-  bool make_random = false, regression = false, have_seed = false;
+  bool make_random = false, regression = false, have_seed = false, set_pose = false;
+  std::string pose_classes;
   unsigned long long seed = 1;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -73,6 +81,9 @@ int main(int argc, char** argv) {
       seed = std::strtoull(s.c_str(), &end, 10);
       if (s.empty() || *end != '\0') return usage("--seed must be a non-negative integer");
       have_seed = true;
+    } else if (a == "--set-pose-classes") {
+      if (!value(&pose_classes)) return usage("--set-pose-classes needs a value");
+      set_pose = true;
     } else if (a == "--make-random") {
       make_random = true;
     } else if (a == "--regression") {
@@ -88,7 +99,8 @@ int main(int argc, char** argv) {
   std::string err;
   if (make_random) {
     if (out.empty()) return usage("--make-random needs --out FILE.hbw");
-    if (!weights.empty() || !name.empty()) return usage("--make-random takes no WEIGHTS or --name");
+    if (!weights.empty() || !name.empty() || set_pose)
+      return usage("--make-random takes no WEIGHTS, --name or --set-pose-classes");
     hbeo::codegen::RandomModelOptions o;
     o.seed = have_seed ? seed : 1;
     o.mdn = !regression;
@@ -101,6 +113,42 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (weights.empty()) return usage("no weights file given");
+  if (set_pose) {
+    if (out.empty()) return usage("--set-pose-classes needs --out FILE.hbw");
+    if (!name.empty()) return usage("--set-pose-classes takes no --name");
+    hbeo::codegen::WeightsFile wf;
+    if (!hbeo::codegen::read_weights(weights, &wf, &err)) {
+      std::fprintf(stderr, "hbeo-codegen: refused: %s\n", err.c_str());
+      return 1;
+    }
+    if (pose_classes == "all") {
+      auto& m = wf.meta;
+      m.erase(std::remove_if(m.begin(), m.end(), [](const auto& kv) { return kv.first == "pose_classes"; }),
+              m.end());
+    } else if (wf.get("pose_classes") != nullptr) {
+      wf.set("pose_classes", pose_classes);
+    } else {
+      // Right after `classes`, where hbeo-train export --pose-classes writes
+      // it, so both give the same bytes.
+      auto& m = wf.meta;
+      auto at = std::find_if(m.begin(), m.end(), [](const auto& kv) { return kv.first == "classes"; });
+      m.insert(at == m.end() ? m.end() : at + 1, {"pose_classes", pose_classes});
+    }
+    hbeo::codegen::ModelSpec spec;
+    if (!hbeo::codegen::parse_model(wf, &spec, &err)) {
+      std::fprintf(stderr, "hbeo-codegen: refused: %s\n", err.c_str());
+      return 1;
+    }
+    if (!hbeo::codegen::write_weights(out, wf, &err)) {
+      std::fprintf(stderr, "hbeo-codegen: %s\n", err.c_str());
+      return 1;
+    }
+    int n_pose = 0;
+    for (std::size_t i = 0; i < spec.classes.size(); ++i) n_pose += !(spec.no_pose_classes >> i & 1u);
+    std::printf("hbeo-codegen: wrote %s: pose for %d of %zu classes\n", out.c_str(), n_pose,
+                spec.classes.size());
+    return 0;
+  }
   if (name.empty()) return usage("--name is required");
   if (out.empty()) return usage("--out is required");
   hbeo::codegen::WeightsFile wf;

@@ -1,5 +1,6 @@
 #include "weights_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -570,6 +571,22 @@ bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
     if (!good)
       return fail(err, "metadata 'classes': name '" + c + "' must be 1..31 bytes of [A-Za-z0-9_-]");
   }
+  // Optional: the classes the model gives a pose for (absent: every class).
+  m.no_pose_classes = 0;
+  if (const std::string* pc = wf.get("pose_classes")) {
+    const std::vector<std::string> names = split(*pc, ',');
+    if (names.empty()) return fail(err, "metadata 'pose_classes' is empty (leave it out: every class)");
+    uint32_t with_pose = 0;
+    for (const auto& n : names) {
+      const auto it = std::find(m.classes.begin(), m.classes.end(), n);
+      if (it == m.classes.end())
+        return fail(err, "metadata 'pose_classes': '" + n + "' is not one of 'classes' (" + s + ")");
+      const uint32_t bit = uint32_t(1) << (it - m.classes.begin());
+      if (with_pose & bit) return fail(err, "metadata 'pose_classes': '" + n + "' is named twice");
+      with_pose |= bit;
+    }
+    m.no_pose_classes = ((uint32_t(1) << m.classes.size()) - 1) & ~with_pose;  // <= kMaxClasses bits
+  }
   if (!need_int("input", &m.input, 4, kMaxInput)) return false;
   if (!need_float("adapter.margin", &m.adapter_margin)) return false;
   if (m.adapter_margin < 0.0f || m.adapter_margin > 1.0f)
@@ -691,6 +708,12 @@ void set_model_meta(const ModelSpec& m, WeightsFile* wf) {
   std::string cls;
   for (std::size_t i = 0; i < m.classes.size(); ++i) cls += (i ? "," : "") + m.classes[i];
   wf->set("classes", cls);
+  if (m.no_pose_classes != 0) {
+    std::string pc;
+    for (std::size_t i = 0; i < m.classes.size(); ++i)
+      if (!(m.no_pose_classes >> i & 1u)) pc += (pc.empty() ? "" : ",") + m.classes[i];
+    wf->set("pose_classes", pc);
+  }
   wf->set("input", std::to_string(m.input));
   wf->set("adapter.margin", format_float(m.adapter_margin));
   wf->set("adapter.background", format_float(m.adapter_background));

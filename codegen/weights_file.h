@@ -107,6 +107,9 @@ struct LayerSpec {
 struct ModelSpec {
   bool mdn = true;  // head: mdn or regression
   std::vector<std::string> classes;
+  // Bit i set: the model gives no pose for classes[i] (metadata
+  // `pose_classes` lists the others; absent: every class has a pose).
+  uint32_t no_pose_classes = 0;
   int input = 64;
   float adapter_margin = 0.1f;
   float adapter_background = -1.0f;

@@ -7,6 +7,8 @@
 //
 // DEPTH: a 16-bit PNG in depth units (--depth-scale units per metre, default
 // 1000 = millimetres), or 32-bit float metres as PFM or .npy.
+// Exit codes: 0 a pose, 1 refused input or no pose, 2 usage, 3 the object's
+// class is one the model gives no pose for (its class is printed).
 #include <time.h>
 
 #include <algorithm>
@@ -58,6 +60,8 @@ const char kUsage[] =
     "  --deadline-ms MS     stop the steps after MS milliseconds (the result so far is kept)\n"
     "  --seed S             random seed (default 1)\n"
     "  --top-k K            candidates kept and printed, 1..16 (default 8)\n"
+    "  --all-classes        a pose for every class, also those the model gives none for\n"
+    "                       (the default model: table, bed; exit code 3 without this)\n"
     "  --json               print JSON instead of the table\n"
     "  --picture OUT.png    draw the input, the crop and the MAP candidate\n";
 
@@ -183,7 +187,7 @@ int main(int argc, char** argv) {
                                                                               mode_arg;
   double depth_scale = 1000, fx = NAN, fy = NAN, cx = NAN, cy = NAN, bbox[4], range[2],
          deadline_ms = 0;
-  bool have_bbox = false, have_range = false, json = false;
+  bool have_bbox = false, have_range = false, json = false, all_classes = false;
   long long budget = 100, seed = 1, top_k = 8;
 
   for (int i = 1; i < argc; ++i) {
@@ -219,6 +223,8 @@ int main(int argc, char** argv) {
       return 0;
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--all-classes") {
+      all_classes = true;
     } else if (a == "--depth") {
       need(&depth_path);
     } else if (a == "--mask") {
@@ -423,6 +429,7 @@ int main(int argc, char** argv) {
   else if (mode_arg == "point") opt.mode = hbeo::Mode::kPointEstimate;
   else if (mode_arg == "uniform") opt.mode = hbeo::Mode::kUniformSdf;
   opt.top_k = int(top_k);
+  opt.pose_classes_only = !all_classes;
   // The uniform baseline draws no mixture, so it has nothing to mirror.
   if (opt.mode == hbeo::Mode::kUniformSdf && opt.mirror_tta) {
     opt.mirror_tta = false;
@@ -435,6 +442,30 @@ int main(int argc, char** argv) {
   const uint64_t t0 = now_ns();
   s = e.begin(view, uint64_t(seed), int(budget));
   const uint64_t t1 = now_ns();
+  if (s == hbeo::Status::kPoseUnsupported) {
+    // The class, and why there is no pose (Options::pose_classes_only).
+    const hbeo::Result& r = e.result();
+    const hbeo::ModelDesc& m = *e.model();
+    const char* cls = m.class_names[r.class_id];
+    if (json) {
+      std::string o = "{\"model\":" + json_str(model_label) + ",\"preset\":" + json_str(preset) +
+                      ",\"class\":" + json_str(cls) + ",\"class_probs\":{";
+      for (int c = 0; c < m.n_classes; ++c)
+        o += (c ? "," : "") + json_str(m.class_names[c]) + fmt(":%.6g", r.class_prob[c]);
+      o += "},\"status\":\"pose_unsupported\"}";
+      std::printf("%s\n", o.c_str());
+    } else {
+      std::printf("class    %s", cls);
+      for (int c = 0; c < m.n_classes; ++c)
+        std::printf("%s %s %.3f", c ? "," : "  (", m.class_names[c], r.class_prob[c]);
+      std::printf(")\n");
+    }
+    std::fprintf(stderr,
+                 "hbeo-estimate: no pose: the model gives no pose for class '%s' (--all-classes estimates one "
+                 "anyway; docs/RESULTS.md says how good it is)\n",
+                 cls);
+    return 3;
+  }
   if (!hbeo::ok(s)) return fail(fmt("the estimator refused this frame: %s (%s)", hbeo::status_message(s), e.message()));
   s = e.run(deadline_ms > 0 ? now_ns : nullptr, nullptr,
             deadline_ms > 0 ? t0 + uint64_t(deadline_ms * 1e6) : 0);

@@ -18,6 +18,7 @@ const char* status_message(Status s) {
     case Status::kBackendError: return "network backend failed";
     case Status::kDeadline: return "deadline reached before the step budget ended";
     case Status::kNoCandidate: return "no scored candidate (deadline before the first step, or no candidate rendered)";
+    case Status::kPoseUnsupported: return "the object's class is one the model gives no pose for";
   }
   return "unknown status";
 }

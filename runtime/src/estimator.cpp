@@ -352,10 +352,43 @@ Status Estimator::prepare_input_sdf() {
   return Status::kOk;
 }
 
-// An empty candidate list and a result with the class probabilities (the
-// mean over the passes) but no pose yet.
-void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
+// The class probabilities (the mean over the passes), the class and the
+// shape coefficients of the network's passes.
+void Estimator::classify(Result* r) const {
   const ModelDesc& m = *model_;
+  r->n_classes = m.n_classes;
+  k::softmax_f32(m.n_classes, frame_.head + m.shape_dim, r->class_prob);
+  if (frame_.head_mirror != nullptr) {
+    float pm[kMaxClasses];
+    k::softmax_f32(m.n_classes, frame_.head_mirror + m.shape_dim, pm);
+    for (int i = 0; i < m.n_classes; ++i) r->class_prob[i] = 0.5f * (r->class_prob[i] + pm[i]);
+  }
+  int best = 0;
+  for (int i = 1; i < m.n_classes; ++i)
+    if (r->class_prob[i] > r->class_prob[best]) best = i;
+  r->class_id = best;
+  r->shape_dim = m.shape_dim;
+  r->shape = frame_.head;
+  for (int i = 0; i < 9; ++i) r->ray_R[i] = frame_.adapter.ray_R[i];
+}
+
+// Options::pose_classes_only: a class without a pose ends begin() here,
+// before the shape decode, with the class in the result and no pose.
+Status Estimator::check_pose_class() {
+  if (!opt_.pose_classes_only || model_->no_pose_classes == 0) return Status::kOk;
+  Result r{};
+  classify(&r);
+  if (!(model_->no_pose_classes >> r.class_id & 1u)) return Status::kOk;
+  fail_begin(Status::kPoseUnsupported, "begin: the model gives no pose for the object's class (Result::class_id)");
+  classify(&result_);
+  frame_.shape = nullptr;  // not decoded for this view
+  frame_.crop_sdf = nullptr;
+  return Status::kPoseUnsupported;
+}
+
+// An empty candidate list and a result with the class probabilities but no
+// pose yet.
+void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   seed_ = seed;
   budget_ = opt_.mode == Mode::kPointEstimate ? 1 : budget_steps;
   steps_ = 0;
@@ -371,21 +404,7 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   result_ = Result{};
   result_.status = Status::kNoCandidate;
   result_.budget = budget_;
-  result_.n_classes = m.n_classes;
-  k::softmax_f32(m.n_classes, frame_.head + m.shape_dim, result_.class_prob);
-  if (frame_.head_mirror != nullptr) {
-    float pm[kMaxClasses];
-    k::softmax_f32(m.n_classes, frame_.head_mirror + m.shape_dim, pm);
-    for (int i = 0; i < m.n_classes; ++i)
-      result_.class_prob[i] = 0.5f * (result_.class_prob[i] + pm[i]);
-  }
-  int best = 0;
-  for (int i = 1; i < m.n_classes; ++i)
-    if (result_.class_prob[i] > result_.class_prob[best]) best = i;
-  result_.class_id = best;
-  result_.shape_dim = m.shape_dim;
-  result_.shape = frame_.head;
-  for (int i = 0; i < 9; ++i) result_.ray_R[i] = frame_.adapter.ray_R[i];
+  classify(&result_);
 }
 
 Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
@@ -395,6 +414,7 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   Status s = check_begin_args(known_shape, budget_steps);
   if (ok(s)) s = adapt(view);
   if (ok(s)) s = run_passes();
+  if (ok(s)) s = check_pose_class();
   if (ok(s)) s = build_shape(known_shape);
   if (ok(s)) build_density();
   if (ok(s)) s = prepare_input_sdf();

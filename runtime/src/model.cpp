@@ -37,6 +37,8 @@ Status validate_model(const ModelDesc* m, const char** why) {
     return bad(why, "model: class count out of 1..kMaxClasses or no class names");
   for (int i = 0; i < m->n_classes; ++i)
     if (m->class_names[i] == nullptr) return bad(why, "model: null class name");
+  if ((m->no_pose_classes >> m->n_classes) != 0)
+    return bad(why, "model: no_pose_classes names a class beyond n_classes");
   if (m->grid < 4 || m->grid > kernels::kMaxGrid || m->grid % 4 != 0)
     return bad(why, "model: grid must be a multiple of 4 in 4..64");
   if (m->shape_dim < 1 || m->shape_dim > kMaxShapeDim)

@@ -3,6 +3,7 @@
 // damaged or inconsistent files with a message and a non-zero exit.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -65,6 +66,7 @@ TEST_CASE("generated descriptor equals the weights file it came from") {
   CHECK(a.mdn_k == b.mdn_k);
   CHECK(a.mdn_var_eps == b.mdn_var_eps);
   CHECK(a.weights_crc == b.weights_crc);
+  CHECK(a.no_pose_classes == b.no_pose_classes);
   for (int i = 0; i < a.n_layers; ++i) {
     const hbeo::LayerDesc &x = a.layers[i], &y = b.layers[i];
     INFO("layer " << i);
@@ -219,6 +221,39 @@ TEST_CASE("hbeo-codegen refuses damaged and inconsistent files, exit code 1") {
     auto r = run(b, "noname");
     const std::string cmd = std::string(HBEO_CODEGEN_EXE) + " " + dir + "/noname.hbw > /dev/null 2>&1";
     CHECK(WEXITSTATUS(std::system(cmd.c_str())) == 2);  // usage error
+  }
+  {
+    // --set-pose-classes: a copy with the key set (tensors unchanged), then
+    // removed again with 'all' (the original bytes); a class the model does
+    // not have is refused.
+    const std::string in = dir + "/good.hbw", set = dir + "/set.hbw", back = dir + "/back.hbw";
+    auto tool = [&](const std::string& args) {
+      return WEXITSTATUS(std::system((std::string(HBEO_CODEGEN_EXE) + " " + args + " > /dev/null 2>&1").c_str()));
+    };
+    REQUIRE(tool(in + " --set-pose-classes airplane,car --out " + set) == 0);
+    WeightsFile a = default_file(), b;
+    std::string err;
+    REQUIRE(read_weights(set, &b, &err));
+    REQUIRE(b.get("pose_classes") != nullptr);
+    CHECK(*b.get("pose_classes") == "airplane,car");
+    for (std::size_t i = 0; i + 1 < b.meta.size(); ++i)  // where hbeo-train export writes it
+      if (b.meta[i].first == "classes") CHECK(b.meta[i + 1].first == "pose_classes");
+    REQUIRE(a.tensors.size() == b.tensors.size());
+    for (std::size_t i = 0; i < a.tensors.size(); ++i) CHECK(a.tensors[i].data == b.tensors[i].data);
+    ModelSpec spec;
+    REQUIRE(parse_model(b, &spec, &err));
+    for (std::size_t i = 0; i < spec.classes.size(); ++i)
+      CHECK(bool(spec.no_pose_classes >> i & 1u) == (spec.classes[i] != "car" && spec.classes[i] != "airplane"));
+    REQUIRE(tool(set + " --set-pose-classes all --out " + back) == 0);
+    WeightsFile plain = default_file();
+    plain.meta.erase(std::remove_if(plain.meta.begin(), plain.meta.end(),
+                                    [](const auto& kv) { return kv.first == "pose_classes"; }),
+                     plain.meta.end());
+    std::vector<uint8_t> want;
+    REQUIRE(serialize_weights(plain, &want, &err));
+    CHECK(file_bytes(back) == want);
+    CHECK(tool(in + " --set-pose-classes car,boat --out " + dir + "/boat.hbw") == 1);
+    CHECK(tool(in + " --set-pose-classes car") == 2);  // no --out
   }
   // Same input twice: byte-identical files.
   const std::string cmd = std::string(HBEO_CODEGEN_EXE) + " " + HBEO_DEFAULT_MODEL_HBW +

@@ -210,6 +210,37 @@ TEST_CASE("inconsistent models are refused") {
   }
 }
 
+TEST_CASE("pose_classes: the classes with a pose; absent, every class") {
+  std::string err;
+  ModelSpec m;
+  {
+    WeightsFile wf = small_file(8);
+    REQUIRE(parse_model(wf, &m, &err));
+    CHECK(m.no_pose_classes == 0u);
+    CHECK(wf.get("pose_classes") == nullptr);
+  }
+  {
+    WeightsFile wf = small_file(8);
+    wf.set("pose_classes", "b");
+    REQUIRE(parse_model(wf, &m, &err));
+    CHECK(m.no_pose_classes == 1u);  // class 0 ("a") has none
+    // set_model_meta writes it back, byte-identical.
+    WeightsFile back = small_file(8);
+    set_model_meta(m, &back);
+    CHECK(bytes_of(back) == bytes_of(wf));
+    wf.set("pose_classes", "b,a");
+    REQUIRE(parse_model(wf, &m, &err));
+    CHECK(m.no_pose_classes == 0u);
+  }
+  for (const char* bad : {"", "c", "a,a", "a,", "A"}) {
+    WeightsFile wf = small_file(8);
+    wf.set("pose_classes", bad);
+    INFO("pose_classes=" << bad);
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("pose_classes") != std::string::npos);
+  }
+}
+
 TEST_CASE("format_float round-trips") {
   std::mt19937 rng(9);
   for (int i = 0; i < 5000; ++i) {

@@ -10,7 +10,7 @@ set(_defs HBEO_ESTIMATE_EXE="$<TARGET_FILE:hbeo-estimate>"
           HBEO_DEFAULT_MODEL_HBW="${PROJECT_SOURCE_DIR}/models/default.hbw")
 
 add_executable(test_estimate_cli cli_test.cpp)
-target_link_libraries(test_estimate_cli PRIVATE hbeo_test_main hbeo_estimate_io hbeo::kernels)
+target_link_libraries(test_estimate_cli PRIVATE hbeo_test_main hbeo_estimate_io hbeo_codegen_lib hbeo::kernels)
 target_compile_definitions(test_estimate_cli PRIVATE ${_defs})
 add_dependencies(test_estimate_cli hbeo-estimate)
 catch_discover_tests(test_estimate_cli TEST_PREFIX "estimate/cli/" PROPERTIES TIMEOUT 900)

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "io.h"
+#include "weights_file.h"
 
 namespace est = hbeo::estimate;
 
@@ -201,6 +202,34 @@ TEST_CASE("table output, every mode, --picture") {
   const Run r = run(base + " --budget 1000000 --deadline-ms 1500 --json");
   REQUIRE(r.rc == 0);
   CHECK(json_string(r.out, "status") == "deadline");
+}
+
+TEST_CASE("a class the model gives no pose for: the class, exit code 3; --all-classes a pose") {
+  // The default model with car among the classes without a pose.
+  hbeo::codegen::WeightsFile wf;
+  std::string err;
+  REQUIRE(hbeo::codegen::read_weights(HBEO_DEFAULT_MODEL_HBW, &wf, &err));
+  wf.set("pose_classes", "airplane,sofa,chair");
+  const std::string model = tmp("no_car.hbw");
+  REQUIRE(hbeo::codegen::write_weights(model, wf, &err));
+  const std::string base = "'" + kDepth + "' --mask '" + kMask + "' --camera-info '" + kCam + "' --model '" + model + "'";
+  Run r = run(base);
+  INFO("stderr: " << r.err);
+  CHECK(r.rc == 3);
+  CHECK(r.out.find("class    car") != std::string::npos);
+  CHECK(r.out.find("MAP") == std::string::npos);
+  CHECK(r.err.find("no pose") != std::string::npos);
+  CHECK(r.err.find("'car'") != std::string::npos);
+  r = run(base + " --json");
+  CHECK(r.rc == 3);
+  CHECK(json_string(r.out, "status") == "pose_unsupported");
+  CHECK(json_string(r.out, "class") == "car");
+  CHECK(r.out.find("\"map\"") == std::string::npos);
+  r = run(base + " --all-classes --json --budget 20");
+  CHECK(r.rc == 0);
+  CHECK(json_string(r.out, "status") == "ok");
+  CHECK(json_array(r.out, "R", r.out.find("\"map\":")).size() == 9);
+  std::remove(model.c_str());
 }
 
 TEST_CASE("bad inputs: one clear line on stderr and a non-zero exit") {

@@ -20,7 +20,8 @@
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
 //                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
 //                 serial hook that runs each batch backwards on scattered
-//                 workers; run() only); bit6 Options::rectify
+//                 workers; run() only); bit6 Options::rectify;
+//                 bit7 Options::pose_classes_only
 //   [4 x f32]     prior_eps, sdf_weight, depth_residual_weight,
 //                 depth_residual_clip (raw bits; mode bit7 only)
 //   [6 x u8]      x0 y0 z0 x1 y1 z1 of the box (kflags bit0 only)
@@ -131,6 +132,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
   opt.rectify = kflags & 64;
+  opt.pose_classes_only = kflags & 128;
   g_workers = 1 + ((kflags >> 4) & 3);
   opt.workers = g_workers;
   opt.parallel_for = g_workers > 1 ? &reverse_for : nullptr;
@@ -181,6 +183,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   if (est.step() != Status::kNotReady) fail("step before begin", "not kNotReady");
 
   s = est.begin(view, seed, budget, known);
+  if (s == Status::kPoseUnsupported) {
+    // Only for a class the model marks, with the option on, and never a pose.
+    const hbeo::Result& r = est.result();
+    if (!opt.pose_classes_only) fail("begin", "kPoseUnsupported with pose_classes_only off");
+    if (r.status != s) fail("begin", "kPoseUnsupported with another result status");
+    if (r.class_id < 0 || r.class_id >= model::kModel.n_classes ||
+        !(model::kModel.no_pose_classes >> r.class_id & 1u))
+      fail("begin", "kPoseUnsupported for a class the model gives a pose for");
+    if (r.n_top != 0 || r.steps_done != 0) fail("begin", "kPoseUnsupported with candidates");
+  }
   if (s != Status::kOk) {
     if (est.step() != Status::kNotReady) fail("step after a failed begin", "not kNotReady");
     return 0;

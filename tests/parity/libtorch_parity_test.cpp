@@ -89,6 +89,7 @@ struct Runner {
     hbeo::Options o = hbeo::Options::paper();
     o.backend = b;
     o.mode = hbeo::Mode::kLikelihood;
+    o.pose_classes_only = false;  // the network's outputs for every view, whatever its class
     init_status = est.init(arena.base, arena.size, &models().lm->desc, o);
   }
 };

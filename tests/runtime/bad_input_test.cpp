@@ -45,6 +45,7 @@ const char* sname(Status s) {
     case Status::kBackendError: return "kBackendError";
     case Status::kDeadline: return "kDeadline";
     case Status::kNoCandidate: return "kNoCandidate";
+    case Status::kPoseUnsupported: return "kPoseUnsupported";
   }
   return "?";
 }
@@ -84,7 +85,10 @@ struct Rig {
   Arena arena{model::kArenaBytes};
   hbeo::Estimator est;
   Synthetic good{80, 60, 20, 15, 50, 40};
-  explicit Rig(const hbeo::Options& o = hbeo::Options::paper()) {
+  // Every class gets a pose (Options::pose_classes_only off): these rows are
+  // about the input; the class row is its own test case.
+  explicit Rig(hbeo::Options o = hbeo::Options::paper()) {
+    o.pose_classes_only = false;
     REQUIRE(est.init(arena.base, arena.size, &model::kModel, o) == Status::kOk);
   }
   void prime() {
@@ -505,6 +509,31 @@ TEST_CASE("bad input: a model descriptor that fails validation", "[bad_input]") 
   INFO("shape_threshold inf: " << sname(s) << " " << e.message());
   CHECK(s == Status::kBadModel);
   table_row("model descriptor: default copy with shape_threshold = +inf", s, e.result(), e.message());
+}
+
+TEST_CASE("bad input: an object of a class the model gives no pose for", "[bad_input]") {
+  // A default copy that marks the good view's own class (found by a first
+  // estimate with every class), after a good view on the same estimator.
+  Synthetic good(80, 60, 20, 15, 50, 40);
+  Arena a(model::kArenaBytes);
+  hbeo::Estimator e;
+  hbeo::Options all = hbeo::Options::paper();
+  all.pose_classes_only = false;
+  REQUIRE(e.init(a.base, a.size, &model::kModel, all) == Status::kOk);
+  hbeo::Result r;
+  REQUIRE(e.estimate(good.view(), hbeo::Budget{3}, 1, &r) == Status::kOk);
+  hbeo::ModelDesc m = model::kModel;
+  m.no_pose_classes = 1u << r.class_id;
+  REQUIRE(e.init(a.base, a.size, &m) == Status::kOk);
+  REQUIRE(e.estimate(good.view(), hbeo::Budget{3}, 1, &r) == Status::kPoseUnsupported);
+  table_row("a class the model gives no pose for (default copy marking the view's class)", Status::kPoseUnsupported,
+            e.result(), e.message());
+  require_no_pose(r, Status::kPoseUnsupported);
+  require_no_pose(e.result(), Status::kPoseUnsupported);
+  CHECK(r.class_id >= 0);
+  CHECK(e.step() == Status::kNotReady);
+  CHECK(e.run() == Status::kNotReady);
+  require_no_pose(e.result(), Status::kPoseUnsupported);
 }
 
 TEST_CASE("bad input: call order", "[bad_input]") {

@@ -517,7 +517,12 @@ TEST_CASE("random views: every status is a documented one, results are finite") 
       if (s.mask[i] && s.depth[i] == 0.0f) s.depth[i] = 1.0f;
     hbeo::Result r;
     Status st = rig.est.estimate(s.view(), hbeo::Budget{2}, it, &r);
-    CHECK((st == Status::kOk || st == Status::kMaskTooSmall || st == Status::kEmptyMask));
+    CHECK((st == Status::kOk || st == Status::kMaskTooSmall || st == Status::kEmptyMask ||
+           st == Status::kPoseUnsupported));
+    if (st == Status::kPoseUnsupported) {  // the class, never a pose
+      CHECK(((model::kModel.no_pose_classes >> r.class_id) & 1u));
+      CHECK(r.n_top == 0);
+    }
     if (st == Status::kOk) {
       ++ok_count;
       for (int i = 0; i < 9; ++i) CHECK(std::isfinite(r.map.R[i]));

@@ -220,6 +220,20 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   final_row("Default options: Posterior + test-time mirror + depth residual + rectified pinhole crop + "
              "shape-completion re-ranking of the top 8 (beyond the paper)",
              kDefaultMap);
+  {  // What Options() gives a user: a pose only where the predicted class has one.
+    const bool declines = std::any_of(rs.begin(), rs.end(), [](const ViewRecord* r) { return r->pred_no_pose; });
+    auto answered = [&](const std::vector<float>& v, const ViewRecord* r) {
+      return !r->pred_no_pose && int(v.size()) >= steps ? double(v[size_t(steps - 1)]) : -1.0;
+    };
+    if (declines)
+      add_row(a, rs,
+              Row{"Default options, only the views whose predicted class has a pose (the others get "
+                  "kPoseUnsupported)",
+                  "default_answered", steps, {}, -1, {}, {}, {}},
+              [&](const ViewRecord* r) { return answered(r->curve[kDefaultMap], r); },
+              [&](const ViewRecord* r) { return answered(r->sym_curve[kDefaultMap], r); },
+              [&](const ViewRecord* r) { return answered(r->time[kDefaultMap], r); });
+  }
   add_point(a, rs, "HBEO (regression)", "hbeo_regression", &ViewRecord::err_regression,
             &ViewRecord::sym_err_regression, &ViewRecord::time_regression);
   add_curve(a, rs, steps, "Random Sample + Oracle", kUniformOracle, steps);
@@ -349,6 +363,18 @@ void add_objects(TrackAggregate* a, const Views& rs, int steps) {
   });
 }
 
+// The default run's classes per true class (views where it ran).
+void add_answers(TrackAggregate* a, const Views& rs) {
+  for (const auto& c : a->classes)
+    for (auto* r : rs) {
+      if (r->pred_cls.empty() || !in_class(r, c)) continue;
+      ClassAnswers& x = a->answers[c];
+      x.views++;
+      x.correct += r->pred_cls == r->cls;
+      x.no_pose += r->pred_no_pose;
+    }
+}
+
 double mle_mismatch_rate(const Views& rs, int steps) {
   long mism = 0, tot = 0;
   for (auto* r : rs) {
@@ -369,6 +395,7 @@ TrackAggregate aggregate(const std::vector<ViewRecord>& recs, const std::string&
   add_curves(&a, rs, steps);
   add_bins(&a, rs, bin_classes);
   add_objects(&a, rs, steps);
+  add_answers(&a, rs);
   a.mle_mismatch_rate = mle_mismatch_rate(rs, steps);
   a.class_groups = group_stats(recs, track, [](const ViewRecord& r) { return r.cls; });
   a.sources = group_stats(recs, track, source_key);

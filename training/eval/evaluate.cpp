@@ -111,6 +111,9 @@ Options slot_options(int id, const EvalOptions& e) {
   }
   o.depth_residual_weight = e.depth_residual_weight;
   o.depth_residual_clip = e.depth_residual_clip;
+  // Every class is measured; the default run records which views a user's
+  // Options() would answer with kPoseUnsupported (ViewRecord::pred_no_pose).
+  o.pose_classes_only = false;
   // The default rows keep Options()'s top k (completion re-ranks it); the
   // completion ablations re-rank the top 16; the others keep only the MAP.
   if (id != kSDefault && id != kSKnownDefault)
@@ -240,6 +243,11 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
   Status st = s->est.begin(v, r->seed, N, known);
   double t = cpu_now() - t0;
   if (!ok(st)) return mark_failed(s, r);
+  if (run.slot == kSDefault) {
+    const int c = s->est.result().class_id;
+    r->pred_cls = s->model->class_names[c];
+    r->pred_no_pose = (s->model->no_pose_classes >> c) & 1u;
+  }
   float best_oracle = 1e9f, best_sym_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
   const SymGroup G = r->sym.group;
   // The symmetry-aware error of a pose whose plain error is e (never above e).

@@ -116,6 +116,12 @@ struct ViewRecord {
   Angles pred[kNumPred]{};
   bool has_pred[kNumPred] = {};
   int mle_mismatch = 0;  // steps where the likelihood run's MLE differs from the posterior run's
+  // The default run's predicted class, and whether the model gives it no
+  // pose (ModelDesc::no_pose_classes): with Options() as a user runs it,
+  // such a view gets Status::kPoseUnsupported. Every row is measured with
+  // Options::pose_classes_only off, so these views have errors too.
+  std::string pred_cls;
+  bool pred_no_pose = false;
 };
 
 // A view worth drawing as the paper's figure 2: crop depth and SDF of the
@@ -242,8 +248,15 @@ struct GroupStats {
 constexpr const char* kPaperClasses = "paper classes";
 bool is_paper_class(const std::string& cls);
 
+// Per class, the default run's classification: views, views classified as
+// their own class, and views classified as a class the model gives no pose.
+struct ClassAnswers {
+  int views = 0, correct = 0, no_pose = 0;
+};
+
 struct TrackAggregate {
   std::string track;
+  std::map<std::string, ClassAnswers> answers;  // class ("all", "paper classes" too) -> counts
   // In first-seen order, then "paper classes" (when the track has both
   // paper and other classes), then "all".
   std::vector<std::string> classes;

@@ -145,6 +145,10 @@ json aggregate_json(const TrackAggregate& a) {
     return arr;
   };
   t["class_groups"] = groups(a.class_groups);
+  for (const auto& kv : a.answers)
+    t["answers"][kv.first] = {{"views", kv.second.views},
+                              {"class_correct", kv.second.correct},
+                              {"no_pose", kv.second.no_pose}};
   t["sources"] = groups(a.sources);
   t["families"] = groups(a.families);
   for (const auto& kv : a.curves)
@@ -188,6 +192,10 @@ json record_json(const ViewRecord& r) {
   }
   x["error_deg"] = e;
   x["time_s"] = t;
+  if (!r.pred_cls.empty()) {
+    x["predicted_class"] = r.pred_cls;
+    x["predicted_class_no_pose"] = r.pred_no_pose;
+  }
   x["sym_group"] = sym_group_name(r.sym.group);
   if (r.sym.group != SymGroup::kNone) {
     json se;

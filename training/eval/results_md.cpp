@@ -393,6 +393,41 @@ void hardest_objects_md(std::ostream& md, const TrackAggregate& a, int steps) {
         "is a verifier failure, a high oracle a mixture that missed the pose.\n\n";
 }
 
+// The default run's classes: per true class, the share classified as its
+// own class and the share a user's Options() answers with kPoseUnsupported
+// (the predicted class is one the model gives no pose for), with the
+// default row's error over the answered views beside the default's own.
+void answers_md(std::ostream& md, const TrackAggregate& a, int steps) {
+  if (a.answers.empty()) return;
+  const Row *def = nullptr, *answered = nullptr;
+  for (const auto& r : a.rows) {
+    if (r.key == curve_name(kDefaultMap) && r.n_steps == steps) def = &r;
+    if (r.key == "default_answered") answered = &r;
+  }
+  md << "**Classes and the poses a user gets** (default options; *no pose*: the predicted class is one "
+        "the model gives no pose for, so `Options()` answers `kPoseUnsupported` with the class; "
+        "the error columns are the default row over every view and over the answered views only, "
+        "in degrees, > 15° in brackets)\n\n"
+     << "| class | views | classified as itself | no pose | default, every view | default, answered views |\n"
+     << "|---|---|---|---|---|---|\n";
+  auto cell = [&](const Row* r, const std::string& c) {
+    if (r == nullptr) return std::string("—");
+    auto it = r->per_class.find(c);
+    if (it == r->per_class.end()) return std::string("—");
+    return fmt("%.1f", it->second.mean) + " (" + fmt("%.1f %%", 100.0 * it->second.gross_rate) + ")";
+  };
+  for (const auto& c : a.classes) {
+    auto it = a.answers.find(c);
+    if (it == a.answers.end()) continue;
+    const ClassAnswers& x = it->second;
+    const double n = x.views > 0 ? x.views : 1;
+    md << "| " << c << " | " << x.views << " | "
+       << fmt("%.1f %%", 100.0 * x.correct / n) << " | " << fmt("%.1f %%", 100.0 * x.no_pose / n) << " | " << cell(def, c) << " | "
+       << (answered ? cell(answered, c) : cell(def, c)) << " |\n";
+  }
+  md << "\n";
+}
+
 // One table of groups (sources or families): objects, views evaluated, and
 // the posterior's mean, interval, median and gross rate at N = steps.
 void group_table_md(std::ostream& md, const std::vector<GroupStats>& gs, const Row* post,
@@ -486,6 +521,7 @@ std::string results_markdown(const RunInfo& info, const std::vector<TrackAggrega
     error_table_md(md, a, 1);
     sym_table_md(md, a, 0);
     sym_table_md(md, a, 1);
+    answers_md(md, a, info.options.steps);
     bins_tables_md(md, a);
     hardest_objects_md(md, a, info.options.steps);
     groups_md(md, a, info.options.steps);

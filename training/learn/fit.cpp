@@ -455,7 +455,8 @@ bool validate_run(const std::string& dir, const data::Dataset& ds, const Subspac
 }
 
 bool export_run(const std::string& dir, const Subspace& sub, const std::string& out_path,
-                std::string* error, float shape_threshold) {
+                std::string* error, float shape_threshold,
+                const std::vector<std::string>& pose_classes) {
   std::map<std::string, std::string> m;
   HbeoNet net{nullptr};
   torch::Tensor tmean, tstd;
@@ -467,6 +468,7 @@ bool export_run(const std::string& dir, const Subspace& sub, const std::string& 
   info.adapter_margin = std::stof(m["adapter_margin"]);
   info.adapter_background = std::stof(m["adapter_background"]);
   info.shape_threshold = shape_threshold;
+  info.pose_classes = pose_classes;
   info.provenance = {{"train.network", "hbeo-cnn-v1"},
                      {"train.seed", m["seed"]},
                      {"train.threads", m["threads"]},
@@ -481,7 +483,10 @@ bool export_run(const std::string& dir, const Subspace& sub, const std::string& 
     info.provenance.push_back({"train.init_wall_s", m["init_wall_s"]});
     info.provenance.push_back({"train.init_command", m["init_command"]});
   }
-  return codegen::write_weights(out_path, export_hbw(net, sub, info), error);
+  const HbwFile f = export_hbw(net, sub, info);
+  codegen::ModelSpec spec;  // the runtime's own checks (pose_classes among them)
+  if (!codegen::parse_model(f, &spec, error)) return false;
+  return codegen::write_weights(out_path, f, error);
 }
 
 }  // namespace hbeo::learn

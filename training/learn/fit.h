@@ -71,9 +71,11 @@ struct FitResult {
 bool fit(const data::Dataset& ds, const Subspace& sub, const FitOptions& opt,
          const std::string& out_dir, FitResult* result, std::string* error);
 
-// Writes the .hbw of the checkpoint in run_dir.
+// Writes the .hbw of the checkpoint in run_dir; pose_classes: its metadata
+// `pose_classes` (empty: every class gets a pose).
 bool export_run(const std::string& run_dir, const Subspace& sub, const std::string& out_path,
-                std::string* error, float shape_threshold = 0.5f);
+                std::string* error, float shape_threshold = 0.5f,
+                const std::vector<std::string>& pose_classes = {});
 
 // Validation of a network on a set of views (eval mode).
 EpochStats evaluate(HbeoNet& net, const data::Dataset& ds, const Subspace& sub,

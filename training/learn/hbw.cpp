@@ -45,6 +45,11 @@ HbwFile export_hbw(HbeoNet& net, const Subspace& sub, const ExportInfo& info) {
   kv("format", "hbeo-weights");
   kv("head", head_name(c.head));
   kv("classes", classes);
+  if (!info.pose_classes.empty()) {
+    std::string pc;
+    for (size_t i = 0; i < info.pose_classes.size(); ++i) pc += (i ? "," : "") + info.pose_classes[i];
+    kv("pose_classes", pc);
+  }
   kv("input", std::to_string(c.input));
   auto fstr = [](double v) { std::ostringstream o; o.precision(9); o << v; return o.str(); };
   kv("adapter.margin", fstr(info.adapter_margin));

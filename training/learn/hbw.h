@@ -28,6 +28,9 @@ struct ExportInfo {
   std::vector<float> target_mean, target_std;  // shape-target standardisation
   // Occupancy threshold of the decoded shape (the verifier's voxel grid).
   float shape_threshold = 0.5f;
+  // Metadata `pose_classes`: the classes the runtime gives a pose for
+  // (empty: the key is left out, every class).
+  std::vector<std::string> pose_classes;
   std::vector<std::pair<std::string, std::string>> provenance;  // train.* keys
 };
 

@@ -113,6 +113,10 @@ int main(int argc, char** argv) {
   exp->add_option("--shape-threshold", e_threshold,
                   "occupancy threshold of the decoded shape (the verifier's voxels)")
       ->check(CLI::Range(0.01f, 0.99f))->capture_default_str();
+  std::string e_pose;
+  exp->add_option("--pose-classes", e_pose,
+                  "the classes the runtime gives a pose for, e.g. car,airplane,sofa,chair; an object of "
+                  "another class gets its class and Status::kPoseUnsupported (default: every class)");
 
   auto* imp = app.add_subcommand("import", "a .hbw file back into a run directory, for fit --init-from");
   std::string i_hbw, i_dataset, i_out;
@@ -221,7 +225,7 @@ int main(int argc, char** argv) {
   }
   if (*exp) {
     learn::Subspace s;
-    if (!learn::load_subspace(e_sub, &s, &err) || !learn::export_run(e_run, s, e_out, &err, e_threshold)) {
+    if (!learn::load_subspace(e_sub, &s, &err) || !learn::export_run(e_run, s, e_out, &err, e_threshold, learn::fit_state::split_str(e_pose))) {
       std::fprintf(stderr, "hbeo-train: %s\n", err.c_str());
       return 1;
     }

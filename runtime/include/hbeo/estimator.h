@@ -229,6 +229,8 @@ class Estimator {
   Status adapt(const View& view);
   Status run_network();
   Status run_passes();
+  void classify(Result* r) const;
+  Status check_pose_class();
   Status build_shape(const kernels::VoxelGrid* known_shape);
   void build_density();
   Status prepare_input_sdf();

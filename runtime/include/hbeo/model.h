@@ -50,6 +50,10 @@ struct ModelDesc {
   const float* basis_scale; // [d]
   const float* shape_mean;  // [grid^3] or null
   uint32_t weights_crc;     // CRC-32 of the source weights file
+  // Bit i set: the model gives no pose for class i (weights metadata
+  // `pose_classes`): an object classified so ends begin() with
+  // Status::kPoseUnsupported (Options::pose_classes_only). 0: every class.
+  uint32_t no_pose_classes = 0;
 };
 
 constexpr uint32_t kModelMagic = 0x4842454Fu;  // "HBEO"

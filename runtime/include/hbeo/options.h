@@ -40,6 +40,13 @@ struct Options {
   Mode mode = Mode::kPosterior;
   Backend backend = Backend::kReference;
   int top_k = 8;  // candidates kept, 1..kMaxTopK
+  // An object the network classifies as a class the model gives no pose for
+  // (ModelDesc::no_pose_classes, e.g. the default model's table and bed,
+  // whose poses measured unusable: docs/RESULTS.md) ends begin() with
+  // Status::kPoseUnsupported: Result holds the class probabilities and shape
+  // coefficients, no pose, and no step runs. Off: every class gets a pose
+  // (for evaluating those classes).
+  bool pose_classes_only = true;
 
   // --- proposal (runtime/src/proposal.cpp) ---
   // The first K steps are the mixture's component means, highest weight first.

@@ -21,6 +21,8 @@ enum class Status : int32_t {
   kDeadline = 12,         // deadline passed before the step budget ended
   kNoCandidate = 13,      // no scored candidate: the deadline came before the
                           // first step, or no candidate could be rendered
+  kPoseUnsupported = 14,  // the object's class is one the model gives no pose
+                          // for (ModelDesc::no_pose_classes): class, no pose
 };
 
 // Static message for a status code; never null.
