@@ -202,32 +202,47 @@ TEST_CASE("the committed manifest parses unchanged: metres, known classes, catal
 
 // The extra manifest's rows (--extra-manifest): the sweethome3d default
 // catalog's sofas and chairs with catalog sizes in range, the Trigger Rally
-// cars in metres; train only, pkg: sources, and no name or family shared
-// with a row of hbeo-v1.tsv.
+// cars in metres, the MORSE furniture (one node of a Blender scene each, in
+// metres); train only, pkg: sources, and no name or family shared with a row
+// of hbeo-v1.tsv. The first eleven rows are those hbeo-v1swx16rm was built
+// with (docs/data.md).
 TEST_CASE("the committed extra manifest parses: train rows, own families", "[manifest][user]") {
   const std::string dir = std::string(HBEO_SOURCE_DIR) + "/training/manifest/";
   std::vector<ManifestEntry> es, v1;
   std::string err;
   REQUIRE(read_manifest(dir + "hbeo-v1-more.tsv", &es, &err));
   REQUIRE(read_manifest(dir + "hbeo-v1.tsv", &v1, &err));
-  CHECK(es.size() == 11);
-  int sh3d = 0, trigger = 0;
-  for (const auto& e : es) {
+  CHECK(es.size() == 28);
+  int sh3d = 0, trigger = 0, morse = 0;
+  for (size_t i = 0; i < es.size(); ++i) {
+    const auto& e = es[i];
     INFO(e.name);
     CHECK(e.split == Split::kTrain);
     if (e.source == "pkg:sweethome3d") {
       ++sh3d;
+      CHECK(i < 8);
       CHECK((e.cls == "sofa" || e.cls == "chair"));
       CHECK(e.size_mode == SizeMode::kFit);
       std::string warning;
       size_report(e, std::max({e.size[0], e.size[1], e.size[2]}), &warning);
       CHECK(warning.empty());
-    } else {
+    } else if (e.source == "pkg:trigger-rally-data") {
       ++trigger;
-      CHECK(e.source == "pkg:trigger-rally-data");
+      CHECK(i < 11);
       CHECK(e.cls == "car");
       CHECK(e.size_mode == SizeMode::kAuto);
       CHECK(e.unit_m == 1.0);
+    } else {
+      ++morse;
+      CHECK(e.source == "pkg:morse-simulator-data");
+      CHECK(e.cls != "car");
+      CHECK(e.cls != "airplane");
+      CHECK(e.size_mode == SizeMode::kAuto);
+      CHECK(e.unit_m == 1.0);
+      std::string path, node;
+      CHECK(split_node_selector(e.mesh, &path, &node));
+      CHECK(path.size() > 6);
+      CHECK(path.compare(path.size() - 6, 6, ".blend") == 0);
     }
     for (const auto& o : v1) {
       CHECK(o.name != e.name);
@@ -236,6 +251,7 @@ TEST_CASE("the committed extra manifest parses: train rows, own families", "[man
   }
   CHECK(sh3d == 8);
   CHECK(trigger == 3);
+  CHECK(morse == 17);
   v1.insert(v1.end(), es.begin(), es.end());
   std::vector<std::string> notes;
   CHECK(resolve_classes(&v1, standard_classes(), &notes, &err));

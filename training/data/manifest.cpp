@@ -172,6 +172,12 @@ bool parse_manifest_line(const std::string& raw, int line_no, ManifestEntry* e, 
     *error = where + "split '" + c[2] + "' is not train, val or test";
     return false;
   }
+  std::string mesh_path, node;
+  if (split_node_selector(m.mesh, &mesh_path, &node) && (mesh_path.empty() || node.empty())) {
+    *error = where + "mesh '" + m.mesh + "': a node selector is FILE#NODE, with a file before the '#' and a "
+             "node name after it";
+    return false;
+  }
   if (m.source.rfind("pkg:", 0) != 0 && m.source.rfind("dir:", 0) != 0) {
     *error = where + "source '" + m.source + "' must start with pkg: or dir:";
     return false;
@@ -345,33 +351,41 @@ bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std
   }
   Mesh m;
   std::string err;
-  const size_t bang = e.mesh.find('!');
+  // "FILE#NODE": one node of the file's scene, with its children (mesh.h).
+  std::string mesh, node;
+  split_node_selector(e.mesh, &mesh, &node);
+  const size_t bang = mesh.find('!');
   if (bang != std::string::npos) {
-    const std::string zip = root + "/" + e.mesh.substr(0, bang);
+    const std::string zip = root + "/" + mesh.substr(0, bang);
     if (!file_exists(zip)) {
       *error = e.name + ": archive " + zip + " not found";
       return false;
     }
-    const std::string inner = e.mesh.substr(bang + 1);
+    const std::string inner = mesh.substr(bang + 1);
     // A Trigger Rally vehicle: body and wheels from its XML (trigger.h).
     const bool vehicle = inner.size() > 8 && inner.compare(inner.size() - 8, 8, ".vehicle") == 0;
-    if (!(vehicle ? load_trigger_vehicle(zip, inner, &m, &err) : load_mesh_zip(zip, inner, &m, &err))) {
+    if (vehicle && !node.empty()) {
+      *error = e.name + ": a .vehicle is built from its XML; it has no node to select with '#'";
+      return false;
+    }
+    if (!(vehicle ? load_trigger_vehicle(zip, inner, &m, &err) : load_mesh_zip(zip, inner, &m, &err, node))) {
       *error = e.name + ": " + err;
       return false;
     }
   } else {
-    const std::string p = root + "/" + e.mesh;
+    const std::string p = root + "/" + mesh;
     if (!file_exists(p)) {
       *error = e.name + ": mesh file " + p + " not found";
       return false;
     }
-    if (!load_mesh_file(p, &m, &err)) {
+    if (!load_mesh_file(p, &m, &err, node)) {
       *error = e.name + ": " + err;
       return false;
     }
     // A TORCS car (an .acc with its XML beside it): the body comes without
-    // wheels; put them back where the XML says (torcs.h).
-    if (torcs_wheels && p.size() > 4 && p.compare(p.size() - 4, 4, ".acc") == 0) {
+    // wheels; put them back where the XML says (torcs.h). Not for one node of
+    // the file: the XML places the wheels against the whole car.
+    if (torcs_wheels && node.empty() && p.size() > 4 && p.compare(p.size() - 4, 4, ".acc") == 0) {
       std::vector<TorcsWheel> wheels;
       if (load_torcs_wheels(p, &wheels, &err)) {
         add_torcs_wheels(&m, wheels);

@@ -71,8 +71,11 @@ bool parse_axis_map(const std::string& s, std::array<double, 9>* M, std::string*
 // (rotation, axis map, catalog fit); not yet normalised. metric_size gets the
 // object's extents in metres. source "pkg:NAME" resolves under cache/NAME,
 // "dir:PATH" is a folder (relative paths from base_dir, the manifest's folder).
-// mesh "A.sh3f!B.obj" reads B out of the zip A. An ".acc" with a TORCS car
-// XML beside it gets its wheels (torcs.h) unless torcs_wheels is false.
+// mesh "A.sh3f!B.obj" reads B out of the zip A; "F#NODE" (also
+// "A.sh3f!B.obj#NODE") only the node NODE of F's scene, with its children, in
+// its world transform (mesh.h load_mesh_file). An ".acc" with a TORCS car
+// XML beside it gets its wheels (torcs.h) unless torcs_wheels is false or a
+// node is selected.
 bool load_entry_mesh(const ManifestEntry& e, const std::string& cache, const std::string& base_dir,
                      Mesh* out, float metric_size[3], std::string* error, bool torcs_wheels = true);
 

@@ -20,6 +20,27 @@ namespace {
 
 constexpr unsigned kAssimpFlags = aiProcess_Triangulate | aiProcess_SortByPType |
                                   aiProcess_PreTransformVertices;
+// For one node of the scene the graph must stay: PreTransformVertices would
+// merge it away. The node's transforms are applied here instead.
+constexpr unsigned kAssimpNodeFlags = aiProcess_Triangulate | aiProcess_SortByPType;
+
+// The triangles of one assimp mesh, appended to m; its vertices mapped by M
+// when M is given (else taken as they are).
+void append_triangles(const aiMesh* am, const aiMatrix4x4* M, Mesh* m) {
+  if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) return;
+  const uint32_t base = uint32_t(m->num_vertices());
+  for (unsigned i = 0; i < am->mNumVertices; ++i) {
+    const aiVector3D p = M ? *M * am->mVertices[i] : am->mVertices[i];
+    m->v.push_back(p.x);
+    m->v.push_back(p.y);
+    m->v.push_back(p.z);
+  }
+  for (unsigned i = 0; i < am->mNumFaces; ++i) {
+    const aiFace& fc = am->mFaces[i];
+    if (fc.mNumIndices != 3) continue;  // lines and points of AC3D files
+    for (int k = 0; k < 3; ++k) m->f.push_back(base + fc.mIndices[k]);
+  }
+}
 
 bool from_scene(const aiScene* sc, const std::string& label, Mesh* out, std::string* error) {
   if (!sc || !sc->mRootNode) {
@@ -28,21 +49,7 @@ bool from_scene(const aiScene* sc, const std::string& label, Mesh* out, std::str
   }
   Mesh m;
   // PreTransformVertices has baked every node transform into the meshes.
-  for (unsigned mi = 0; mi < sc->mNumMeshes; ++mi) {
-    const aiMesh* am = sc->mMeshes[mi];
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const uint32_t base = uint32_t(m.num_vertices());
-    for (unsigned i = 0; i < am->mNumVertices; ++i) {
-      m.v.push_back(am->mVertices[i].x);
-      m.v.push_back(am->mVertices[i].y);
-      m.v.push_back(am->mVertices[i].z);
-    }
-    for (unsigned i = 0; i < am->mNumFaces; ++i) {
-      const aiFace& fc = am->mFaces[i];
-      if (fc.mNumIndices != 3) continue;  // lines and points of AC3D files
-      for (int k = 0; k < 3; ++k) m.f.push_back(base + fc.mIndices[k]);
-    }
-  }
+  for (unsigned mi = 0; mi < sc->mNumMeshes; ++mi) append_triangles(sc->mMeshes[mi], nullptr, &m);
   if (m.f.empty()) {
     *error = label + ": no triangles in the file";
     return false;
@@ -51,27 +58,96 @@ bool from_scene(const aiScene* sc, const std::string& label, Mesh* out, std::str
   return true;
 }
 
+void find_nodes(const aiNode* n, const std::string& name, std::vector<const aiNode*>* hits) {
+  if (name == n->mName.C_Str()) hits->push_back(n);
+  for (unsigned c = 0; c < n->mNumChildren; ++c) find_nodes(n->mChildren[c], name, hits);
+}
+
+// Every mesh of n and its children, each in its world transform
+// (parent_world: the product of n's ancestors' transforms, root first).
+void append_subtree(const aiScene* sc, const aiNode* n, const aiMatrix4x4& parent_world, Mesh* m) {
+  const aiMatrix4x4 world = parent_world * n->mTransformation;
+  for (unsigned i = 0; i < n->mNumMeshes; ++i)
+    if (n->mMeshes[i] < sc->mNumMeshes) append_triangles(sc->mMeshes[n->mMeshes[i]], &world, m);
+  for (unsigned c = 0; c < n->mNumChildren; ++c) append_subtree(sc, n->mChildren[c], world, m);
+}
+
+// The names of the root's children (the root's own name when it has none),
+// for the error of a name that matches no node.
+std::string top_level_names(const aiNode* root) {
+  constexpr unsigned kMax = 60;
+  std::string s;
+  if (root->mNumChildren == 0) return std::string("'") + root->mName.C_Str() + "'";
+  for (unsigned c = 0; c < root->mNumChildren && c < kMax; ++c)
+    s += std::string(c ? ", " : "") + "'" + root->mChildren[c]->mName.C_Str() + "'";
+  if (root->mNumChildren > kMax) s += " and " + std::to_string(root->mNumChildren - kMax) + " more";
+  return s;
+}
+
+bool from_scene_node(const aiScene* sc, const std::string& label, const std::string& node, Mesh* out,
+                     std::string* error) {
+  if (!sc || !sc->mRootNode) {
+    *error = label + ": assimp could not parse the file";
+    return false;
+  }
+  std::vector<const aiNode*> hits;
+  find_nodes(sc->mRootNode, node, &hits);
+  if (hits.empty()) {
+    *error = label + ": no node named '" + node + "' in the scene (top-level nodes: " +
+             top_level_names(sc->mRootNode) + ")";
+    return false;
+  }
+  if (hits.size() > 1) {
+    *error = label + ": " + std::to_string(hits.size()) + " nodes are named '" + node +
+             "'; a node selected with '#' must have a name of its own in the scene";
+    return false;
+  }
+  aiMatrix4x4 parent_world;  // identity
+  for (const aiNode* p = hits[0]->mParent; p; p = p->mParent) parent_world = p->mTransformation * parent_world;
+  Mesh m;
+  append_subtree(sc, hits[0], parent_world, &m);
+  if (m.f.empty()) {
+    *error = label + ": no triangles under node '" + node + "'";
+    return false;
+  }
+  *out = std::move(m);
+  return true;
+}
+
 }  // namespace
 
-bool load_mesh_file(const std::string& path, Mesh* out, std::string* error) {
+bool split_node_selector(const std::string& mesh, std::string* path, std::string* node) {
+  const size_t hash = mesh.find('#');
+  if (hash == std::string::npos) {
+    *path = mesh;
+    node->clear();
+    return false;
+  }
+  *path = mesh.substr(0, hash);
+  *node = mesh.substr(hash + 1);
+  return true;
+}
+
+bool load_mesh_file(const std::string& path, Mesh* out, std::string* error, const std::string& node) {
   Assimp::Importer imp;
-  const aiScene* sc = imp.ReadFile(path, kAssimpFlags);
+  const aiScene* sc = imp.ReadFile(path, node.empty() ? kAssimpFlags : kAssimpNodeFlags);
   if (!sc) {
     *error = path + ": cannot load mesh (" + imp.GetErrorString() + ")";
     return false;
   }
-  return from_scene(sc, path, out, error);
+  return node.empty() ? from_scene(sc, path, out, error) : from_scene_node(sc, path, node, out, error);
 }
 
 bool load_mesh_memory(const void* data, size_t size, const std::string& hint,
-                      const std::string& label, Mesh* out, std::string* error) {
+                      const std::string& label, Mesh* out, std::string* error, const std::string& node) {
   Assimp::Importer imp;
-  const aiScene* sc = imp.ReadFileFromMemory(data, size, kAssimpFlags, hint.c_str());
+  const aiScene* sc =
+      imp.ReadFileFromMemory(data, size, node.empty() ? kAssimpFlags : kAssimpNodeFlags, hint.c_str());
   if (!sc) {
     *error = label + ": cannot load mesh (" + imp.GetErrorString() + ")";
     return false;
   }
-  return from_scene(sc, label, out, error);
+  return node.empty() ? from_scene(sc, label, out, error) : from_scene_node(sc, label, node, out, error);
 }
 
 bool read_zip_entry(const std::string& zip_path, const std::string& inner, std::vector<char>* out,
@@ -106,11 +182,11 @@ bool read_zip_entry(const std::string& zip_path, const std::string& inner, std::
 }
 
 bool load_mesh_zip(const std::string& zip_path, const std::string& inner, Mesh* out,
-                   std::string* error) {
+                   std::string* error, const std::string& node) {
   std::vector<char> buf;
   if (!read_zip_entry(zip_path, inner, &buf, error)) return false;
   std::string ext = inner.substr(inner.find_last_of('.') + 1);
-  return load_mesh_memory(buf.data(), buf.size(), ext, zip_path + "!" + inner, out, error);
+  return load_mesh_memory(buf.data(), buf.size(), ext, zip_path + "!" + inner, out, error, node);
 }
 
 void apply_linear(Mesh* m, const std::array<double, 9>& M) {

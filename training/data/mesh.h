@@ -23,16 +23,27 @@ struct Aabb {
 
 // Node transforms applied, triangles only (lines and points dropped).
 // hint: file extension for in-memory data ("obj", "ac"); empty for a file.
-bool load_mesh_file(const std::string& path, Mesh* out, std::string* error);
+// node: empty for the whole scene; else the one node of the scene graph with
+// that name (at any depth) with all its children, in its world transform
+// (every parent's transform applied), nothing else of the file. A name that
+// matches no node (the error lists the top-level node names) or more than
+// one is an error naming the file and the name.
+bool load_mesh_file(const std::string& path, Mesh* out, std::string* error, const std::string& node = {});
 bool load_mesh_memory(const void* data, size_t size, const std::string& hint,
-                      const std::string& label, Mesh* out, std::string* error);
+                      const std::string& label, Mesh* out, std::string* error,
+                      const std::string& node = {});
+// A manifest mesh path with a node selector, "FILE#NODE" (also
+// "ARCHIVE!INNER#NODE"): *path gets what is before the first '#', *node what
+// is after it. Without a '#': *path = mesh, *node empty, returns false.
+bool split_node_selector(const std::string& mesh, std::string* path, std::string* node);
 // The bytes of one entry of a zip archive (a leading '/' in the archive's
 // names is accepted).
 bool read_zip_entry(const std::string& zip_path, const std::string& inner, std::vector<char>* out,
                     std::string* error);
-// "archive.sh3f" + "inner/path.obj": reads the OBJ out of the zip.
+// "archive.sh3f" + "inner/path.obj": reads the OBJ out of the zip (node: as
+// for load_mesh_file).
 bool load_mesh_zip(const std::string& zip_path, const std::string& inner,
-                   Mesh* out, std::string* error);
+                   Mesh* out, std::string* error, const std::string& node = {});
 
 // p' = M p (row-major 3x3).
 void apply_linear(Mesh* m, const std::array<double, 9>& M);

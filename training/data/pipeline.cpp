@@ -39,6 +39,11 @@ std::vector<std::string> extract_patterns(const std::string& pkg) {
   // The application: its jar holds the default furniture catalog's models.
   if (pkg == "sweethome3d") return {"./usr/share/sweethome3d/sweethome3d.jar", "./usr/share/doc/*"};
   if (pkg == "trigger-rally-data") return {"./usr/share/games/trigger-rally/data.zip", "./usr/share/doc/*"};
+  // MORSE's Blender scenes: only the two whose objects the extra manifest
+  // reads (assimp crashes on some of the others).
+  if (pkg == "morse-simulator-data")
+    return {"./usr/share/morse/data/props/furnitures.blend",
+            "./usr/share/morse/data/environments/tum_kitchen/tum_kitchen.blend", "./usr/share/doc/*"};
   return {};
 }
 

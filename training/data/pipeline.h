@@ -16,7 +16,7 @@ namespace hbeo::data {
 struct FetchOptions {
   std::string cache;
   std::vector<std::string> packages = {"sweethome3d-furniture", "torcs-data", "flightgear-data-ai", "sweethome3d",
-                                       "trigger-rally-data"};
+                                       "trigger-rally-data", "morse-simulator-data"};
 };
 // Resumable: a package whose folder holds the .hbeo-extracted marker is skipped,
 // a downloaded .deb is not downloaded again.
