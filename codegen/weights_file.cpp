@@ -574,10 +574,8 @@ bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
   // Optional: the classes the model gives a pose for (absent: every class).
   m.no_pose_classes = 0;
   if (const std::string* pc = wf.get("pose_classes")) {
-    const std::vector<std::string> names = split(*pc, ',');
-    if (names.empty()) return fail(err, "metadata 'pose_classes' is empty (leave it out: every class)");
     uint32_t with_pose = 0;
-    for (const auto& n : names) {
+    for (const auto& n : split(*pc, ',')) {  // "" or "a," name an empty class: refused below
       const auto it = std::find(m.classes.begin(), m.classes.end(), n);
       if (it == m.classes.end())
         return fail(err, "metadata 'pose_classes': '" + n + "' is not one of 'classes' (" + s + ")");

@@ -379,11 +379,12 @@ Status Estimator::check_pose_class() {
   Result r{};
   classify(&r);
   if (!(model_->no_pose_classes >> r.class_id & 1u)) return Status::kOk;
-  fail_begin(Status::kPoseUnsupported, "begin: the model gives no pose for the object's class (Result::class_id)");
-  classify(&result_);
+  begun_ = false;
+  r.status = Status::kPoseUnsupported;
+  result_ = r;
   frame_.shape = nullptr;  // not decoded for this view
   frame_.crop_sdf = nullptr;
-  return Status::kPoseUnsupported;
+  return fail(Status::kPoseUnsupported, "begin: the model gives no pose for the object's class (Result::class_id)");
 }
 
 // An empty candidate list and a result with the class probabilities but no
