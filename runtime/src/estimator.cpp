@@ -244,6 +244,8 @@ Status Estimator::adapt(const View& view) {
   const bool verify_view = rectify && verifier_.perspective;
   frame_.crop_depth = verify_view ? view_depth : buf<float>(kBufCropDepth);
   frame_.crop_mask = verify_view ? view_mask : buf<uint8_t>(kBufCropMask);
+  frame_.net_depth = buf<float>(kBufCropDepth);
+  frame_.net_mask = buf<uint8_t>(kBufCropMask);
   // A crop the verifier and the pose cannot stand on: no object pixel left
   // after resampling, or a camera whose numbers give no rotation or scale.
   int n = 0;
@@ -570,8 +572,8 @@ CompletionInput Estimator::completion_input() {
   const ModelDesc& m = *model_;
   CompletionInput in;
   in.size = m.input;
-  in.in_depth = frame_.crop_depth;
-  in.in_mask = frame_.crop_mask;
+  in.in_depth = frame_.net_depth;
+  in.in_mask = frame_.net_mask;
   in.classes = buf<uint8_t>(kBufCompleteClasses);
   in.shape = frame_.shape;
   in.margin = m.adapter_margin;
@@ -600,7 +602,7 @@ void Estimator::begin_completion() {
   completing_ = -1;
   if (frame_.shape == nullptr || frame_.shape->occupied == 0 || n_top_ == 0) return;
   completion_state_ = k::CompleteState{};
-  k::complete_pixel_classes(frame_.crop_mask, model_->input, buf<uint8_t>(kBufCompleteClasses));
+  k::complete_pixel_classes(frame_.net_mask, model_->input, buf<uint8_t>(kBufCompleteClasses));
   completion_order(top_, n_top_, completion_order_);
   completing_ = 0;
 }

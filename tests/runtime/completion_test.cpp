@@ -96,6 +96,43 @@ TEST_CASE("completion re-ranks the top k by its residual and keeps its candidate
   CHECK(a.guard_intact());
 }
 
+TEST_CASE("completion reads the rectified crop, also beside the perspective verifier") {
+  // With Options::rectify the network and the completion read the rectified
+  // crop; the perspective verifier compares against the adapter's keystoned
+  // one, which the completion's orthographic back-projection does not model.
+  // The network's draws are the same in both runs, so a step in both top
+  // lists is the same pose and gets the same residual, up to the rounding of
+  // the incremental solve (each run chains its own top list from its own
+  // MAP, completion_order).
+  const auto& m = model::kModel;
+  Arena a(hbeo::arena_bytes(m)), b(hbeo::arena_bytes(m));
+  hbeo::Estimator rect, rect_persp;
+  hbeo::Options o = completion_options();
+  o.rectify = true;
+  hbeo::Options op = o;
+  op.perspective = true;
+  REQUIRE(rect.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
+  REQUIRE(rect_persp.init(b.base, b.size, &m, op) == hbeo::Status::kOk);
+  int shared = 0;
+  for (const char* name : kFrameNames) {
+    Frame f;
+    REQUIRE(load_frame(name, &f));
+    if (f.view().camera.orthographic != 0) continue;
+    hbeo::Result r1, r2;
+    REQUIRE(rect.estimate(f.view(), hbeo::Budget{100}, 1, &r1) == hbeo::Status::kOk);
+    REQUIRE(rect_persp.estimate(f.view(), hbeo::Budget{100}, 1, &r2) == hbeo::Status::kOk);
+    INFO(name);
+    for (int i = 0; i < r1.n_top; ++i)
+      for (int j = 0; j < r2.n_top; ++j)
+        if (r1.top[i].step == r2.top[j].step) {
+          REQUIRE(std::memcmp(r1.top[i].r_crop, r2.top[j].r_crop, sizeof r1.top[i].r_crop) == 0);
+          CHECK(r1.top[i].completion == Approx(r2.top[j].completion).epsilon(1e-4));
+          ++shared;
+        }
+  }
+  CHECK(shared >= 8);
+}
+
 TEST_CASE("completion gives the same bits on every run and allocates nothing") {
   const auto& m = model::kModel;
   Arena a(hbeo::arena_bytes(m));

@@ -754,6 +754,11 @@ TEST_CASE("rectify: pinhole views only; the network reads the rectified crop") {
     // With the perspective verifier the verifier keeps the adapter's crop.
     CHECK(std::memcmp(s2.crop_depth, cd.data(), px * sizeof(float)) == 0);
     CHECK(std::memcmp(s2.crop_mask, cm.data(), px) == 0);
+    // The completion back-projects the network's crop in every case.
+    CHECK(std::memcmp(s0.net_depth, cd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s1.net_depth, rd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s2.net_depth, rd.data(), px * sizeof(float)) == 0);
+    CHECK(std::memcmp(s2.net_mask, rm.data(), px) == 0);
     CHECK(s0.rectify.crop_pixels == 0);
   }
   const int hn = hbeo::model_head_outputs(model::kModel);

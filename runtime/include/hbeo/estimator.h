@@ -148,6 +148,12 @@ struct FrameState {
   // view the adapter's own crop (the network reads the rectified one).
   const float* crop_depth = nullptr;
   const uint8_t* crop_mask = nullptr;
+  // The crop the shape completion back-projects, input x input: always the
+  // network's input (with Options::rectify on a pinhole view the rectified
+  // crop, whose geometry is orthographic like the completion's own render),
+  // also when the perspective verifier compares against the adapter's crop.
+  const float* net_depth = nullptr;
+  const uint8_t* net_mask = nullptr;
   const float* crop_sdf = nullptr;     // SDF of crop_mask (null in likelihood mode)
   const float* head = nullptr;         // head outputs (docs/weights-format.md)
   const float* head_mirror = nullptr;  // the mirrored pass's (Options::mirror_tta), or null

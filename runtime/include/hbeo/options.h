@@ -90,7 +90,9 @@ struct Options {
   // back-projected with its metric depth and splatted), instead of the
   // keystoned pinhole crop; the orthographic verifier, the depth residual and
   // the completion compare candidates against that crop too. With
-  // `perspective` as well, the verifier keeps the pinhole crop.
+  // `perspective` as well, the silhouette and depth terms keep the pinhole
+  // crop and the completion still reads the rectified one (its orthographic
+  // back-projection does not model the keystone).
   bool rectify = true;
 
   // --- shape completion re-ranking (runtime/src/verifier.cpp, docs/runtime.md
