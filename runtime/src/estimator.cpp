@@ -419,6 +419,7 @@ Status Estimator::begin(const View& view, uint64_t seed, int budget_steps,
   if (ok(s)) s = run_passes();
   if (ok(s)) s = check_pose_class();
   if (ok(s)) s = build_shape(known_shape);
+  known_ = known_shape != nullptr;
   if (ok(s)) build_density();
   if (ok(s)) s = prepare_input_sdf();
   if (!ok(s)) return s;
@@ -515,7 +516,9 @@ void Estimator::commit(const Candidate& c) {
   // Paper eq. 9: the MLE is the sample with the highest mixture density.
   if (mle_.step < 0 || c.log_lik > mle_.log_lik) mle_ = c;
   ++steps_;
-  if (steps_ == budget_ && completion_.enabled) begin_completion();
+  // A caller's known shape needs no completing: the phase does not run
+  // (docs/runtime.md, "Shape completion").
+  if (steps_ == budget_ && completion_.enabled && !known_) begin_completion();
   publish();
 }
 

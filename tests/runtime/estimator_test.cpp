@@ -652,6 +652,26 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   CHECK(with.est.begin(f.view(), 9, 12, other.get()) == Status::kInvalidArgument);
   // And the estimator still works afterwards.
   CHECK(with.est.begin(f.view(), 9, 12, known.get()) == Status::kOk);
+
+  // With the defaults' completion on, a known shape runs no completion
+  // phase: the same bits as with it off, and every residual unset; the next
+  // frame without a known shape completes again.
+  hbeo::Options d = hbeo::Options();
+  hbeo::Options d_off = d;
+  d_off.completion = false;
+  Rig dc(d), dn(d_off);
+  REQUIRE(dc.est.options().completion);
+  REQUIRE(dc.est.begin(f.view(), 9, 20, known.get()) == Status::kOk);
+  REQUIRE(dc.est.run() == Status::kOk);
+  REQUIRE(dn.est.begin(f.view(), 9, 20, known.get()) == Status::kOk);
+  REQUIRE(dn.est.run() == Status::kOk);
+  CHECK(dc.est.result().completion_steps == 0);
+  CHECK(hbeo::result_hash(dc.est.result()) == hbeo::result_hash(dn.est.result()));
+  for (int i = 0; i < dc.est.result().n_top; ++i) CHECK(dc.est.result().top[i].completion == -1.0f);
+  REQUIRE(dc.est.begin(f.view(), 9, 20) == Status::kOk);
+  REQUIRE(dc.est.run() == Status::kOk);
+  CHECK(dc.est.result().completion_steps == dc.est.result().n_top);
+  CHECK(dc.est.step() == Status::kBudgetExhausted);
 }
 
 namespace {

@@ -123,6 +123,7 @@ Options slot_options(int id, const EvalOptions& e) {
     o.rectify = e.default_rectify;
     o.perspective = e.default_perspective;
     o.completion_weight = e.default_completion_weight;
+    o.depth_residual_weight = e.default_depth_residual_weight;
   }
   return o;
 }
@@ -260,9 +261,13 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     st = s->est.step(&drawn);
     // After the last sampling step, the completion phase (Options::completion,
     // one step per top candidate) re-ranks the top k: N's answer is after it.
+    // It has not run with a known shape, so a step then ends the budget.
     while (ok(st) && i == N - 1 && s->est.options().completion) {
       st = s->est.step();
-      if (st == Status::kBudgetExhausted) st = Status::kOk;
+      if (st == Status::kBudgetExhausted) {
+        st = Status::kOk;
+        break;
+      }
       if (st == Status::kOk && s->est.result().completion_steps == s->est.result().n_top) break;
     }
     t += cpu_now() - a;

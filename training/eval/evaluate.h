@@ -88,6 +88,8 @@ struct EvalOptions {
   // The default rows' completion weight (hbeo::Options::completion_weight;
   // 0 re-ranks the top k by the completion residual alone).
   float default_completion_weight = Options{}.completion_weight;
+  // The default rows' depth-residual weight (hbeo::Options::depth_residual_weight).
+  float default_depth_residual_weight = Options{}.depth_residual_weight;
 };
 
 struct ViewRecord {

@@ -87,6 +87,10 @@ int main(int argc, char** argv) {
   app.add_option("--default-perspective", o.default_perspective,
                  "perspective verifier of the default rows (true/false; Options()'s own: the defaults)")
       ->capture_default_str();
+  app.add_option("--default-depth-residual-weight", o.default_depth_residual_weight,
+                 "depth-residual weight of the default rows (Options()'s own: the defaults)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--default-completion-weight", o.default_completion_weight,
                  "completion weight of the default rows (0: re-rank by the residual alone; Options()'s own: the "
                  "defaults)")

@@ -67,6 +67,7 @@ json config_json(const RunInfo& info) {
             {"default_rectify", o.default_rectify},
             {"default_perspective", o.default_perspective},
             {"default_completion_weight", o.default_completion_weight},
+            {"default_depth_residual_weight", o.default_depth_residual_weight},
             {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
             {"sensor",
              {{"width", o.sensor_params.width},

@@ -153,6 +153,10 @@ void intro_md(std::ostream& md, const RunInfo& info) {
      << (o.default_rectify != Options{}.rectify
              ? std::string("; default rows with rectify ") + (o.default_rectify ? "on" : "off") + " (not Options()'s)"
              : std::string())
+     << (o.default_depth_residual_weight != Options{}.depth_residual_weight
+             ? "; default rows with depth-residual weight " + fmt("%g", o.default_depth_residual_weight) +
+                   " (not Options()'s)"
+             : std::string())
      << (o.default_completion_weight != Options{}.completion_weight
              ? "; default rows with completion weight " + fmt("%g", o.default_completion_weight) +
                    " (not Options()'s)"

@@ -186,7 +186,10 @@ class Estimator {
   // size, canonical frame of kernels/raycast.h), for a caller that knows the
   // instance (a CAD model): the verifier raycasts it instead of the decoded
   // shape. Build it with kernels::voxel_grid_build_u8. It is copied; the
-  // network's shape coefficients are still reported.
+  // network's shape coefficients are still reported. With it the completion
+  // phase (Options::completion) does not run: the shape needs no completing,
+  // and re-ranking by the subspace's fit measured worse than the posterior's
+  // order (docs/runtime.md, "Shape completion"); completion_steps stays 0.
   // A grid of another size or without an occupied voxel -> kInvalidArgument.
   // On failure result() holds no pose and its status is the failure's.
   Status begin(const View& view, uint64_t seed, int budget_steps,
@@ -292,6 +295,7 @@ class Estimator {
   int n_top_ = 0;
   // Completion phase: the next of completion_order_ to re-score (-1: none).
   int completing_ = -1;
+  bool known_ = false;  // this frame's shape is the caller's known one (no completion)
   int completion_order_[kMaxTopK] = {};
   kernels::CompleteState completion_state_{};
   // Parallel steps: the batch being scored (run_parallel).
