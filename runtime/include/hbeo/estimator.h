@@ -52,7 +52,8 @@ struct Result {
   int steps_done = 0;
   int steps_pruned = 0;        // steps whose candidate was not rendered (exact pruning)
   // Completion-phase steps done (Options::completion, not in steps_done):
-  // the top k has been re-ranked when this equals n_top after the budget.
+  // the top k has been re-ranked when this equals n_top after the budget
+  // (0 for a frame begun with a known shape, which has no such phase).
   int completion_steps = 0;
   int budget = 0;
   Pose map;                    // highest ln posterior so far
