@@ -229,5 +229,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   }
   if (est.step() != Status::kBudgetExhausted && !(use_clock && s == Status::kDeadline))
     fail("step after the budget", "not kBudgetExhausted");
+  // A known shape has no completion phase (estimator.h, begin()).
+  if (known != nullptr && est.result().completion_steps != 0)
+    fail("completion", "completion steps with a known shape");
   return 0;
 }
