@@ -287,11 +287,12 @@ BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 10
 // and these pinhole frames rectified), against the paper's posterior above:
 // the cost bound of docs/runtime.md is a ratio of the two.
 void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0,
-                         bool rectify = true) {
+                         bool rectify = true, int refine_steps = -1) {
   hbeo::Options o;
   o.perspective = perspective;
   o.rectify = rectify;
   if (top_k > 0) o.top_k = top_k;
+  if (refine_steps >= 0) o.refine_steps = refine_steps;
   run_estimates(st, o, steps);
 }
 BENCHMARK_CAPTURE(BM_estimate_default, N5, 5, false)
@@ -303,6 +304,10 @@ BENCHMARK_CAPTURE(BM_estimate_default, N100, 100, false)
 // "Choosing a configuration").
 BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, false, 4)
     ->Name("estimate/default_top4/N100")->Unit(benchmark::kMillisecond);
+// The defaults without the refinement (Options::refine_steps 0): what its
+// moves and the completed shape's decode cost.
+BENCHMARK_CAPTURE(BM_estimate_default, no_refine_N100, 100, false, 0, true, 0)
+    ->Name("estimate/default_no_refine/N100")->Unit(benchmark::kMillisecond);
 // The same with the perspective verifier against the pinhole crop (the
 // defaults before rectification).
 BENCHMARK_CAPTURE(BM_estimate_default, perspective_N100, 100, true)

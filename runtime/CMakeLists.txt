@@ -7,6 +7,7 @@ set(_rt_sources
   src/estimator.cpp
   src/proposal.cpp
   src/verifier.cpp
+  src/refine.cpp
   src/renderer.cpp
   src/result_hash.cpp)
 if(TARGET hbeo_kernels_xnnpack)

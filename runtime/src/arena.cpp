@@ -81,7 +81,9 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
   // (candidate reset) and FrameState::head_mirror read it after decode.
   def(kBufHeadMirror, "head outputs, mirrored pass", std::size_t(model_head_outputs(m)) * f,
       kPhaseLayer0, steps);
-  def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, p->phase_decode);
+  // Also the completed shape's occupancy before the refinement
+  // (Options::refine_completed), after the last step.
+  def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, steps);
   def(kBufOccupancyMirror, "decoded occupancy, mirrored pass", vox * f, p->phase_decode,
       p->phase_decode);
   def(kBufGrid, "voxel grid", sizeof(kernels::VoxelGrid), p->phase_decode, steps);
@@ -114,6 +116,7 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
     def(kBufCompleteClasses, "completion pixel classes", px, steps, steps);
     def(kBufCompleteSolve, "completion solve",
         kernels::complete_solve_scratch_floats(m.shape_dim) * f, steps, steps);
+    def(kBufCompleteCoeff, "completed coefficients", std::size_t(kMaxTopK) * m.shape_dim * f, steps, steps);
   }
   // Layer i's output lives while layer i writes it and layer i + 1 reads it.
   for (int i = 0; i + 1 < L; ++i) {

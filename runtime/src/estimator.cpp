@@ -80,6 +80,7 @@ Options applicable(Options o, const ModelDesc& m) {
   const bool renders = o.mode == Mode::kPosterior || o.mode == Mode::kUniformSdf;
   if (!renders || m.shape_dim > k::kCompleteMaxDim || m.grid % 2 != 0 || m.basis == nullptr)
     o.completion = false;
+  if (!renders) o.refine_steps = 0;
   return o;
 }
 
@@ -138,6 +139,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   if (!ok(s = compose_verifier(options, &verifier_, &why))) return fail(s, why);
   if (!ok(s = compose_proposal(options, m, &proposal_, &why))) return fail(s, why);
   if (!ok(s = compose_completion(options, m, &completion_, &why))) return fail(s, why);
+  if (!ok(s = compose_refinement(options, &refine_, &why))) return fail(s, why);
   if (options.backend != Backend::kReference && options.backend != Backend::kXnnpack)
     return fail(Status::kInvalidArgument, "init: unknown backend");
   if (options.backend == Backend::kXnnpack && detail::xnn_net_bytes(m) == 0)
@@ -398,6 +400,8 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   pruned_ = 0;
   n_top_ = 0;
   completing_ = -1;
+  refining_ = false;
+  refine_state_ = RefineState{};
   mle_ = Candidate{};
   mle_.log_lik = kNegInf;
   mle_.log_post = kNegInf;
@@ -518,7 +522,10 @@ void Estimator::commit(const Candidate& c) {
   ++steps_;
   // A caller's known shape needs no completing: the phase does not run
   // (docs/runtime.md, "Shape completion").
-  if (steps_ == budget_ && completion_.enabled && !known_) begin_completion();
+  if (steps_ == budget_) {
+    if (completion_.enabled && !known_) begin_completion();
+    if (!completion_pending()) begin_refine();
+  }
   publish();
 }
 
@@ -615,20 +622,84 @@ void Estimator::complete_next(Candidate* done) {
   Candidate& c = top_[completion_order_[completing_]];
   float R[9];
   k::so3_exp(c.r_crop, R);
-  c.completion = completion_residual(completion_, in, R);
+  float* coeff = buf<float>(kBufCompleteCoeff) + std::size_t(completing_) * model_->shape_dim;
+  completed_step_[completing_] = c.step;
+  c.completion = completion_residual(completion_, in, R, coeff);
   if (done != nullptr) *done = c;
   result_.completion_steps = ++completing_;
   if (completing_ == n_top_) {
     completion_rerank(completion_, top_, n_top_);
+    if (refine_.steps > 0 && refine_.completed) use_completed_shape();
     publish();
+    begin_refine();
   }
+}
+
+// Options::refine_completed: the MAP's completed coefficients decoded into
+// the verifier's grid, and the MAP re-scored with it (so that the moves
+// compare with a score of the same shape). A failed solve or an empty
+// decode keeps the network's shape.
+void Estimator::use_completed_shape() {
+  const ModelDesc& m = *model_;
+  Candidate& c = top_[0];
+  if (!(c.completion >= 0.0f) || !finite(c.completion)) return;  // its solve failed
+  int row = -1;
+  for (int i = 0; i < n_top_; ++i)
+    if (completed_step_[i] == c.step) row = i;
+  if (row < 0) return;
+  float* occ = buf<float>(kBufOccupancy);
+  decode_shape(m, buf<float>(kBufCompleteCoeff) + std::size_t(row) * m.shape_dim, occ, nullptr);
+  const int nvox = m.grid * m.grid * m.grid;
+  int n = 0;
+  for (int i = 0; i < nvox; ++i) n += occ[i] > m.shape_threshold ? 1 : 0;
+  if (n == 0) return;
+  if (!ok(k::voxel_grid_build_f32(occ, m.grid, m.shape_threshold, buf<k::VoxelGrid>(kBufGrid)))) return;
+  const float residual = c.completion;
+  score(&c, 0);
+  c.completion = residual;
+  if (completion_.weight > 0.0f) c.log_post = c.log_post - completion_.weight * residual;
+}
+
+// Local refinement (Options::refine_steps): after the sampling steps and the
+// completion phase, one compass move of the MAP per step (refine.cpp). A
+// move that scores a higher ln posterior replaces top[0]; it inherits the
+// completion residual of the pose it was moved from (and, with a
+// completion weight, that residual's penalty), so the comparison stays the
+// one the completion ranked by.
+void Estimator::begin_refine() {
+  refining_ = refine_.steps > 0 && n_top_ > 0;
+  if (refining_) refine_reset(refine_, &refine_state_);
+}
+
+void Estimator::refine_next(Candidate* done) {
+  const Candidate& best = top_[0];
+  Candidate c{};
+  refine_move(refine_state_, best.r_crop, c.r_crop);
+  c.step = budget_ + refine_state_.done;
+  c.log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c.r_crop) : 0.0f;
+  if (!(c.log_lik == c.log_lik)) c.log_lik = kNegInf;
+  score(&c, 0);
+  c.completion = best.completion;
+  if (completion_.weight > 0.0f && best.completion >= 0.0f)
+    c.log_post = c.log_post - completion_.weight * best.completion;
+  if (!(c.log_post == c.log_post)) c.log_post = kNegInf;
+  const bool gained = better(c.log_post, best.log_post);
+  if (gained) top_[0] = c;
+  refine_update(&refine_state_, gained);
+  result_.refine_steps = refine_state_.done;
+  publish();
+  if (done != nullptr) *done = c;
 }
 
 Status Estimator::step(Candidate* drawn) {
   if (!begun_) return fail(Status::kNotReady, "step: begin() has not succeeded");
   if (steps_ >= budget_) {
-    if (!completion_pending()) return Status::kBudgetExhausted;
-    complete_next(drawn);
+    if (completion_pending()) {
+      complete_next(drawn);
+      return Status::kOk;
+    }
+    if (!refine_pending()) return Status::kBudgetExhausted;
+    refine_next(drawn);
     return Status::kOk;
   }
   Candidate c;
@@ -699,7 +770,7 @@ Status Estimator::run(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
     const Status s = run_parallel(clock, clock_ctx, deadline_ns);
     if (s == Status::kDeadline) return s;
   }
-  while (steps_ < budget_ || completion_pending()) {
+  while (steps_ < budget_ || completion_pending() || refine_pending()) {
     if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
       if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;
       return Status::kDeadline;

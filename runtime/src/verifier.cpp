@@ -115,7 +115,8 @@ Status compose_completion(const Options& o, const ModelDesc& m, Completion* c, c
 
 // Render (orthographic, fitted), align the crop's depth to it, label the
 // grid, solve: the balanced residual (complete.h).
-float completion_residual(const Completion& c, const CompletionInput& in, const float R[9]) {
+float completion_residual(const Completion& c, const CompletionInput& in, const float R[9],
+                          float* coeff) {
   constexpr float kInf = __builtin_inff();
   const ModelDesc& m = *in.model;
   k::OrthoFit fit{};
@@ -136,7 +137,7 @@ float completion_residual(const Completion& c, const CompletionInput& in, const 
   k::CompleteFit f;
   if (!ok(k::complete_solve_next(cm, *static_cast<const k::CompleteGram*>(in.gram), lab, in.prior,
                                  c.lambda, static_cast<k::CompleteState*>(in.state),
-                                 in.solve_scratch, in.solve_floats, nullptr, &f))) {
+                                 in.solve_scratch, in.solve_floats, coeff, &f))) {
     static_cast<k::CompleteState*>(in.state)->valid = false;  // start the next one afresh
     return kInf;
   }

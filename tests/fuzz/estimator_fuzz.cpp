@@ -15,7 +15,8 @@
 //   u8  top_k     top_k = v % 18          (0 and 17 are invalid)
 //   u8  steps     budget = 1 + (v & 7); bit3: run() with a fake clock that
 //                 counts its calls, deadline = v >> 4; else step() by step()
-//   u32 seed
+//   u32 seed      also Options::refine_steps = seed >> 28 (0..15), with
+//                 refine_completed from bit 27
 //   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
 //                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
@@ -129,6 +130,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const bool use_clock = sflags & 8;
   const uint64_t deadline = sflags >> 4;
   const uint64_t seed = rd.u32();
+  opt.refine_steps = int(seed >> 28);  // dropped by init where it does not apply
+  opt.refine_completed = (seed >> 27) & 1;
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
   opt.rectify = kflags & 64;
@@ -221,12 +224,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       check(est.result(), "after step");
     }
     if (est.result().steps_done != steps) fail("step", "steps_done differs from the steps run");
-    // The completion phase: one step per top candidate at most.
-    for (int i = 0; i < hbeo::kMaxTopK && est.options().completion; ++i) {
+    // The completion phase (one step per top candidate at most), then the
+    // refinement's moves.
+    for (int i = 0; i < hbeo::kMaxTopK + est.options().refine_steps; ++i) {
       if (est.step() != Status::kOk) break;
-      check(est.result(), "after a completion step");
+      check(est.result(), "after a completion or refinement step");
     }
   }
+  // Every move of the refinement ran once a pose was found (and no deadline cut it).
+  if (est.result().status == Status::kOk && !(use_clock && s == Status::kDeadline) &&
+      est.result().refine_steps != est.options().refine_steps)
+    fail("refinement", "refine_steps differs from Options::refine_steps");
   if (est.step() != Status::kBudgetExhausted && !(use_clock && s == Status::kDeadline))
     fail("step after the budget", "not kBudgetExhausted");
   // A known shape has no completion phase (estimator.h, begin()).

@@ -564,18 +564,21 @@ TEST_CASE("bad input: call order", "[bad_input]") {
   table_row("step() after a failed begin() (NaN depth)", s, e.result(), e.message());
 
   // Budget spent (the default options: then the completion phase, one step
-  // per top candidate): kBudgetExhausted, the result still holds its pose.
+  // per top candidate, and the refinement's moves): kBudgetExhausted, the
+  // result still holds its pose.
   REQUIRE(e.options().completion);
+  REQUIRE(e.options().refine_steps > 0);
   REQUIRE(e.begin(good.view(), 1, 2) == Status::kOk);
   CHECK(e.result().status == Status::kNoCandidate);  // begun, no step yet
   REQUIRE(e.step() == Status::kOk);
   REQUIRE(e.step() == Status::kOk);
   int phase = 0;
-  while ((s = e.step()) == Status::kOk && phase <= hbeo::kMaxTopK) {
+  while ((s = e.step()) == Status::kOk && phase <= hbeo::kMaxTopK + hbeo::kMaxRefineSteps) {
     ++phase;
     require_pose_ok(e.result());
   }
-  CHECK(phase == e.result().n_top);
+  CHECK(phase == e.result().n_top + e.options().refine_steps);
+  CHECK(e.result().refine_steps == e.options().refine_steps);
   CHECK(s == Status::kBudgetExhausted);
   CHECK(e.result().status == Status::kOk);
   require_pose_ok(e.result());

@@ -124,6 +124,9 @@ Options slot_options(int id, const EvalOptions& e) {
     o.perspective = e.default_perspective;
     o.completion_weight = e.default_completion_weight;
     o.depth_residual_weight = e.default_depth_residual_weight;
+    o.refine_steps = e.default_refine_steps;
+    o.refine_step_deg = e.default_refine_step_deg;
+    o.refine_completed = e.default_refine_completed;
   }
   return o;
 }
@@ -259,16 +262,16 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     Candidate drawn;
     const double a = cpu_now();
     st = s->est.step(&drawn);
-    // After the last sampling step, the completion phase (Options::completion,
-    // one step per top candidate) re-ranks the top k: N's answer is after it.
-    // It has not run with a known shape, so a step then ends the budget.
-    while (ok(st) && i == N - 1 && s->est.options().completion) {
+    // After the last sampling step come the completion phase
+    // (Options::completion, one step per top candidate; not with a known
+    // shape) and the refinement (Options::refine_steps): N's answer is after
+    // both, when a step ends the budget.
+    while (ok(st) && i == N - 1) {
       st = s->est.step();
       if (st == Status::kBudgetExhausted) {
         st = Status::kOk;
         break;
       }
-      if (st == Status::kOk && s->est.result().completion_steps == s->est.result().n_top) break;
     }
     t += cpu_now() - a;
     if (!ok(st)) return mark_failed(s, r);

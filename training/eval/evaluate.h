@@ -90,6 +90,10 @@ struct EvalOptions {
   float default_completion_weight = Options{}.completion_weight;
   // The default rows' depth-residual weight (hbeo::Options::depth_residual_weight).
   float default_depth_residual_weight = Options{}.depth_residual_weight;
+  // The default rows' refinement (hbeo::Options::refine_steps, ::refine_step_deg).
+  int default_refine_steps = Options{}.refine_steps;
+  float default_refine_step_deg = Options{}.refine_step_deg;
+  bool default_refine_completed = Options{}.refine_completed;
 };
 
 struct ViewRecord {

@@ -96,6 +96,18 @@ int main(int argc, char** argv) {
                  "defaults)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--default-refine-steps", o.default_refine_steps,
+                 "refinement steps of the default rows (0: off; Options()'s own: the defaults)")
+      ->check(CLI::Range(0, hbeo::kMaxRefineSteps))
+      ->capture_default_str();
+  app.add_option("--default-refine-step-deg", o.default_refine_step_deg,
+                 "first refinement step of the default rows, degrees (Options()'s own: the defaults)")
+      ->check(CLI::Range(0.001, 45.0))
+      ->capture_default_str();
+  app.add_option("--default-refine-completed", o.default_refine_completed,
+                 "refinement of the default rows against the MAP's completed shape (true/false; Options()'s own: "
+                 "the defaults)")
+      ->capture_default_str();
   int threads = 1;
   app.add_option("--threads", threads, "worker threads, one object each at a time; the results do not depend on it")
       ->check(CLI::Range(1, 256))

@@ -157,6 +157,10 @@ void intro_md(std::ostream& md, const RunInfo& info) {
              ? "; default rows with depth-residual weight " + fmt("%g", o.default_depth_residual_weight) +
                    " (not Options()'s)"
              : std::string())
+     << (o.default_refine_steps != Options{}.refine_steps || o.default_refine_step_deg != Options{}.refine_step_deg
+             ? "; default rows with " + std::to_string(o.default_refine_steps) + " refinement steps from " +
+                   fmt("%g", o.default_refine_step_deg) + "° (not Options()'s)"
+             : std::string())
      << (o.default_completion_weight != Options{}.completion_weight
              ? "; default rows with completion weight " + fmt("%g", o.default_completion_weight) +
                    " (not Options()'s)"

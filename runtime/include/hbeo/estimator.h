@@ -55,6 +55,8 @@ struct Result {
   // the top k has been re-ranked when this equals n_top after the budget
   // (0 for a frame begun with a known shape, which has no such phase).
   int completion_steps = 0;
+  // Refinement steps done (Options::refine_steps, not in steps_done).
+  int refine_steps = 0;
   int budget = 0;
   Pose map;                    // highest ln posterior so far
   Pose mle;                    // highest ln p(r) so far
@@ -110,6 +112,7 @@ enum ArenaBuf : uint8_t {
   kBufCompleteLabels,  // shape completion: occupied / free counts per coarse block
   kBufCompleteClasses, // shape completion: the crop's pixel classes (u8)
   kBufCompleteSolve,   // shape completion: the solve's matrices
+  kBufCompleteCoeff,   // shape completion: each top candidate's completed coefficients
   kBufWorkers,         // step scratch of workers 1 .. workers - 1 (Options::workers)
   kBufBackend,         // XNNPACK operators and buffers (Backend::kXnnpack)
   kBufLayer0,          // output of network layer i (the last layer writes kBufHead)
@@ -163,7 +166,10 @@ struct FrameState {
   PoseDensity density{};
   kernels::AdapterInfo adapter{};
   kernels::RectifyInfo rectify{};      // Options::rectify on a pinhole view, else zeros
-  const kernels::VoxelGrid* shape = nullptr;  // what the verifier raycasts, or null
+  // What the verifier raycasts, or null: the decoded (or known) shape; with
+  // Options::refine_completed, from the end of the completion phase on, the
+  // MAP's completed shape.
+  const kernels::VoxelGrid* shape = nullptr;
   CropCamera camera{};                 // how the verifier renders candidates
 };
 
@@ -201,11 +207,15 @@ class Estimator {
   // the completion phase, one step per top candidate: it re-scores that
   // candidate (drawn receives it, Candidate::completion set; steps_done does
   // not count these) and the last one re-ranks the top k; until then result()
-  // keeps the posterior's order. kBudgetExhausted once both are done.
+  // keeps the posterior's order. Then, with Options::refine_steps, the
+  // refinement: one compass move of the MAP per step (drawn receives the
+  // pose it tried, Candidate::step >= the budget; Result::refine_steps
+  // counts them), the MAP replaced when the move scores higher.
+  // kBudgetExhausted once all of them are done.
   Status step(Candidate* drawn = nullptr);
-  // Steps until the budget of begin() is spent (and the completion phase
-  // done) or the caller's clock reaches deadline_ns (checked before every
-  // step, the first and the completion phase's included; then
+  // Steps until the budget of begin() is spent (and the completion and
+  // refinement phases done) or the caller's clock reaches deadline_ns
+  // (checked before every step, the first and the later phases' included; then
   // kDeadline, and result() holds the best so far, or kNoCandidate if no
   // step ran). kNoCandidate when the budget is spent and no candidate could
   // be scored: kOk always comes with a pose.
@@ -265,6 +275,10 @@ class Estimator {
   CompletionInput completion_input();
   void begin_completion();
   void complete_next(Candidate* done);
+  bool refine_pending() const { return refining_ && refine_state_.done < refine_.steps; }
+  void begin_refine();
+  void use_completed_shape();
+  void refine_next(Candidate* done);
   template <class T>
   T* buf(ArenaBuf b) const {
     return reinterpret_cast<T*>(arena_ + plan_.offset(b));
@@ -282,6 +296,7 @@ class Estimator {
   Proposal proposal_{};
   Verifier verifier_{};
   Completion completion_{};
+  Refinement refine_{};
 
   void* backend_ = nullptr;
   std::size_t backend_used_ = 0;
@@ -299,6 +314,9 @@ class Estimator {
   bool known_ = false;  // this frame's shape is the caller's known one (no completion)
   int completion_order_[kMaxTopK] = {};
   kernels::CompleteState completion_state_{};
+  bool refining_ = false;  // the refinement phase has begun
+  RefineState refine_state_{};
+  int completed_step_[kMaxTopK] = {};  // the candidate (step) of each completed row
   // Parallel steps: the batch being scored (run_parallel).
   Candidate batch_[kMaxWorkers] = {};
   bool batch_skip_[kMaxWorkers] = {};

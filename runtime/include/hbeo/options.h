@@ -18,6 +18,7 @@ namespace hbeo {
 
 constexpr int kMaxTopK = 16;
 constexpr int kMaxWorkers = 8;
+constexpr int kMaxRefineSteps = 256;
 
 // A caller's parallel-for, the way XNNPACK takes a pthreadpool: the runtime
 // starts no thread of its own. It must call task(task_ctx, i, worker) exactly
@@ -113,6 +114,22 @@ struct Options {
   float completion_lambda = 0.1f;  // val: 0.1 best of 0.03 .. 1 (docs/runtime.md)
   float completion_weight = 0.0f;
 
+  // --- local refinement (runtime/src/refine.cpp, docs/runtime.md
+  // "Refinement") ---
+  // After the sampling steps (and the completion phase), refine_steps steps
+  // of a compass search around the MAP: each rotates it by +-delta about one
+  // crop-frame axis, renders and scores that pose, and keeps it if its ln
+  // posterior is higher; six misses in a row halve delta (first
+  // refine_step_deg). The MAP may then be a pose no sample drew
+  // (Candidate::step >= the budget); the MLE stays the best-density sample.
+  // Posterior and uniform modes (init drops it in the others); 0 is off.
+  int refine_steps = 8;          // 0..kMaxRefineSteps
+  float refine_step_deg = 2.0f;  // (0, 45]
+  // With the completion phase: the refinement raycasts the MAP's completed
+  // shape (its coefficients solved from the observation, decoded) instead of
+  // the network's, the MAP re-scored with it first.
+  bool refine_completed = true;
+
   // --- parallel steps (Estimator::run; docs/runtime.md "Parallel steps") ---
   // run() renders and scores `workers` candidates at a time through
   // parallel_for (each worker with its own scratch: the arena must hold
@@ -131,6 +148,8 @@ struct Options {
     o.perspective = false;
     o.completion = false;
     o.rectify = false;
+    o.refine_steps = 0;
+    o.refine_completed = false;
     return o;
   }
   // The defaults (docs/RESULTS.md, the rows marked "default").

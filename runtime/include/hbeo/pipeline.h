@@ -141,7 +141,9 @@ struct CompletionInput {
 // The fit residual of one candidate (crop-frame rotation R), solved from
 // the state the previous candidate left (kernels::complete_solve_next); +inf
 // when it cannot be computed (no render, no overlap, a failed solve).
-float completion_residual(const Completion& c, const CompletionInput& in, const float R[9]);
+// coeff (may be null): receives the completed coefficients (shape_dim floats).
+float completion_residual(const Completion& c, const CompletionInput& in, const float R[9],
+                          float* coeff = nullptr);
 // The order the top k are completed in: from top[0], each next the nearest
 // unvisited (axis-angle distance, first on ties), so that consecutive
 // candidates share most labels.
@@ -149,5 +151,33 @@ void completion_order(const Candidate* top, int n, int* order);
 // Re-ranks top[0..n) by the residuals (set on each candidate): stable, so
 // ties keep their order.
 void completion_rerank(const Completion& c, Candidate* top, int n);
+
+// ---------------------------------------------------------------- refinement
+// Local refinement of the answer (Options::refine_steps), after the sampling
+// steps and the completion phase: a compass search on SO(3) around the MAP.
+// Each step rotates the current MAP by +-delta about one crop-frame axis
+// (x, y: out of the image plane; z: about the viewing ray), renders and
+// scores that pose like a sampled candidate, and keeps it if its ln
+// posterior is higher. A move that gains is tried again; after six moves
+// in a row that do not gain, delta halves. Composed at init.
+struct Refinement {
+  int steps = 0;        // 0: off
+  float delta0 = 0;     // first step size, radians
+  bool completed = false;  // raycast the MAP's completed shape
+};
+Status compose_refinement(const Options& o, Refinement* out, const char** why);
+
+// The search's state in one frame (reset at the phase's start).
+struct RefineState {
+  int done = 0;      // steps taken
+  int dir = 0;       // next move: axis dir / 2, sign (dir % 2 ? - : +)
+  int misses = 0;    // moves in a row that did not gain
+  float delta = 0;   // current step size, radians
+};
+void refine_reset(const Refinement& f, RefineState* s);
+// The pose the next move tries: exp(+-delta e_axis) exp(r), as axis-angle.
+void refine_move(const RefineState& s, const float r[3], float out[3]);
+// After the move was scored: gained (kept) or not.
+void refine_update(RefineState* s, bool gained);
 
 }  // namespace hbeo
