@@ -16,6 +16,7 @@ const char* phase_name(const hbeo::ArenaPlan& p, int ph, char* buf, int n) {
   if (ph == p.phase_decode) return "decode";
   if (ph == p.phase_input) return "input SDF";
   if (ph == p.phase_steps) return "steps";
+  if (ph == p.phase_refine) return "refinement";
   std::snprintf(buf, n, "layer %d", ph - hbeo::kPhaseLayer0);
   return buf;
 }

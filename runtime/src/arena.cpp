@@ -63,39 +63,45 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
   p->phase_decode = kPhaseLayer0 + L;
   p->phase_input = p->phase_decode + 1;
   p->phase_steps = p->phase_input + 1;
+  p->phase_refine = p->phase_steps + 1;
   const int steps = p->phase_steps;
+  // The refinement (Options::refine_steps) renders and scores like a step,
+  // serially: worker 0's buffers, the frame (read by FrameState after the
+  // estimate) and what init builds (the completion Gram, the XNNPACK
+  // region) live on into its phase; the other workers' scratch and the
+  // completion's labels and solve do not, so the completed shape's
+  // occupancy shares their bytes.
+  const int refine = p->phase_refine;
   const std::size_t px = std::size_t(m.input) * m.input;
   const std::size_t vox = std::size_t(m.grid) * m.grid * m.grid;
   const std::size_t f = sizeof(float);
   auto def = [&](int b, const char* name, std::size_t bytes, int first, int last) {
     p->buf[b] = ArenaBuffer{name, 0, up(bytes), first, last};
   };
-  def(kBufCropDepth, "crop depth", px * f, kPhaseAdapt, steps);
-  def(kBufCropMask, "crop mask", px, kPhaseAdapt, steps);
+  def(kBufCropDepth, "crop depth", px * f, kPhaseAdapt, refine);
+  def(kBufCropMask, "crop mask", px, kPhaseAdapt, refine);
   // The adapter's own crop of a pinhole view while the network reads the
   // rectified one (Options::rectify).
-  def(kBufViewDepth, "pinhole crop depth (rectify)", px * f, kPhaseAdapt, steps);
-  def(kBufViewMask, "pinhole crop mask (rectify)", px, kPhaseAdapt, steps);
-  def(kBufHead, "head outputs", std::size_t(model_head_outputs(m)) * f, kPhaseLayer0 + L - 1, steps);
+  def(kBufViewDepth, "pinhole crop depth (rectify)", px * f, kPhaseAdapt, refine);
+  def(kBufViewMask, "pinhole crop mask (rectify)", px, kPhaseAdapt, refine);
+  def(kBufHead, "head outputs", std::size_t(model_head_outputs(m)) * f, kPhaseLayer0 + L - 1, refine);
   // Written after the mirrored pass; the density, the class probabilities
   // (candidate reset) and FrameState::head_mirror read it after decode.
   def(kBufHeadMirror, "head outputs, mirrored pass", std::size_t(model_head_outputs(m)) * f,
-      kPhaseLayer0, steps);
-  // Also the completed shape's occupancy before the refinement
-  // (Options::refine_completed), after the last step.
-  def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, steps);
+      kPhaseLayer0, refine);
+  def(kBufOccupancy, "decoded occupancy", vox * f, p->phase_decode, p->phase_decode);
   def(kBufOccupancyMirror, "decoded occupancy, mirrored pass", vox * f, p->phase_decode,
       p->phase_decode);
-  def(kBufGrid, "voxel grid", sizeof(kernels::VoxelGrid), p->phase_decode, steps);
-  def(kBufInputSdf, "input SDF", px * f, p->phase_input, steps);
+  def(kBufGrid, "voxel grid", sizeof(kernels::VoxelGrid), p->phase_decode, refine);
+  def(kBufInputSdf, "input SDF", px * f, p->phase_input, refine);
   def(kBufSdfScratch, "SDF scratch", kernels::sdf_scratch_bytes(m.input, m.input), p->phase_input,
-      steps);
-  def(kBufTop, "top candidates", std::size_t(kMaxTopK) * sizeof(Candidate), p->phase_input, steps);
-  def(kBufSilhouette, "candidate silhouette", px, steps, steps);
-  def(kBufCandDepth, "candidate depth", px * f, steps, steps);
-  def(kBufCandSdf, "candidate SDF", px * f, steps, steps);
-  def(kBufResidual, "depth residual", px * f, steps, steps);
-  def(kBufResidualSort, "depth residual, median copy", px * f, steps, steps);
+      refine);
+  def(kBufTop, "top candidates", std::size_t(kMaxTopK) * sizeof(Candidate), p->phase_input, refine);
+  def(kBufSilhouette, "candidate silhouette", px, steps, refine);
+  def(kBufCandDepth, "candidate depth", px * f, steps, refine);
+  def(kBufCandSdf, "candidate SDF", px * f, steps, refine);
+  def(kBufResidual, "depth residual", px * f, steps, refine);
+  def(kBufResidualSort, "depth residual, median copy", px * f, steps, refine);
   // Workers 1.. each get the five candidate buffers and an SDF scratch of
   // their own (worker 0 uses the ones above).
   p->workers = workers;
@@ -106,7 +112,7 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
   // init and read by every estimate's completion, after the last step.
   if (m.shape_dim <= kernels::kCompleteMaxDim && m.grid % 2 == 0) {
     const std::size_t blocks = std::size_t(m.grid / 2) * (m.grid / 2) * (m.grid / 2);
-    def(kBufCompleteGram, "completion Gram", sizeof(kernels::CompleteGram), kPhaseAdapt, steps);
+    def(kBufCompleteGram, "completion Gram", sizeof(kernels::CompleteGram), kPhaseAdapt, refine);
     // Used by init only, before any estimate: it may share bytes with
     // anything that starts after the adapter.
     def(kBufCompleteGramScratch, "completion Gram scratch (init)", kernels::complete_gram_scratch_bytes(),
@@ -116,7 +122,10 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
     def(kBufCompleteClasses, "completion pixel classes", px, steps, steps);
     def(kBufCompleteSolve, "completion solve",
         kernels::complete_solve_scratch_floats(m.shape_dim) * f, steps, steps);
-    def(kBufCompleteCoeff, "completed coefficients", std::size_t(kMaxTopK) * m.shape_dim * f, steps, steps);
+    // Each top candidate's completed coefficients, and the MAP's completed
+    // shape decoded from them for the refinement (Options::refine_completed).
+    def(kBufCompleteCoeff, "completed coefficients", std::size_t(kMaxTopK) * m.shape_dim * f, steps, refine);
+    def(kBufCompletedOccupancy, "completed shape's occupancy", vox * f, refine, refine);
   }
   // Layer i's output lives while layer i writes it and layer i + 1 reads it.
   for (int i = 0; i + 1 < L; ++i) {
@@ -127,7 +136,7 @@ Status plan_arena(const ModelDesc& m, Backend backend, ArenaPlan* p, int workers
   if (backend == Backend::kXnnpack) {
     const std::size_t bytes = detail::xnn_net_bytes(m);
     if (bytes == 0) return Status::kBackendError;
-    def(kBufBackend, "XNNPACK network", bytes, kPhaseAdapt, steps);
+    def(kBufBackend, "XNNPACK network", bytes, kPhaseAdapt, refine);
   }
   place_all(p);
   return Status::kOk;

@@ -647,7 +647,7 @@ void Estimator::use_completed_shape() {
   for (int i = 0; i < n_top_; ++i)
     if (completed_step_[i] == c.step) row = i;
   if (row < 0) return;
-  float* occ = buf<float>(kBufOccupancy);
+  float* occ = buf<float>(kBufCompletedOccupancy);
   decode_shape(m, buf<float>(kBufCompleteCoeff) + std::size_t(row) * m.shape_dim, occ, nullptr);
   const int nvox = m.grid * m.grid * m.grid;
   int n = 0;

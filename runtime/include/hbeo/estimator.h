@@ -86,7 +86,8 @@ enum Phase : uint8_t {
   // then, after the last layer (phase_decode(model) etc.):
   //   decode  shape decode and the verifier's grid
   //   input   input SDF, candidate list reset
-  //   steps   the anytime steps
+  //   steps   the anytime steps (and the completion phase)
+  //   refine  the refinement's moves (Options::refine_steps)
 };
 
 enum ArenaBuf : uint8_t {
@@ -113,6 +114,7 @@ enum ArenaBuf : uint8_t {
   kBufCompleteClasses, // shape completion: the crop's pixel classes (u8)
   kBufCompleteSolve,   // shape completion: the solve's matrices
   kBufCompleteCoeff,   // shape completion: each top candidate's completed coefficients
+  kBufCompletedOccupancy,  // refinement: the MAP's completed shape, decoded (Options::refine_completed)
   kBufWorkers,         // step scratch of workers 1 .. workers - 1 (Options::workers)
   kBufBackend,         // XNNPACK operators and buffers (Backend::kXnnpack)
   kBufLayer0,          // output of network layer i (the last layer writes kBufHead)
@@ -127,7 +129,7 @@ struct ArenaBuffer {
 
 struct ArenaPlan {
   ArenaBuffer buf[kArenaBufs];
-  int phase_decode = 0, phase_input = 0, phase_steps = 0;
+  int phase_decode = 0, phase_input = 0, phase_steps = 0, phase_refine = 0;
   int workers = 1;
   std::size_t worker_bytes = 0;  // one extra worker's share of kBufWorkers
   std::size_t total = 0;  // bytes from the arena start to the end of the last buffer
