@@ -6,7 +6,7 @@
 // 1. Step times: the committed demo frames, each as its pinhole frame and as
 //    an orthographic view of the same pixels (fx = frame fx / object distance),
 //    for each configuration (posterior, + depth_residual, + mirror_tta,
-//    + perspective, the defaults with their completion phase); every step()
+//    + perspective, the defaults with their completion and refinement phases); every step()
 //    timed alone with CLOCK_MONOTONIC, at least
 //    10^4 steps per configuration (N = 100 per view and seed). begin() is
 //    timed too. Median, p99 and worst case are printed.
@@ -220,7 +220,7 @@ int main(int argc, char** argv) {
             return 1;
           }
           bt.push_back(double(now_ns() - t0) * 1e-3);
-          // 100 sampling steps, then (with completion) the completion phase's.
+          // 100 sampling steps, then (defaults) the completion phase's and the refinement's.
           for (int i = 0;; ++i) {
             const uint64_t c0 = thread_cpu_ns();
             t0 = now_ns();
@@ -296,14 +296,15 @@ int main(int argc, char** argv) {
         hbeo::Result r;
         const hbeo::Status s = est.estimate(vr.v, b, uint64_t(i + 1), &r);
         const uint64_t t1 = read();
-        // kOk: the budget (and completion phase) ended before the deadline.
+        // kOk: the budget (and the later phases) ended before the deadline.
         if (s != hbeo::Status::kDeadline && !(s == hbeo::Status::kOk && configs[c].budget < 1000000)) {
           std::fprintf(stderr, "hbeo-time-bounds: estimate returned %s (%s)\n", hbeo::status_message(s),
                        est.message());
           return 1;
         }
         if (s == hbeo::Status::kOk) ++row.finished;
-        if (probe.reads != r.steps_done + r.completion_steps + (s == hbeo::Status::kDeadline ? 1 : 0))
+        if (probe.reads !=
+            r.steps_done + r.completion_steps + r.refine_steps + (s == hbeo::Status::kDeadline ? 1 : 0))
           ++row.bad_reads;
         // begin() is outside the deadline (the clock is read from the first
         // step on): when it ends past the deadline, count from its end.
