@@ -7,8 +7,8 @@
 // configuration measured on the validation split (docs/runtime.md, "Choosing
 // a configuration"; their cost against the paper's is in docs/RESULTS.md):
 // the posterior with test-time mirroring, the depth residual, pinhole views
-// rectified to orthographic crops and shape-completion re-ranking of the top
-// k. Presets:
+// rectified to orthographic crops, shape-completion re-ranking of the top k
+// and a refinement of the MAP against its completed shape. Presets:
 //   Options::paper()        the paper's HBEO-MDN Posterior (eq. 10), as published
 //   Options::recommended()  the defaults, by name
 #pragma once
