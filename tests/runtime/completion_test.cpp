@@ -206,9 +206,6 @@ TEST_CASE("completion golden runs on the committed frames") {
 // sampling steps, one step() per top candidate; the result keeps the
 // posterior's order until the last one, and a deadline inside the phase ends
 // it there (kDeadline, the posterior's answer).
-namespace {
-uint64_t count_reads(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
-}  // namespace
 
 TEST_CASE("completion phase: one step per top candidate, checked against the deadline") {
   const auto& m = model::kModel;
@@ -245,18 +242,14 @@ TEST_CASE("completion phase: one step per top candidate, checked against the dea
 
   // A deadline after 3 completion steps: the clock is read before each.
   for (int done : {0, 3, 15}) {
-    uint64_t reads = 0;
-    hbeo::Budget b{N};
-    b.clock = count_reads;
-    b.clock_ctx = &reads;
-    b.deadline_ns = uint64_t(N + done + 1);
+    CountingClock clock;
     hbeo::Result r;
     INFO("completion steps before the deadline: " << done);
-    CHECK(est.estimate(fr.view(), b, 3, &r) == hbeo::Status::kDeadline);
+    CHECK(est.estimate(fr.view(), clock.budget(N, uint64_t(N + done + 1)), 3, &r) == hbeo::Status::kDeadline);
     CHECK(r.status == hbeo::Status::kDeadline);
     CHECK(r.steps_done == N);
     CHECK(r.completion_steps == done);
     CHECK(std::memcmp(&r.map, &posterior.map, sizeof r.map) == 0);
-    CHECK(reads == uint64_t(N + done + 1));
+    CHECK(clock.reads == uint64_t(N + done + 1));
   }
 }

@@ -32,8 +32,6 @@ void reverse_for(void* ctx, int n, hbeo::ParallelTask task, void* task_ctx) {
   for (int i = n - 1; i >= 0; --i) task(task_ctx, i, (i * 5 + 3) % W);
 }
 
-uint64_t count_reads(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
-
 uint64_t hash_with_completion(const hbeo::Result& r) {
   uint64_t h = hbeo::result_hash(r);
   for (int i = 0; i < r.n_top; ++i) {
@@ -126,16 +124,12 @@ TEST_CASE("parallel steps: the deadline is read before every batch") {
   Arena a(hbeo::arena_bytes(m, hbeo::Backend::kReference, W));
   hbeo::Estimator est;
   REQUIRE(est.init(a.base, a.size, &m, o) == Status::kOk);
-  uint64_t reads = 0;
-  hbeo::Budget b{100};
-  b.clock = count_reads;
-  b.clock_ctx = &reads;
-  b.deadline_ns = 4;  // three batches run, the fourth read finds it passed
+  CountingClock clock;  // three batches run, the fourth read finds the deadline passed
   hbeo::Result r;
-  CHECK(est.estimate(f.view(), b, 1, &r) == Status::kDeadline);
+  CHECK(est.estimate(f.view(), clock.budget(100, 4), 1, &r) == Status::kDeadline);
   CHECK(r.status == Status::kDeadline);
   CHECK(r.steps_done == 3 * W);
-  CHECK(reads == 4);
+  CHECK(clock.reads == 4);
   // The same first 12 steps as a serial run with budget 12.
   hbeo::Estimator serial;
   Arena a1(hbeo::arena_bytes(m));

@@ -24,8 +24,6 @@ hbeo::Options refine_options(int steps) {
   return o;
 }
 
-uint64_t count_reads(void* ctx) { return ++*static_cast<uint64_t*>(ctx); }
-
 }  // namespace
 
 TEST_CASE("refine_move turns the pose by delta about one crop-frame axis", "[refine]") {
@@ -178,18 +176,14 @@ TEST_CASE("refinement: the deadline is read before every move", "[refine]") {
   Frame fr;
   REQUIRE(load_frame(kFrameNames[1], &fr));
   for (int done : {0, 5, R - 1}) {
-    uint64_t reads = 0;
-    hbeo::Budget b{N};
-    b.clock = count_reads;
-    b.clock_ctx = &reads;
-    b.deadline_ns = uint64_t(N + done + 1);
+    CountingClock clock;
     hbeo::Result r;
     INFO("moves before the deadline: " << done);
-    CHECK(est.estimate(fr.view(), b, 3, &r) == hbeo::Status::kDeadline);
+    CHECK(est.estimate(fr.view(), clock.budget(N, uint64_t(N + done + 1)), 3, &r) == hbeo::Status::kDeadline);
     CHECK(r.status == hbeo::Status::kDeadline);
     CHECK(r.steps_done == N);
     CHECK(r.refine_steps == done);
-    CHECK(reads == uint64_t(N + done + 1));
+    CHECK(clock.reads == uint64_t(N + done + 1));
     for (float v : r.map.r) CHECK(std::isfinite(v));
   }
   hbeo::Result r;

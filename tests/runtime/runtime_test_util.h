@@ -56,6 +56,21 @@ struct Synthetic {
   }
 };
 
+// A deadline clock that counts its reads: with deadline_ns = k + 1 the
+// estimator finds it passed at its (k + 1)-th read, that is after k steps
+// (it reads the clock before every step, or every batch of parallel steps).
+struct CountingClock {
+  uint64_t reads = 0;
+  static uint64_t read(void* ctx) { return ++static_cast<CountingClock*>(ctx)->reads; }
+  hbeo::Budget budget(int steps, uint64_t deadline) {
+    hbeo::Budget b{steps};
+    b.clock = &CountingClock::read;
+    b.clock_ctx = this;
+    b.deadline_ns = deadline;
+    return b;
+  }
+};
+
 // 64-byte aligned block with canary bytes after the usable part.
 struct Arena {
   static constexpr std::size_t kGuard = 4096;
