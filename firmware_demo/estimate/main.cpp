@@ -512,8 +512,9 @@ int main(int argc, char** argv) {
                                 c.log_post, c.log_lik, c.e_r) +
            pose_json(top[i]) + "}";
     }
-    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"ms_begin\":%.3f,\"ms_total\":%.3f}", status, r.steps_done,
-             ms_begin, ms_total);
+    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"completion_steps\":%d,\"refine_steps\":%d,"
+             "\"ms_begin\":%.3f,\"ms_total\":%.3f}",
+             status, r.steps_done, r.completion_steps, r.refine_steps, ms_begin, ms_total);
     std::printf("%s\n", o.c_str());
   } else {
     std::printf("hbeo-estimate: model %s, preset %s, mode %s, budget %lld, seed %lld\n", model_label.c_str(),
@@ -541,7 +542,9 @@ int main(int argc, char** argv) {
       std::printf("%-8s %4d %6d %10.4f %10.4f %8.4f  (%7.2f, %7.2f, %7.2f) %7.2f %7.2f\n", "", i + 1, c.step, c.log_post,
                   c.log_lik, c.e_r, p.r[0] * kDeg, p.r[1] * kDeg, p.r[2] * kDeg, p.va.az, p.va.el);
     }
-    std::printf("steps    %d of %lld (%s), %.2f ms (begin: adapter, network, shape %.2f ms)\n", r.steps_done, budget, status, ms_total, ms_begin);
+    std::printf("steps    %d of %lld (%s), then %d completion and %d refinement steps, %.2f ms (begin: adapter, "
+                "network, shape %.2f ms)\n",
+                r.steps_done, budget, status, r.completion_steps, r.refine_steps, ms_total, ms_begin);
   }
 
   if (!picture_path.empty()) {
