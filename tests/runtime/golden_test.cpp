@@ -112,7 +112,9 @@ TEST_CASE("golden result hash of the committed frames") {
 }
 
 // The defaults (Options(): mirror, depth residual, these pinhole frames
-// rectified, completion re-ranking of the top 8), N = 100.
+// rectified, completion re-ranking of the top 8, 8 refinement moves against
+// the MAP's completed shape), N = 100. Regenerated at 2c8cee3, when the
+// refinement joined the defaults (it moves the MAP).
 TEST_CASE("golden result hash of the committed frames, default options") {
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
@@ -122,6 +124,8 @@ TEST_CASE("golden result hash of the committed frames, default options") {
   hbeo::Estimator est;
   REQUIRE(est.init(a.base, a.size, &model::kModel) == hbeo::Status::kOk);
   REQUIRE(est.options().completion);
+  REQUIRE(est.options().refine_steps == 8);
+  REQUIRE(est.options().refine_completed);
   for (int i = 0; i < 4; ++i) {
     hbeo::Result r;
     REQUIRE(est.estimate(frames[i].view(), hbeo::Budget{100}, 1, &r) == hbeo::Status::kOk);
