@@ -308,6 +308,12 @@ BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, false, 4)
 // moves and the completed shape's decode cost.
 BENCHMARK_CAPTURE(BM_estimate_default, no_refine_N100, 100, false, 0, true, 0)
     ->Name("estimate/default_no_refine/N100")->Unit(benchmark::kMillisecond);
+// ... and with more moves than the defaults' 8 (the cost bound's choice,
+// docs/runtime.md "Refinement").
+BENCHMARK_CAPTURE(BM_estimate_default, refine12_N100, 100, false, 0, true, 12)
+    ->Name("estimate/default_refine12/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate_default, refine16_N100, 100, false, 0, true, 16)
+    ->Name("estimate/default_refine16/N100")->Unit(benchmark::kMillisecond);
 // The same with the perspective verifier against the pinhole crop (the
 // defaults before rectification).
 BENCHMARK_CAPTURE(BM_estimate_default, perspective_N100, 100, true)

@@ -18,13 +18,12 @@
 namespace hbeo {
 
 namespace k = hbeo::kernels;
+using detail::finite;
 
 namespace {
 
 constexpr float kNegInf = -__builtin_inff();
 constexpr int kMaxBudget = 1 << 30;
-
-bool finite(float x) { return (x - x) == 0.0f; }
 
 // A candidate beats another on ln posterior; NaN never wins.
 bool better(float a, float b) { return a > b; }
@@ -466,9 +465,14 @@ void Estimator::draw(int step, Candidate* c) const {
   c->step = step;
   const ProposalContext ctx{&frame_.density, order_, point_r_, seed_};
   propose(proposal_, ctx, step, c->r_crop);
-  // Paper eq. 3; a regression head has no density (constant 0).
-  c->log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c->r_crop) : 0.0f;
-  if (!(c->log_lik == c->log_lik)) c->log_lik = kNegInf;
+  c->log_lik = log_lik_at(c->r_crop);
+}
+
+// ln p(r), paper eq. 3 (NaN -> -inf); a regression head has no density
+// (constant 0).
+float Estimator::log_lik_at(const float r[3]) const {
+  const float l = model_->head == HeadType::kMdn ? log_density(frame_.density, r) : 0.0f;
+  return l == l ? l : kNegInf;
 }
 
 // Renders the candidate in one worker's scratch and adds the verifier's
@@ -657,7 +661,7 @@ void Estimator::use_completed_shape() {
   const float residual = c.completion;
   score(&c, 0);
   c.completion = residual;
-  if (completion_.weight > 0.0f) c.log_post = c.log_post - completion_.weight * residual;
+  completion_penalise(completion_, &c);
 }
 
 // Local refinement (Options::refine_steps): after the sampling steps and the
@@ -676,13 +680,10 @@ void Estimator::refine_next(Candidate* done) {
   Candidate c{};
   refine_move(refine_state_, best.r_crop, c.r_crop);
   c.step = budget_ + refine_state_.done;
-  c.log_lik = model_->head == HeadType::kMdn ? log_density(frame_.density, c.r_crop) : 0.0f;
-  if (!(c.log_lik == c.log_lik)) c.log_lik = kNegInf;
+  c.log_lik = log_lik_at(c.r_crop);
   score(&c, 0);
   c.completion = best.completion;
-  if (completion_.weight > 0.0f && best.completion >= 0.0f)
-    c.log_post = c.log_post - completion_.weight * best.completion;
-  if (!(c.log_post == c.log_post)) c.log_post = kNegInf;
+  completion_penalise(completion_, &c);
   const bool gained = better(c.log_post, best.log_post);
   if (gained) top_[0] = c;
   refine_update(&refine_state_, gained);

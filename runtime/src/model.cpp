@@ -4,12 +4,12 @@
 #include "hbeo/kernels/gmm.h"
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
+#include "runtime_internal.h"
 
 namespace hbeo {
 namespace {
 
-// NaN and +-Inf fail x - x == 0 (no libm isfinite on the target path).
-bool finite(float x) { return (x - x) == 0.0f; }
+using detail::finite;
 
 Status bad(const char** why, const char* msg) {
   if (why) *why = msg;

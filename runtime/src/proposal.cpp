@@ -4,10 +4,12 @@
 #include "hbeo/kernels/rng.h"
 #include "hbeo/kernels/so3.h"
 #include "hbeo/pipeline.h"
+#include "runtime_internal.h"
 
 namespace hbeo {
 
 namespace k = hbeo::kernels;
+using detail::refuse;
 
 namespace {
 
@@ -72,11 +74,6 @@ void draw_uniform(const ProposalContext& c, int step, float r[3]) {
   k::rng_uniform_quat(c.seed, kStreamUniform, static_cast<uint64_t>(step), q);
   k::quat_to_matrix(q, R);
   k::so3_log(R, r);
-}
-
-Status refuse(const char** why, const char* text) {
-  *why = text;
-  return Status::kInvalidArgument;
 }
 
 }  // namespace

@@ -2,13 +2,16 @@
 // compass search on SO(3) around the MAP, one rendered pose per step.
 #include "hbeo/kernels/so3.h"
 #include "hbeo/pipeline.h"
+#include "runtime_internal.h"
 
 namespace hbeo {
 
 namespace k = hbeo::kernels;
 
+using detail::finite;
+using detail::refuse;
+
 namespace {
-bool finite(float x) { return (x - x) == 0.0f; }
 constexpr int kMoves = 6;  // +-x, +-y, +-z
 }  // namespace
 
@@ -16,19 +19,15 @@ Status compose_refinement(const Options& o, Refinement* f, const char** why) {
   const char* unused = nullptr;
   if (why == nullptr) why = &unused;
   *f = Refinement{};
-  if (o.refine_steps < 0 || o.refine_steps > kMaxRefineSteps) {
-    *why = "init: refine_steps out of 0..kMaxRefineSteps";
-    return Status::kInvalidArgument;
-  }
+  if (o.refine_steps < 0 || o.refine_steps > kMaxRefineSteps)
+    return refuse(why, "init: refine_steps out of 0..kMaxRefineSteps");
   if (o.refine_steps == 0) return Status::kOk;
-  if (!finite(o.refine_step_deg) || !(o.refine_step_deg > 0.0f) || o.refine_step_deg > 45.0f) {
-    *why = "init: refine_step_deg must be in (0, 45]";
-    return Status::kInvalidArgument;
-  }
-  if (o.mode != Mode::kPosterior && o.mode != Mode::kUniformSdf) {
-    *why = "init: refinement needs a mode that renders (posterior or uniform)";
-    return Status::kInvalidArgument;
-  }
+  if (!finite(o.refine_step_deg) || !(o.refine_step_deg > 0.0f) || o.refine_step_deg > 45.0f)
+    return refuse(why, "init: refine_step_deg must be in (0, 45]");
+  // Estimator::init drops it where nothing is rendered (applicable()); a
+  // caller composing by hand gets the reason.
+  if (o.mode != Mode::kPosterior && o.mode != Mode::kUniformSdf)
+    return refuse(why, "init: refinement needs a mode that renders (posterior or uniform)");
   f->steps = o.refine_steps;
   f->delta0 = o.refine_step_deg * (3.14159265358979f / 180.0f);
   f->completed = o.refine_completed && o.completion;

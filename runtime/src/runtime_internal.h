@@ -1,4 +1,5 @@
-// Internal seam between the estimator and its optional XNNPACK network.
+// Internal helpers of the runtime's units, and the seam between the
+// estimator and its optional XNNPACK network.
 #pragma once
 #include <cstddef>
 
@@ -6,6 +7,15 @@
 #include "hbeo/model.h"
 
 namespace hbeo::detail {
+
+// NaN and +-Inf fail x - x == 0 (no libm isfinite on the target path).
+inline bool finite(float x) { return (x - x) == 0.0f; }
+
+// An option the composing unit refuses: *why names it.
+inline Status refuse(const char** why, const char* text) {
+  *why = text;
+  return Status::kInvalidArgument;
+}
 
 // Bytes the XNNPACK network needs in the arena (an upper bound: XNNPACK's
 // packing is CPU-dependent); 0 when this build has no XNNPACK.

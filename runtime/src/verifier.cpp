@@ -8,14 +8,16 @@
 #include "hbeo/kernels/raycast.h"
 #include "hbeo/kernels/sdf.h"
 #include "hbeo/pipeline.h"
+#include "runtime_internal.h"
 
 namespace hbeo {
 
 namespace k = hbeo::kernels;
 
-namespace {
+using detail::finite;
+using detail::refuse;
 
-bool finite(float x) { return (x - x) == 0.0f; }
+namespace {
 
 // Paper eqs. 7-8: e_R = ||SDF(D) - SDF(D_R)||_F at the crop size; ln prior =
 // -w ln(e_R^4 + eps) (w = 1 is the paper's eq. 10; 1 multiplies by one, the
@@ -50,11 +52,6 @@ void depth_residual(const ScoreTerm& t, const ScoreInput& in, Candidate* c) {
     sum = sum + (a < clip ? a : clip);
   }
   c->log_post = c->log_post - t.weight * (sum / float(n));
-}
-
-Status refuse(const char** why, const char* text) {
-  *why = text;
-  return Status::kInvalidArgument;
 }
 
 void add(Verifier* v, TermFn fn, float weight, float param, const char* name, float max_score) {
@@ -168,13 +165,15 @@ void completion_order(const Candidate* top, int n, int* order) {
   }
 }
 
+void completion_penalise(const Completion& c, Candidate* x) {
+  if (c.weight > 0.0f && x->completion >= 0.0f) x->log_post = x->log_post - c.weight * x->completion;
+}
+
 void completion_rerank(const Completion& c, Candidate* top, int n) {
   auto key = [&](const Candidate& x) {
     return c.weight > 0.0f ? x.log_post : -x.completion;  // higher first
   };
-  if (c.weight > 0.0f)
-    for (int i = 0; i < n; ++i)
-      top[i].log_post = top[i].log_post - c.weight * top[i].completion;
+  for (int i = 0; i < n; ++i) completion_penalise(c, &top[i]);
   for (int i = 1; i < n; ++i) {
     const Candidate v = top[i];
     int j = i;

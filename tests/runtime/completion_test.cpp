@@ -253,3 +253,27 @@ TEST_CASE("completion phase: one step per top candidate, checked against the dea
     CHECK(clock.reads == uint64_t(N + done + 1));
   }
 }
+
+// The completion weight's penalty, shared by the re-ranking, the re-scored
+// MAP and the refinement's moves (pipeline.h).
+TEST_CASE("completion_penalise: weight times residual, only where there is a residual") {
+  hbeo::Completion off, on;
+  on.enabled = off.enabled = true;
+  on.weight = 0.5f;
+  hbeo::Candidate c{};
+  c.log_post = -3.0f;
+  c.completion = 2.0f;
+  hbeo::Candidate x = c;
+  hbeo::completion_penalise(off, &x);
+  CHECK(x.log_post == -3.0f);  // weight 0: ranked by the residual alone, ln posterior kept
+  hbeo::completion_penalise(on, &x);
+  CHECK(x.log_post == -4.0f);
+  x = c;
+  x.completion = -1.0f;  // not computed
+  hbeo::completion_penalise(on, &x);
+  CHECK(x.log_post == -3.0f);
+  x = c;
+  x.completion = __builtin_inff();  // a failed completion ranks last
+  hbeo::completion_penalise(on, &x);
+  CHECK(x.log_post == -__builtin_inff());
+}

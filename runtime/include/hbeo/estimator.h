@@ -266,6 +266,7 @@ class Estimator {
   };
   StepScratch step_scratch(int worker) const;
   void draw(int step, Candidate* c) const;
+  float log_lik_at(const float r[3]) const;
   bool prunable(const Candidate& c) const;
   void score(Candidate* c, int worker);
   void commit(const Candidate& c);

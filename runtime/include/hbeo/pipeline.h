@@ -151,6 +151,10 @@ void completion_order(const Candidate* top, int n, int* order);
 // Re-ranks top[0..n) by the residuals (set on each candidate): stable, so
 // ties keep their order.
 void completion_rerank(const Completion& c, Candidate* top, int n);
+// With a completion weight: ln posterior -= weight * the candidate's residual
+// (a candidate without one, completion -1, keeps it). What the re-ranking
+// ranks by, and what a re-scored or moved candidate is compared with.
+void completion_penalise(const Completion& c, Candidate* x);
 
 // ---------------------------------------------------------------- refinement
 // Local refinement of the answer (Options::refine_steps), after the sampling
