@@ -195,6 +195,17 @@ TEST_CASE("voxel_grid_build: bits, bricks and count match the dense grid", "[ray
     REQUIRE(b.occupied == count);
     REQUIRE(std::memcmp(a.rows, b.rows, sizeof(a.rows)) == 0);
     REQUIRE(std::memcmp(a.brick_rows, b.brick_rows, sizeof(a.brick_rows)) == 0);
+    // The packed-bit build (voxel v = bit v % 8 of byte v / 8) is the same grid.
+    std::vector<uint8_t> bits((occ.size() + 7) / 8, 0);
+    for (size_t i = 0; i < occ.size(); ++i)
+      if (occ[i]) bits[i / 8] = static_cast<uint8_t>(bits[i / 8] | (1u << (i % 8)));
+    static VoxelGrid c;
+    std::memset(&c, 0x5A, sizeof c);
+    REQUIRE(voxel_grid_build_bits(bits.data(), g, &c) == Status::kOk);
+    REQUIRE(c.g == g);
+    REQUIRE(c.occupied == count);
+    REQUIRE(std::memcmp(a.rows, c.rows, sizeof(a.rows)) == 0);
+    REQUIRE(std::memcmp(a.brick_rows, c.brick_rows, sizeof(a.brick_rows)) == 0);
     // A brick bit is set only for a brick that holds a voxel.
     const int gb = g / 4;
     for (int bz = 0; bz < gb; ++bz)
@@ -207,6 +218,16 @@ TEST_CASE("voxel_grid_build: bits, bricks and count match the dense grid", "[ray
           REQUIRE_FAST(((a.brick_rows[bz * gb + by] >> bx) & 1u) == any);
         }
   }
+}
+
+TEST_CASE("voxel_grid_build_bits: refusals", "[raycast]") {
+  static VoxelGrid g;
+  std::vector<uint8_t> bits(64 * 64 * 64 / 8, 0);
+  CHECK(voxel_grid_build_bits(nullptr, 32, &g) == Status::kInvalidArgument);
+  CHECK(voxel_grid_build_bits(bits.data(), 32, nullptr) == Status::kInvalidArgument);
+  CHECK(voxel_grid_build_bits(bits.data(), 30, &g) == Status::kInvalidArgument);
+  CHECK(voxel_grid_build_bits(bits.data(), 0, &g) == Status::kInvalidArgument);
+  CHECK(voxel_grid_build_bits(bits.data(), 68, &g) == Status::kSizeTooLarge);
 }
 
 TEST_CASE("raycast_ortho_fitted matches the brute-force reference", "[raycast]") {

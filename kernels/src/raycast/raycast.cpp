@@ -57,6 +57,14 @@ Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out) {
   return Status::kOk;
 }
 
+Status voxel_grid_build_bits(const uint8_t* bits, int g, VoxelGrid* out) {
+  if (!bits || !out) return Status::kInvalidArgument;
+  if (g < kBrick || g % kBrick != 0) return Status::kInvalidArgument;
+  if (g > kMaxGrid) return Status::kSizeTooLarge;
+  fill_grid(g, [bits](size_t i) { return ((bits[i >> 3] >> (i & 7u)) & 1u) != 0; }, out);
+  return Status::kOk;
+}
+
 Status voxel_grid_build_f32(const float* values, int g, float threshold,
                             VoxelGrid* out) {
   if (!values || !out) return Status::kInvalidArgument;

@@ -40,6 +40,9 @@ struct VoxelGrid {
 // occ[(z*g + y)*g + x] != 0 means occupied. g: multiple of 4 in 4..64
 // (g > 64 -> kSizeTooLarge, other bad g or null -> kInvalidArgument).
 Status voxel_grid_build_u8(const uint8_t* occ, int g, VoxelGrid* out);
+// Packed bits: voxel v = (z*g + y)*g + x is bit v % 8 of bits[v / 8]
+// ((g^3 + 7) / 8 bytes; hbeo::ShapeLibrary's layout).
+Status voxel_grid_build_bits(const uint8_t* bits, int g, VoxelGrid* out);
 // values[...] > threshold means occupied (decoded shapes); NaN is empty.
 Status voxel_grid_build_f32(const float* values, int g, float threshold,
                             VoxelGrid* out);
