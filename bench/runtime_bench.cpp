@@ -283,16 +283,18 @@ BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
     ->Name("estimate/likelihood/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
     ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
-// The defaults (Options(): mirror, depth residual, completion of the top 8,
-// and these pinhole frames rectified), against the paper's posterior above:
+// The defaults (Options(): mirror, depth residual, shape retrieval from the
+// model's library (else completion of the top 8), 8 refinement moves, and
+// these pinhole frames rectified), against the paper's posterior above:
 // the cost bound of docs/runtime.md is a ratio of the two.
 void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0,
-                         bool rectify = true, int refine_steps = -1) {
+                         bool rectify = true, int refine_steps = -1, int retrieval = -1) {
   hbeo::Options o;
   o.perspective = perspective;
   o.rectify = rectify;
   if (top_k > 0) o.top_k = top_k;
   if (refine_steps >= 0) o.refine_steps = refine_steps;
+  if (retrieval >= 0) o.retrieval_candidates = retrieval;
   run_estimates(st, o, steps);
 }
 BENCHMARK_CAPTURE(BM_estimate_default, N5, 5, false)
@@ -314,6 +316,15 @@ BENCHMARK_CAPTURE(BM_estimate_default, refine12_N100, 100, false, 0, true, 12)
     ->Name("estimate/default_refine12/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate_default, refine16_N100, 100, false, 0, true, 16)
     ->Name("estimate/default_refine16/N100")->Unit(benchmark::kMillisecond);
+// The shape retrieval (docs/runtime.md, "Shape retrieval"): the defaults
+// without it (the model's library unused: the completion of the top 8
+// instead), and trying 3 or 8 exemplars instead of Options()'s.
+BENCHMARK_CAPTURE(BM_estimate_default, no_retrieval_N100, 100, false, 0, true, -1, 0)
+    ->Name("estimate/default_no_retrieval/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate_default, retrieval3_N100, 100, false, 0, true, -1, 3)
+    ->Name("estimate/default_retrieval3/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate_default, retrieval8_N100, 100, false, 0, true, -1, 8)
+    ->Name("estimate/default_retrieval8/N100")->Unit(benchmark::kMillisecond);
 // The same with the perspective verifier against the pinhole crop (the
 // defaults before rectification).
 BENCHMARK_CAPTURE(BM_estimate_default, perspective_N100, 100, true)

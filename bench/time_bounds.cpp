@@ -304,7 +304,8 @@ int main(int argc, char** argv) {
         }
         if (s == hbeo::Status::kOk) ++row.finished;
         if (probe.reads !=
-            r.steps_done + r.completion_steps + r.refine_steps + (s == hbeo::Status::kDeadline ? 1 : 0))
+            r.steps_done + r.completion_steps + r.retrieval_steps + r.refine_steps +
+                (s == hbeo::Status::kDeadline ? 1 : 0))
           ++row.bad_reads;
         // begin() is outside the deadline (the clock is read from the first
         // step on): when it ends past the deadline, count from its end.

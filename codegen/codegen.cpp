@@ -83,11 +83,12 @@ void emit_f32_array(std::string* o, const std::string& id, const Tensor& t) {
   *o += "};\n\n";
 }
 
-void emit_s8_array(std::string* o, const std::string& id, const Tensor& t) {
-  *o += "alignas(64) const int8_t " + id + "[" + std::to_string(t.numel()) + "] = {\n";
+void emit_s8_array(std::string* o, const std::string& id, const Tensor& t, bool as_u8) {
+  *o += "alignas(64) const " + std::string(as_u8 ? "uint8_t " : "int8_t ") + id + "[" + std::to_string(t.numel()) +
+        "] = {\n";
   const int8_t* s = t.s8();
   for (std::size_t i = 0; i < t.numel(); ++i) {
-    *o += std::to_string(int(s[i]));
+    *o += std::to_string(as_u8 ? int(uint8_t(s[i])) : int(s[i]));
     *o += (i + 1) % 32 == 0 ? ",\n" : ",";
   }
   *o += "};\n\n";
@@ -141,7 +142,7 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
       std::string(crc_hex) + "). Do not edit; regenerate instead (docs/runtime.md).\n";
 
   std::string h = guard_banner;
-  h += "#pragma once\n#include <cstddef>\n#include <cstdint>\n\n#include \"hbeo/model.h\"\n\n";
+  h += "#pragma once\n#include <cstddef>\n#include <cstdint>\n\n#include \"hbeo/model.h\"\n#include \"hbeo/shape_library.h\"\n\n";
   h += "namespace hbeo::models::" + ns + " {\n\n";
   std::string decl, cpp;
   std::vector<std::string> ids;
@@ -150,12 +151,14 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
     if (!safe_ident(id) || std::find(ids.begin(), ids.end(), id) != ids.end())
       return fail(err, "tensor '" + t.name + "' gives no unique C++ identifier");
     ids.push_back(id);
-    const char* ty = t.dtype == DType::kF32 ? "float" : "int8_t";
+    // The shape library's bytes are bit fields and class indices: uint8_t.
+    const bool u8 = t.name == "library.bits" || t.name == "library.class";
+    const char* ty = t.dtype == DType::kF32 ? "float" : u8 ? "uint8_t" : "int8_t";
     decl += "alignas(64) extern const " + std::string(ty) + " " + id + "[" + std::to_string(t.numel()) + "];\n";
     if (t.dtype == DType::kF32)
       emit_f32_array(&cpp, id, t);
     else
-      emit_s8_array(&cpp, id, t);
+      emit_s8_array(&cpp, id, t, u8);
   }
   h += "// Weights (docs/weights-format.md layouts), defined in " + ns + ".cpp.\n" + decl + "\n";
   h += "inline constexpr const char* kClassNames[" + std::to_string(spec.classes.size()) + "] = {";
@@ -175,6 +178,11 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
          "_bias},  // " + format_layer(l) + "\n";
   }
   h += "};\n\n";
+  if (spec.library_count > 0)
+    h += "// The shape library: " + std::to_string(spec.library_count) +
+         " exemplars (docs/runtime.md, \"Shape retrieval\").\n"
+         "inline constexpr hbeo::ShapeLibrary kLibrary = {" +
+         std::to_string(spec.grid) + ", " + std::to_string(spec.library_count) + ", library_class, library_bits};\n\n";
   h += "inline constexpr hbeo::ModelDesc kModel = {\n";
   h += "    hbeo::kModelMagic,\n";
   h += "    " + quote(name) + ",\n";
@@ -197,7 +205,8 @@ bool generate_sources(const WeightsFile& wf, const std::string& name,
   for (std::size_t i = 0; i < spec.classes.size(); ++i)
     if (spec.no_pose_classes >> i & 1u) no_pose += (no_pose.empty() ? "" : ", ") + spec.classes[i];
   h += "    " + std::string(mask_hex) + ",  // classes without a pose: " +
-       (no_pose.empty() ? std::string("none") : no_pose) + "\n};\n\n";
+       (no_pose.empty() ? std::string("none") : no_pose) + "\n" + "    " +
+       (spec.library_count > 0 ? "&kLibrary" : "nullptr") + ",  // shape library\n};\n\n";
   h += "// Bytes hbeo::Estimator::init needs for this model with the reference\n"
        "// backend: hbeo::arena_bytes(kModel), computed by hbeo-codegen.\n";
   h += "inline constexpr std::size_t kArenaBytes = " + std::to_string(plan.total) + ";\n\n";
@@ -266,6 +275,14 @@ bool load_model(const WeightsFile& wf, const std::string& name, LoadedModel* out
   d.shape_mean = mean ? mean->f32() : nullptr;
   d.weights_crc = crc32_ieee(bytes.data(), bytes.size() - 4);  // = the stored CRC
   d.no_pose_classes = m.spec.no_pose_classes;
+  m.library = ShapeLibrary{};
+  if (m.spec.library_count > 0) {
+    m.library.grid = m.spec.grid;
+    m.library.count = m.spec.library_count;
+    m.library.classes = reinterpret_cast<const uint8_t*>(m.wf.find("library.class")->s8());
+    m.library.bits = reinterpret_cast<const uint8_t*>(m.wf.find("library.bits")->s8());
+    d.library = &m.library;
+  }
   const char* why = nullptr;
   if (!ok(validate_model(&d, &why))) return fail(err, std::string("runtime check: ") + why);
   return true;

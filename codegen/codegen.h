@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hbeo/model.h"
+#include "hbeo/shape_library.h"
 #include "weights_file.h"
 
 namespace hbeo::codegen {
@@ -55,6 +56,7 @@ struct LoadedModel {
   std::vector<std::string> class_storage;
   std::vector<const char*> class_names;
   std::string name;
+  ShapeLibrary library{};  // desc.library points here when the file has one
   ModelDesc desc{};
 };
 bool load_model(const WeightsFile& wf, const std::string& name,

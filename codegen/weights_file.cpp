@@ -203,7 +203,9 @@ bool valid_tensor_name(const std::string& n) {
 }
 
 bool known_tensor_name(const std::string& n) {
-  if (n == "subspace.basis" || n == "subspace.scale" || n == "subspace.mean") return true;
+  if (n == "subspace.basis" || n == "subspace.scale" || n == "subspace.mean" || n == "library.bits" ||
+      n == "library.class")
+    return true;
   // layer.<i>.weight / layer.<i>.bias, i a decimal without leading zeros.
   if (n.rfind("layer.", 0) != 0) return false;
   std::size_t i = 6, j = i;
@@ -677,17 +679,37 @@ bool parse_model(const WeightsFile& wf, ModelSpec* out, std::string* err) {
     return false;
   m.has_mean = wf.find("subspace.mean") != nullptr;
   if (m.has_mean && !expect_tensor(wf, "subspace.mean", DType::kF32, {nvox}, err)) return false;
+  // The optional shape library: both tensors or neither; one class index of
+  // the model per exemplar.
+  const Tensor* lib_bits = wf.find("library.bits");
+  const Tensor* lib_class = wf.find("library.class");
+  if ((lib_bits == nullptr) != (lib_class == nullptr))
+    return fail(err, "tensors 'library.bits' and 'library.class' come together");
+  if (lib_class != nullptr) {
+    if (lib_class->ndim != 1 || lib_class->shape[0] < 1 || lib_class->shape[0] > 65535)
+      return fail(err, "tensor 'library.class' must be [count], 1 <= count <= 65535");
+    const uint32_t count = lib_class->shape[0];
+    const uint32_t bytes = (nvox + 7) / 8;
+    if (!expect_tensor(wf, "library.class", DType::kS8, {count}, err)) return false;
+    if (!expect_tensor(wf, "library.bits", DType::kS8, {count, bytes}, err)) return false;
+    const int8_t* c = lib_class->s8();
+    for (uint32_t i = 0; i < count; ++i)
+      if (c[i] < 0 || int(c[i]) >= int(m.classes.size()))
+        return fail(err, "tensor 'library.class': exemplar " + std::to_string(i) + " has no class of the model");
+    m.library_count = int(count);
+  }
   // Only the tensors the format lists for this graph (docs/weights-format.md).
   for (const auto& t : wf.tensors) {
     bool listed = t.name == "subspace.basis" || t.name == "subspace.scale" ||
-                  t.name == "subspace.mean";
+                  t.name == "subspace.mean" || t.name == "library.bits" || t.name == "library.class";
     for (int i = 0; i < n_layers && !listed; ++i) {
       const std::string p = "layer." + std::to_string(i);
       listed = t.name == p + ".weight" || t.name == p + ".bias";
     }
     if (!listed)
       return fail(err, "unknown tensor '" + t.name + "' (docs/weights-format.md lists layer.<i>.weight, "
-                       "layer.<i>.bias for i < layers, subspace.basis, subspace.scale, subspace.mean)");
+                       "layer.<i>.bias for i < layers, subspace.basis, subspace.scale, subspace.mean, library.bits, "
+                       "library.class)");
   }
   for (const auto& t : wf.tensors) {
     if (t.dtype != DType::kF32) continue;

@@ -68,7 +68,8 @@ struct WeightsFile {
 // Only such names reach the generated C++ (as identifiers, '.' -> '_').
 bool valid_tensor_name(const std::string& name);
 // True for a name docs/weights-format.md lists (layer.<i>.weight,
-// layer.<i>.bias, subspace.basis, subspace.scale, subspace.mean), for any i.
+// layer.<i>.bias, subspace.basis, subspace.scale, subspace.mean, library.bits,
+// library.class), for any i.
 bool known_tensor_name(const std::string& name);
 // Element count of ndim (1..4) dimensions, each >= 1, with every product
 // checked before it is formed; false (and *out untouched) when a dimension is
@@ -120,6 +121,9 @@ struct ModelSpec {
   float mdn_var_eps = 1e-4f;
   std::vector<LayerSpec> layers;
   bool has_mean = false;
+  // Exemplars of the shape library (tensors library.bits, library.class;
+  // hbeo::ShapeLibrary, docs/weights-format.md), 0: none.
+  int library_count = 0;
 
   int pose_outputs() const { return mdn ? mdn_k * 7 : 3; }
   int head_outputs() const {

@@ -8,6 +8,7 @@ set(_rt_sources
   src/proposal.cpp
   src/verifier.cpp
   src/refine.cpp
+  src/shape_library.cpp
   src/renderer.cpp
   src/result_hash.cpp)
 if(TARGET hbeo_kernels_xnnpack)

@@ -1,7 +1,7 @@
 # Host-only offline pipeline. Never linked into runtime/ or kernels/.
 #   data/  : hbeo-data  (fetch packages, load meshes, voxelize, render, dataset)
 #   learn/ : hbeo-train (VBPCA subspace, libtorch network, weights export)
-#   eval/  : hbeo-eval  (the paper's tables through the runtime)
+#   eval/  : hbeo-eval  (the paper's tables through the runtime), hbeo-library (shape libraries)
 foreach(sub data learn eval)
   if(sub STREQUAL "learn" AND NOT HBEO_BUILD_TRAINER)
     continue()

@@ -512,9 +512,10 @@ int main(int argc, char** argv) {
                                 c.log_post, c.log_lik, c.e_r) +
            pose_json(top[i]) + "}";
     }
-    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"completion_steps\":%d,\"refine_steps\":%d,"
-             "\"ms_begin\":%.3f,\"ms_total\":%.3f}",
-             status, r.steps_done, r.completion_steps, r.refine_steps, ms_begin, ms_total);
+    o += fmt("],\"status\":\"%s\",\"steps_done\":%d,\"completion_steps\":%d,\"retrieval_steps\":%d,"
+             "\"exemplar\":%d,\"exemplar_iou\":%.6g,\"refine_steps\":%d,\"ms_begin\":%.3f,\"ms_total\":%.3f}",
+             status, r.steps_done, r.completion_steps, r.retrieval_steps, r.exemplar, r.exemplar_iou,
+             r.refine_steps, ms_begin, ms_total);
     std::printf("%s\n", o.c_str());
   } else {
     std::printf("hbeo-estimate: model %s, preset %s, mode %s, budget %lld, seed %lld\n", model_label.c_str(),
@@ -542,9 +543,13 @@ int main(int argc, char** argv) {
       std::printf("%-8s %4d %6d %10.4f %10.4f %8.4f  (%7.2f, %7.2f, %7.2f) %7.2f %7.2f\n", "", i + 1, c.step, c.log_post,
                   c.log_lik, c.e_r, p.r[0] * kDeg, p.r[1] * kDeg, p.r[2] * kDeg, p.va.az, p.va.el);
     }
-    std::printf("steps    %d of %lld (%s), then %d completion and %d refinement steps, %.2f ms (begin: adapter, "
+    if (r.retrieval_steps > 0)
+      std::printf("shape    library exemplar %d, the best of %d tried (voxel IoU with the decoded shape %.3f)\n", r.exemplar,
+                  r.retrieval_steps, r.exemplar_iou);
+    std::printf("steps    %d of %lld (%s), then %d %s and %d refinement steps, %.2f ms (begin: adapter, "
                 "network, shape %.2f ms)\n",
-                r.steps_done, budget, status, r.completion_steps, r.refine_steps, ms_total, ms_begin);
+                r.steps_done, budget, status, r.retrieval_steps > 0 ? r.retrieval_steps : r.completion_steps,
+                r.retrieval_steps > 0 ? "retrieval" : "completion", r.refine_steps, ms_total, ms_begin);
   }
 
   if (!picture_path.empty()) {

@@ -80,6 +80,7 @@ Options applicable(Options o, const ModelDesc& m) {
   if (!renders || m.shape_dim > k::kCompleteMaxDim || m.grid % 2 != 0 || m.basis == nullptr)
     o.completion = false;
   if (!renders) o.refine_steps = 0;
+  if (!renders) o.retrieval_candidates = 0;
   return o;
 }
 
@@ -122,6 +123,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   }
   ready_ = false;
   begun_ = false;
+  library_ = nullptr;
   backend_used_ = 0;
   result_ = Result{};
   frame_ = FrameState{};
@@ -139,6 +141,8 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   if (!ok(s = compose_proposal(options, m, &proposal_, &why))) return fail(s, why);
   if (!ok(s = compose_completion(options, m, &completion_, &why))) return fail(s, why);
   if (!ok(s = compose_refinement(options, &refine_, &why))) return fail(s, why);
+  if (options.retrieval_candidates < 0 || options.retrieval_candidates > kMaxRetrievalCandidates)
+    return fail(Status::kInvalidArgument, "init: retrieval_candidates out of 0..kMaxRetrievalCandidates");
   if (options.backend != Backend::kReference && options.backend != Backend::kXnnpack)
     return fail(Status::kInvalidArgument, "init: unknown backend");
   if (options.backend == Backend::kXnnpack && detail::xnn_net_bytes(m) == 0)
@@ -155,6 +159,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   arena_ = static_cast<uint8_t*>(arena);
   model_ = model;
   opt_ = options;
+  library_ = m.library;  // validate_model checked it
   top_ = buf<Candidate>(kBufTop);
   if (completion_.enabled) {
     const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
@@ -304,6 +309,12 @@ Status Estimator::build_shape(const k::VoxelGrid* known) {
   Status s = k::voxel_grid_build_f32(occ, g, m.shape_threshold, grid);
   if (!ok(s)) return fail_begin(s, "begin: voxel grid build failed");
   if (known != nullptr) *grid = *known;
+  // Shape retrieval: the exemplars to try, by their IoU with the decoded
+  // shape (the sampling steps still raycast the decoded one).
+  select_n_ = 0;
+  if (known == nullptr && library_ != nullptr && opt_.retrieval_candidates > 0)
+    select_n_ = rank_exemplars(*library_, *grid, class_of_frame(), opt_.retrieval_candidates, select_idx_,
+                               select_iou_);
   const bool needs_shape = opt_.mode == Mode::kPosterior || opt_.mode == Mode::kUniformSdf;
   if (needs_shape && grid->occupied == 0)
     return fail_begin(Status::kEmptyMask,
@@ -355,21 +366,33 @@ Status Estimator::prepare_input_sdf() {
   return Status::kOk;
 }
 
-// The class probabilities (the mean over the passes), the class and the
-// shape coefficients of the network's passes.
-void Estimator::classify(Result* r) const {
+// The class probabilities (the mean over the passes) into prob, and the
+// class (the first of the highest).
+int Estimator::class_probabilities(float* prob) const {
   const ModelDesc& m = *model_;
-  r->n_classes = m.n_classes;
-  k::softmax_f32(m.n_classes, frame_.head + m.shape_dim, r->class_prob);
+  k::softmax_f32(m.n_classes, frame_.head + m.shape_dim, prob);
   if (frame_.head_mirror != nullptr) {
     float pm[kMaxClasses];
     k::softmax_f32(m.n_classes, frame_.head_mirror + m.shape_dim, pm);
-    for (int i = 0; i < m.n_classes; ++i) r->class_prob[i] = 0.5f * (r->class_prob[i] + pm[i]);
+    for (int i = 0; i < m.n_classes; ++i) prob[i] = 0.5f * (prob[i] + pm[i]);
   }
   int best = 0;
   for (int i = 1; i < m.n_classes; ++i)
-    if (r->class_prob[i] > r->class_prob[best]) best = i;
-  r->class_id = best;
+    if (prob[i] > prob[best]) best = i;
+  return best;
+}
+
+int Estimator::class_of_frame() const {
+  float prob[kMaxClasses];
+  return class_probabilities(prob);
+}
+
+// The class probabilities, the class and the shape coefficients of the
+// network's passes.
+void Estimator::classify(Result* r) const {
+  const ModelDesc& m = *model_;
+  r->n_classes = m.n_classes;
+  r->class_id = class_probabilities(r->class_prob);
   r->shape_dim = m.shape_dim;
   r->shape = frame_.head;
   for (int i = 0; i < 9; ++i) r->ray_R[i] = frame_.adapter.ray_R[i];
@@ -399,6 +422,8 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   pruned_ = 0;
   n_top_ = 0;
   completing_ = -1;
+  selecting_ = -1;
+  exemplar_ = -1;
   refining_ = false;
   refine_state_ = RefineState{};
   mle_ = Candidate{};
@@ -526,11 +551,20 @@ void Estimator::commit(const Candidate& c) {
   ++steps_;
   // A caller's known shape needs no completing: the phase does not run
   // (docs/runtime.md, "Shape completion").
-  if (steps_ == budget_) {
-    if (completion_.enabled && !known_) begin_completion();
-    if (!completion_pending()) begin_refine();
-  }
+  if (steps_ == budget_) after_sampling();
   publish();
+}
+
+// After the budget's sampling steps: the selection phase with a shape
+// library, else the completion (not for a caller's known shape), then the
+// refinement.
+void Estimator::after_sampling() {
+  if (select_n_ > 0 && n_top_ > 0) {
+    begin_select();
+    return;
+  }
+  if (completion_.enabled && !known_) begin_completion();
+  if (!completion_pending()) begin_refine();
 }
 
 // Exact pruning: a candidate whose ln posterior cannot beat the k-th best
@@ -692,9 +726,81 @@ void Estimator::refine_next(Candidate* done) {
   if (done != nullptr) *done = c;
 }
 
+// Shape retrieval (Options::retrieval_candidates, shape_library.h): one
+// exemplar per step, in the order of its IoU with the decoded shape; each
+// renders the top k with it and keeps the best ln posterior. The last one
+// makes the best exemplar the verifier's shape (strictly higher wins, so the
+// higher-IoU exemplar on ties), re-scores the top k with it and re-sorts
+// them (the MLE stays the best-density sample, with the score it was drawn
+// with). The frame then goes on as with a known shape: no completion, the
+// refinement against the exemplar. Until then result() keeps the decoded
+// shape's scores.
+void Estimator::begin_select() {
+  selecting_ = 0;
+  select_best_ = -1;
+  select_best_lp_ = kNegInf;
+}
+
+void Estimator::select_next(Candidate* done) {
+  k::VoxelGrid* grid = buf<k::VoxelGrid>(kBufGrid);
+  const int t = selecting_;
+  Candidate best{};
+  best.log_post = kNegInf;
+  if (ok(exemplar_grid(*library_, select_idx_[t], grid))) {
+    for (int i = 0; i < n_top_; ++i) {
+      Candidate c = top_[i];
+      score(&c, 0);
+      if (better(c.log_post, best.log_post)) best = c;
+    }
+  }
+  if (better(best.log_post, select_best_lp_)) {
+    select_best_lp_ = best.log_post;
+    select_best_ = t;
+  }
+  result_.retrieval_steps = ++selecting_;
+  if (done != nullptr) *done = best;
+  if (selecting_ == select_n_) finish_select();
+}
+
+void Estimator::finish_select() {
+  k::VoxelGrid* grid = buf<k::VoxelGrid>(kBufGrid);
+  if (select_best_ >= 0 && ok(exemplar_grid(*library_, select_idx_[select_best_], grid))) {
+    exemplar_ = select_idx_[select_best_];
+    result_.exemplar = exemplar_;
+    result_.exemplar_iou = select_iou_[select_best_];
+    for (int i = 0; i < n_top_; ++i) score(&top_[i], 0);
+    for (int i = 1; i < n_top_; ++i) {  // stable: the earlier rank on ties
+      const Candidate c = top_[i];
+      int j = i;
+      while (j > 0 && better(c.log_post, top_[j - 1].log_post)) {
+        top_[j] = top_[j - 1];
+        --j;
+      }
+      top_[j] = c;
+    }
+  }
+  publish();
+  begin_refine();
+}
+
+Status Estimator::set_shape_library(const ShapeLibrary* library) {
+  if (!ready_) return fail(Status::kNotReady, "set_shape_library: init has not succeeded");
+  if (library != nullptr) {
+    const char* why = nullptr;
+    const Status s = validate_shape_library(library, *model_, &why);
+    if (!ok(s)) return fail(s, why);
+  }
+  library_ = library;
+  return Status::kOk;
+}
+
 Status Estimator::step(Candidate* drawn) {
   if (!begun_) return fail(Status::kNotReady, "step: begin() has not succeeded");
   if (steps_ >= budget_) {
+    if (select_pending()) {
+      select_next(drawn);
+      return Status::kOk;
+    }
     if (completion_pending()) {
       complete_next(drawn);
       return Status::kOk;
@@ -771,7 +877,7 @@ Status Estimator::run(ClockFn clock, void* clock_ctx, uint64_t deadline_ns) {
     const Status s = run_parallel(clock, clock_ctx, deadline_ns);
     if (s == Status::kDeadline) return s;
   }
-  while (steps_ < budget_ || completion_pending() || refine_pending()) {
+  while (steps_ < budget_ || select_pending() || completion_pending() || refine_pending()) {
     if (clock != nullptr && clock(clock_ctx) >= deadline_ns) {
       if (steps_ > 0 && result_.status == Status::kOk) result_.status = Status::kDeadline;
       return Status::kDeadline;

@@ -1,5 +1,7 @@
 #include "hbeo/model.h"
 
+#include "hbeo/shape_library.h"
+
 #include "hbeo/kernels/adapter.h"
 #include "hbeo/kernels/gmm.h"
 #include "hbeo/kernels/raycast.h"
@@ -92,6 +94,8 @@ Status validate_model(const ModelDesc* m, const char** why) {
     return bad(why, "model: the head must be fc with no activation");
   if (head.out_c != model_head_outputs(*m))
     return bad(why, "model: head size != shape_dim + classes + pose outputs");
+  if (m->library != nullptr && !ok(validate_shape_library(m->library, *m, nullptr)))
+    return bad(why, "model: its shape library does not fit it (grid, count, arrays or classes)");
   return Status::kOk;
 }
 

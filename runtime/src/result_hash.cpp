@@ -57,6 +57,11 @@ uint64_t result_hash(const Result& r, uint64_t h) {
   for (int i = 0; i < nt; ++i) f.cand(r.top[i]);
   f.cand(r.mle_candidate);
   f.fs(r.ray_R, 9);
+  // Only with a shape library, so that every earlier golden keeps its bits.
+  if (r.exemplar >= 0) {
+    f.i32(r.exemplar);
+    f.f32(r.exemplar_iou);
+  }
   return f.h;
 }
 

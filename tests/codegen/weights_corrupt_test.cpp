@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -400,6 +401,9 @@ TEST_CASE("tensor names: the pattern, the list of known names") {
   CHECK(known_tensor_name("subspace.basis"));
   CHECK(known_tensor_name("subspace.scale"));
   CHECK(known_tensor_name("subspace.mean"));
+  CHECK(known_tensor_name("library.bits"));
+  CHECK(known_tensor_name("library.class"));
+  CHECK_FALSE(known_tensor_name("library.names"));
   CHECK_FALSE(known_tensor_name("layer.01.bias"));
   CHECK_FALSE(known_tensor_name("layer..bias"));
   CHECK_FALSE(known_tensor_name("layer.0.gamma"));
@@ -650,4 +654,72 @@ TEST_CASE("fuzz seed corpus: the writer's output, parsed and refused as meant") 
   ModelSpec m;
   CHECK_FALSE(parse_model(wf, &m, &err));
   CHECK_FALSE(parse_weights(seeds[4].second.data(), seeds[4].second.size(), &wf, &err));
+}
+
+TEST_CASE("shape library tensors: parsed, generated, refused when inconsistent", "[library]") {
+  // grid 4: 64 voxels, 8 bytes per exemplar; classes a, b.
+  auto with_library = [](uint32_t count, uint32_t bytes, std::vector<int8_t> cls) {
+    WeightsFile wf = small_file(10);
+    std::vector<int8_t> bits(std::size_t(count) * bytes);
+    for (std::size_t i = 0; i < bits.size(); ++i) bits[i] = int8_t(0x81 + i);
+    wf.add_s8("library.bits", {count, bytes}, bits.data());
+    wf.add_s8("library.class", {uint32_t(cls.size())}, cls.data());
+    return wf;
+  };
+  std::string err;
+  ModelSpec m;
+  {
+    WeightsFile wf = with_library(3, 8, {0, 1, 1});
+    REQUIRE(parse_model(wf, &m, &err));
+    CHECK(m.library_count == 3);
+    auto lm = std::make_unique<LoadedModel>();
+    REQUIRE(load_model(wf, "small", lm.get(), &err));
+    REQUIRE(lm->desc.library != nullptr);
+    CHECK(lm->desc.library->count == 3);
+    CHECK(lm->desc.library->grid == 4);
+    CHECK(lm->desc.library->classes[2] == 1);
+    CHECK(lm->desc.library->bits[0] == 0x81);  // the bytes, read as unsigned
+    Generated g;
+    REQUIRE(generate_sources(wf, "small", "x.hbw", &g, &err));
+    CHECK(g.header.find("const uint8_t library_bits[24]") != std::string::npos);
+    CHECK(g.header.find("const uint8_t library_class[3]") != std::string::npos);
+    CHECK(g.header.find("kLibrary = {4, 3, library_class, library_bits}") != std::string::npos);
+    CHECK(g.header.find("&kLibrary,  // shape library") != std::string::npos);
+    CHECK(g.source.find("const uint8_t library_bits[24] = {\n129,130,") != std::string::npos);
+  }
+  {
+    // Without one: a null library in the descriptor.
+    WeightsFile wf = small_file(10);
+    Generated g;
+    REQUIRE(generate_sources(wf, "small", "x.hbw", &g, &err));
+    CHECK(g.header.find("nullptr,  // shape library") != std::string::npos);
+    CHECK(g.header.find("kLibrary") == std::string::npos);
+  }
+  {
+    WeightsFile wf = with_library(2, 8, {0, 2});  // class 2 of a two-class model
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("library.class") != std::string::npos);
+  }
+  {
+    WeightsFile wf = with_library(2, 8, {0, -1});
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("library.class") != std::string::npos);
+  }
+  {
+    WeightsFile wf = with_library(2, 7, {0, 1});  // 7 bytes cannot hold 64 voxels
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("library.bits") != std::string::npos);
+  }
+  {
+    WeightsFile wf = with_library(3, 8, {0, 1});  // 3 grids, 2 classes
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("library.bits") != std::string::npos);
+  }
+  {
+    WeightsFile wf = small_file(10);
+    const int8_t c = 0;
+    wf.add_s8("library.class", {1}, &c);  // without library.bits
+    CHECK_FALSE(parse_model(wf, &m, &err));
+    CHECK(err.find("come together") != std::string::npos);
+  }
 }

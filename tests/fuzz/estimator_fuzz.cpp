@@ -16,7 +16,8 @@
 //   u8  steps     budget = 1 + (v & 7); bit3: run() with a fake clock that
 //                 counts its calls, deadline = v >> 4; else step() by step()
 //   u32 seed      also Options::refine_steps = seed >> 28 (0..15), with
-//                 refine_completed from bit 27
+//                 refine_completed from bit 27 and retrieval_candidates
+//                 from bits 24-26 (0..7; the default model's shape library)
 //   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
 //                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
@@ -132,6 +133,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const uint64_t seed = rd.u32();
   opt.refine_steps = int(seed >> 28);  // dropped by init where it does not apply
   opt.refine_completed = (seed >> 27) & 1;
+  opt.retrieval_candidates = int((seed >> 24) & 7);
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
   opt.rectify = kflags & 64;
@@ -224,11 +226,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       check(est.result(), "after step");
     }
     if (est.result().steps_done != steps) fail("step", "steps_done differs from the steps run");
-    // The completion phase (one step per top candidate at most), then the
-    // refinement's moves.
-    for (int i = 0; i < hbeo::kMaxTopK + est.options().refine_steps; ++i) {
+    // The selection or the completion phase (one step per exemplar or top
+    // candidate at most), then the refinement's moves.
+    for (int i = 0; i < hbeo::kMaxTopK + est.options().retrieval_candidates + est.options().refine_steps; ++i) {
       if (est.step() != Status::kOk) break;
-      check(est.result(), "after a completion or refinement step");
+      check(est.result(), "after a selection, completion or refinement step");
     }
   }
   // Every move of the refinement ran once a pose was found (and no deadline cut it).
@@ -240,5 +242,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   // A known shape has no completion phase (estimator.h, begin()).
   if (known != nullptr && est.result().completion_steps != 0)
     fail("completion", "completion steps with a known shape");
+  // Shape retrieval: never with a known shape, never more exemplars than
+  // asked for, and a picked exemplar replaces the completion.
+  const hbeo::Result& rr = est.result();
+  if (known != nullptr && (rr.retrieval_steps != 0 || rr.exemplar != -1))
+    fail("retrieval", "shape retrieval with a known shape");
+  if (rr.retrieval_steps > est.options().retrieval_candidates)
+    fail("retrieval", "more selection steps than Options::retrieval_candidates");
+  if (rr.exemplar >= 0 && (rr.completion_steps != 0 || rr.exemplar_iou <= 0.0f || rr.exemplar_iou > 1.0f))
+    fail("retrieval", "an exemplar with completion steps or an IoU outside (0, 1]");
   return 0;
 }

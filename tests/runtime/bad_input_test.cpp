@@ -563,9 +563,10 @@ TEST_CASE("bad input: call order", "[bad_input]") {
   require_no_pose(e.result(), Status::kBadDepth);
   table_row("step() after a failed begin() (NaN depth)", s, e.result(), e.message());
 
-  // Budget spent (the default options: then the completion phase, one step
-  // per top candidate, and the refinement's moves): kBudgetExhausted, the
-  // result still holds its pose.
+  // Budget spent (the default options: then the selection phase, one step
+  // per exemplar tried from the model's shape library, or the completion
+  // phase, one step per top candidate, and the refinement's moves):
+  // kBudgetExhausted, the result still holds its pose.
   REQUIRE(e.options().completion);
   REQUIRE(e.options().refine_steps > 0);
   REQUIRE(e.begin(good.view(), 1, 2) == Status::kOk);
@@ -573,11 +574,13 @@ TEST_CASE("bad input: call order", "[bad_input]") {
   REQUIRE(e.step() == Status::kOk);
   REQUIRE(e.step() == Status::kOk);
   int phase = 0;
-  while ((s = e.step()) == Status::kOk && phase <= hbeo::kMaxTopK + hbeo::kMaxRefineSteps) {
+  while ((s = e.step()) == Status::kOk &&
+         phase <= hbeo::kMaxTopK + hbeo::kMaxRetrievalCandidates + hbeo::kMaxRefineSteps) {
     ++phase;
     require_pose_ok(e.result());
   }
-  CHECK(phase == e.result().n_top + e.options().refine_steps);
+  CHECK(e.result().completion_steps == (e.result().exemplar >= 0 ? 0 : e.result().n_top));
+  CHECK(phase == e.result().retrieval_steps + e.result().completion_steps + e.options().refine_steps);
   CHECK(e.result().refine_steps == e.options().refine_steps);
   CHECK(s == Status::kBudgetExhausted);
   CHECK(e.result().status == Status::kOk);

@@ -657,6 +657,7 @@ TEST_CASE("known shape: the verifier raycasts the caller's grid, checked at begi
   // phase: the same bits as with it off, and every residual unset; the next
   // frame without a known shape completes again.
   hbeo::Options d = hbeo::Options();
+  d.retrieval_candidates = 0;  // the completion, not the model's shape library
   hbeo::Options d_off = d;
   d_off.completion = false;
   Rig dc(d), dn(d_off);

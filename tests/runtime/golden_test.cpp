@@ -112,9 +112,13 @@ TEST_CASE("golden result hash of the committed frames") {
 }
 
 // The defaults (Options(): mirror, depth residual, these pinhole frames
-// rectified, completion re-ranking of the top 8, 8 refinement moves against
-// the MAP's completed shape), N = 100. Regenerated at 2c8cee3, when the
-// refinement joined the defaults (it moves the MAP).
+// rectified, shape retrieval from the model's library, 3 exemplars tried at the
+// top 8, 8 refinement moves against the exemplar), N = 100; and the same
+// without the library (the completion re-ranking of the top 8 and the moves
+// against the MAP's completed shape, the defaults of a model without one).
+// The first regenerated when the default model got its shape library (the
+// second kept the hashes the defaults had since 2c8cee3, when the
+// refinement joined them).
 TEST_CASE("golden result hash of the committed frames, default options") {
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
@@ -126,19 +130,27 @@ TEST_CASE("golden result hash of the committed frames, default options") {
   REQUIRE(est.options().completion);
   REQUIRE(est.options().refine_steps == 8);
   REQUIRE(est.options().refine_completed);
-  for (int i = 0; i < 4; ++i) {
-    hbeo::Result r;
-    REQUIRE(est.estimate(frames[i].view(), hbeo::Budget{100}, 1, &r) == hbeo::Status::kOk);
-    // result_hash with every top candidate's completion residual folded in
-    uint64_t h = hbeo::result_hash(r);
-    combined = hbeo::result_hash(r, combined);
-    for (int j = 0; j < r.n_top; ++j) {
-      uint32_t b;
-      std::memcpy(&b, &r.top[j].completion, 4);
-      h = (h ^ b) * 0x100000001b3ull;
-      combined = (combined ^ b) * 0x100000001b3ull;
+  REQUIRE(est.options().retrieval_candidates == 3);
+  REQUIRE(est.shape_library() != nullptr);
+  for (const bool library : {true, false}) {
+    REQUIRE(est.set_shape_library(library ? model::kModel.library : nullptr) == hbeo::Status::kOk);
+    for (int i = 0; i < 4; ++i) {
+      hbeo::Result r;
+      REQUIRE(est.estimate(frames[i].view(), hbeo::Budget{100}, 1, &r) == hbeo::Status::kOk);
+      CHECK((r.exemplar >= 0) == library);
+      CHECK((r.completion_steps > 0) == !library);
+      // result_hash with every top candidate's completion residual folded in
+      uint64_t h = hbeo::result_hash(r);
+      combined = hbeo::result_hash(r, combined);
+      for (int j = 0; j < r.n_top; ++j) {
+        uint32_t b;
+        std::memcpy(&b, &r.top[j].completion, 4);
+        h = (h ^ b) * 0x100000001b3ull;
+        combined = (combined ^ b) * 0x100000001b3ull;
+      }
+      lines << "# " << (library ? "default" : "default_no_library") << "/N100/seed1 " << kFrameNames[i] << " "
+            << hex64(h) << "\n";
     }
-    lines << "# default/N100/seed1 " << kFrameNames[i] << " " << hex64(h) << "\n";
   }
   check_golden(kGoldenDefaultPath, "default options", lines.str(), combined);
 }

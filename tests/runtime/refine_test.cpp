@@ -199,6 +199,7 @@ TEST_CASE("refinement runs after the completion, and with a known shape without 
     hbeo::Options o = hbeo::Options();
     o.refine_steps = R;
     o.refine_completed = completed;
+    o.retrieval_candidates = 0;  // the completion phase, not the model's shape library
     hbeo::Estimator est;
     REQUIRE(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
     Frame fr;

@@ -7,7 +7,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(hbeo_training_eval_lib STATIC
   stats.cpp angles.cpp evaluate.cpp aggregate.cpp report.cpp results_md.cpp run.cpp
-  symmetry.cpp)
+  symmetry.cpp library.cpp)
 target_include_directories(hbeo_training_eval_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hbeo_training_eval_lib
   PUBLIC hbeo_training_data hbeo_codegen_lib hbeo::runtime hbeo::kernels
@@ -18,3 +18,7 @@ target_compile_options(hbeo_training_eval_lib PRIVATE -ffp-contract=off -Wall -W
 add_executable(hbeo-eval main.cpp)
 target_link_libraries(hbeo-eval PRIVATE hbeo_training_eval_lib CLI11::CLI11)
 target_compile_options(hbeo-eval PRIVATE -Wall -Wextra)
+
+add_executable(hbeo-library library_main.cpp)
+target_link_libraries(hbeo-library PRIVATE hbeo_training_eval_lib CLI11::CLI11)
+target_compile_options(hbeo-library PRIVATE -Wall -Wextra)

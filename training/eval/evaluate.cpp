@@ -127,6 +127,7 @@ Options slot_options(int id, const EvalOptions& e) {
     o.refine_steps = e.default_refine_steps;
     o.refine_step_deg = e.default_refine_step_deg;
     o.refine_completed = e.default_refine_completed;
+    o.retrieval_candidates = e.default_retrieval_candidates;
   }
   return o;
 }
@@ -196,7 +197,8 @@ bool Evaluator::init(std::string* error) {
     if (s->model == nullptr) continue;
     const std::size_t bytes = (arena_bytes(*s->model) + 63) / 64 * 64;
     s->arena = std::aligned_alloc(64, bytes);
-    const Status st = s->est.init(s->arena, bytes, s->model, s->opt);
+    Status st = s->est.init(s->arena, bytes, s->model, s->opt);
+    if (ok(st) && i == kSDefault && o_.default_library != nullptr) st = s->est.set_shape_library(o_.default_library);
     if (!ok(st)) {
       *error = std::string("estimator init: ") + s->est.message();
       return false;
@@ -251,6 +253,7 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     const int c = s->est.result().class_id;
     r->pred_cls = s->model->class_names[c];
     r->pred_no_pose = (s->model->no_pose_classes >> c) & 1u;
+
   }
   float best_oracle = 1e9f, best_sym_oracle = 1e9f, worst = -1.0f, worst_r[3] = {0, 0, 0};
   const SymGroup G = r->sym.group;
@@ -310,6 +313,11 @@ void Evaluator::run_anytime(const AnytimeRun& run, const View& v, ViewRecord* r,
     }
   }
   const Result& res = s->est.result();
+  if (run.slot == kSDefault && res.exemplar >= 0 && o_.default_library_names != nullptr &&
+      size_t(res.exemplar) < o_.default_library_names->size()) {
+    r->exemplar = (*o_.default_library_names)[size_t(res.exemplar)];
+    r->exemplar_iou = res.exemplar_iou;
+  }
   if (run.pred >= 0) {
     const bool mle_only = run.mle_curve >= 0 && run.map_curve < 0;
     r->pred[run.pred] = view_angles_from_rotation(mle_only ? res.mle.R : res.map.R);

@@ -12,6 +12,7 @@
 
 #include "angles.h"
 #include "hbeo/estimator.h"
+#include "hbeo/shape_library.h"
 #include "manifest.h"
 #include "mesh.h"
 #include "sensor.h"
@@ -94,6 +95,13 @@ struct EvalOptions {
   int default_refine_steps = Options{}.refine_steps;
   float default_refine_step_deg = Options{}.refine_step_deg;
   bool default_refine_completed = Options{}.refine_completed;
+  // The default row's shape library (hbeo::Estimator::set_shape_library;
+  // hbeo-eval --default-shape-library train, library.h), or null: none, as
+  // Options() alone. default_library_name says where it came from.
+  int default_retrieval_candidates = Options{}.retrieval_candidates;  // hbeo::Options::retrieval_candidates
+  const ShapeLibrary* default_library = nullptr;
+  const std::vector<std::string>* default_library_names = nullptr;  // one per exemplar
+  std::string default_library_name;
 };
 
 struct ViewRecord {
@@ -128,6 +136,10 @@ struct ViewRecord {
   // Options::pose_classes_only off, so these views have errors too.
   std::string pred_cls;
   bool pred_no_pose = false;
+  // With a default-row shape library: the exemplar its estimate raycast
+  // (EvalOptions::default_library_names), empty when none.
+  std::string exemplar;
+  float exemplar_iou = 0.0f;
 };
 
 // A view worth drawing as the paper's figure 2: crop depth and SDF of the

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "codegen.h"
+#include "library.h"
 #include "run.h"
 #include "weights_file.h"
 
@@ -109,6 +110,15 @@ int main(int argc, char** argv) {
                  "the defaults)")
       ->capture_default_str();
   int threads = 1;
+  app.add_option("--default-retrieval-candidates", o.default_retrieval_candidates,
+                 "exemplars the default rows' shape retrieval tries (Options()'s own: the defaults)")
+      ->capture_default_str();
+  std::string library_split;
+  app.add_option("--default-shape-library", library_split,
+                 "shape library of the default row (hbeo::Estimator::set_shape_library): 'train' voxelizes the "
+                 "manifest's train objects of the evaluated classes; 'evaluated' the objects evaluated themselves "
+                 "(a caller's catalogue that holds the object); default: none, as Options()")
+      ->check(CLI::IsMember({"train", "evaluated"}));
   app.add_option("--threads", threads, "worker threads, one object each at a time; the results do not depend on it")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
@@ -151,6 +161,27 @@ int main(int argc, char** argv) {
   if (objects.empty()) {
     std::fprintf(stderr, "hbeo-eval: no %s object of the classes asked for in %s\n", split.c_str(), manifest.c_str());
     return 1;
+  }
+  hbeo::eval::OwnedShapeLibrary library;
+  if (!library_split.empty()) {
+    hbeo::eval::LoadedObjects train;
+    if (library_split == "train" &&
+        !hbeo::eval::load_eval_objects(manifest, cache, hbeo::data::Split::kTrain, classes, &train, &err)) {
+      std::fprintf(stderr, "hbeo-eval: shape library: %s\n", err.c_str());
+      return 1;
+    }
+    std::vector<std::string> left_out;
+    if (!hbeo::eval::build_shape_library(library_split == "train" ? train.objects : objects, mdn->desc, &library,
+                                         &left_out, &err)) {
+      std::fprintf(stderr, "hbeo-eval: %s\n", err.c_str());
+      return 1;
+    }
+    for (const auto& s : left_out) std::fprintf(stderr, "hbeo-eval: shape library: left out %s\n", s.c_str());
+    std::fprintf(stderr, "hbeo-eval: shape library: %d %s exemplars\n", library.lib.count, library_split.c_str());
+    o.default_library = &library.lib;
+    o.default_library_names = &library.names;
+    o.default_library_name =
+        library_split == "train" ? manifest + " train" : "the evaluated " + split + " objects";
   }
   o.ortho = track != "sensor";
   o.sensor = track != "ortho";

@@ -71,6 +71,9 @@ json config_json(const RunInfo& info) {
             {"default_refine_steps", o.default_refine_steps},
             {"default_refine_step_deg", o.default_refine_step_deg},
             {"default_refine_completed", o.default_refine_completed},
+            {"default_retrieval_candidates", o.default_retrieval_candidates},
+            {"default_shape_library", o.default_library_name},
+            {"default_shape_library_exemplars", o.default_library ? o.default_library->count : 0},
             {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},
             {"sensor",
              {{"width", o.sensor_params.width},
@@ -199,6 +202,10 @@ json record_json(const ViewRecord& r) {
   if (!r.pred_cls.empty()) {
     x["predicted_class"] = r.pred_cls;
     x["predicted_class_no_pose"] = r.pred_no_pose;
+    if (!r.exemplar.empty()) {
+      x["exemplar"] = r.exemplar;
+      x["exemplar_iou"] = r.exemplar_iou;
+    }
   }
   x["sym_group"] = sym_group_name(r.sym.group);
   if (r.sym.group != SymGroup::kNone) {

@@ -147,6 +147,14 @@ void intro_md(std::ostream& md, const RunInfo& info) {
      << "chair column in tables 1–2). Ablation parameters: depth residual w = "
      << fmt("%g", o.depth_residual_weight) << ", clip " << fmt("%g", o.depth_residual_clip)
      << " crop widths; silhouette weight w = " << fmt("%g", o.sdf_weight)
+     << (o.default_library != nullptr
+             ? "; default row with shape retrieval from " + std::to_string(o.default_library->count) + " exemplars (" +
+                   o.default_library_name + ", not Options()'s)"
+             : std::string())
+     << (o.default_retrieval_candidates != Options{}.retrieval_candidates
+             ? "; default rows trying " + std::to_string(o.default_retrieval_candidates) +
+                   " exemplars (not Options()'s)"
+             : std::string())
      << (o.default_top_k != Options{}.top_k
              ? "; default rows with top k " + std::to_string(o.default_top_k) + " (not Options()'s)"
              : std::string())

@@ -23,6 +23,7 @@
 #include "hbeo/options.h"
 #include "hbeo/pipeline.h"
 #include "hbeo/renderer.h"
+#include "hbeo/shape_library.h"
 
 namespace hbeo {
 
@@ -57,6 +58,9 @@ struct Result {
   int completion_steps = 0;
   // Refinement steps done (Options::refine_steps, not in steps_done).
   int refine_steps = 0;
+  // Shape-retrieval steps done (Options::retrieval_candidates, one per
+  // exemplar tried; not in steps_done).
+  int retrieval_steps = 0;
   int budget = 0;
   Pose map;                    // highest ln posterior so far
   Pose mle;                    // highest ln p(r) so far
@@ -69,6 +73,11 @@ struct Result {
   Candidate top[kMaxTopK];       // best first by log_post; ties: earlier step
   Candidate mle_candidate;
   float ray_R[9];                // crop frame -> real camera (adapter.h)
+  // Shape retrieval (Options::retrieval_candidates): the library exemplar
+  // the verifier raycasts from the end of the selection phase on, and its
+  // voxels' IoU with the decoded shape; -1 (and 0) when none.
+  int exemplar = -1;
+  float exemplar_iou = 0.0f;
 };
 
 // 64-bit FNV-1a over every meaningful bit of a result (status, poses, class
@@ -195,21 +204,34 @@ class Estimator {
   // size, canonical frame of kernels/raycast.h), for a caller that knows the
   // instance (a CAD model): the verifier raycasts it instead of the decoded
   // shape. Build it with kernels::voxel_grid_build_u8. It is copied; the
-  // network's shape coefficients are still reported. With it the completion
-  // phase (Options::completion) does not run: the shape needs no completing,
+  // network's shape coefficients are still reported. With it neither the
+  // shape retrieval (Options::retrieval_candidates) nor the completion
+  // phase (Options::completion) runs: the shape needs no completing,
   // and re-ranking by the subspace's fit measured worse than the posterior's
   // order (docs/runtime.md, "Shape completion"); completion_steps stays 0.
   // A grid of another size or without an occupied voxel -> kInvalidArgument.
   // On failure result() holds no pose and its status is the failure's.
   Status begin(const View& view, uint64_t seed, int budget_steps,
                const kernels::VoxelGrid* known_shape = nullptr);
+  // The caller's shape library (shape_library.h), in place of the model's
+  // (ModelDesc::library; init() sets that one, or none): from the next
+  // begin() on, a frame without a known shape picks its exemplar
+  // (Options::retrieval_candidates). Not copied: it must outlive its use.
+  // Null: no library. One that does not fit the model -> kInvalidArgument,
+  // and the earlier one stays. Needs init() first (kNotReady).
+  Status set_shape_library(const ShapeLibrary* library);
+  const ShapeLibrary* shape_library() const { return library_; }
   // One candidate: drawn by the proposal, scored by the verifier. drawn (may
   // be null) receives it, whether or not it entered the top k.
   // With Options::completion, the budget's sampling steps are followed by
   // the completion phase, one step per top candidate: it re-scores that
   // candidate (drawn receives it, Candidate::completion set; steps_done does
   // not count these) and the last one re-ranks the top k; until then result()
-  // keeps the posterior's order. Then, with Options::refine_steps, the
+  // keeps the posterior's order. With a shape library the completion is
+  // replaced by the selection phase (Options::retrieval_candidates), one
+  // step per exemplar tried (drawn receives the best candidate with it;
+  // Result::retrieval_steps counts them); the last one sets the exemplar
+  // and re-ranks the top k. Then, with Options::refine_steps, the
   // refinement: one compass move of the MAP per step (drawn receives the
   // pose it tried, Candidate::step >= the budget; Result::refine_steps
   // counts them), the MAP replaced when the move scores higher.
@@ -275,6 +297,13 @@ class Estimator {
   void insert_top(const Candidate& c);
   void publish();
   bool completion_pending() const { return completing_ >= 0 && completing_ < n_top_; }
+  bool select_pending() const { return selecting_ >= 0 && selecting_ < select_n_; }
+  void begin_select();
+  void select_next(Candidate* done);
+  void finish_select();
+  int class_probabilities(float* prob) const;
+  int class_of_frame() const;
+  void after_sampling();  // the phase that follows the budget's sampling steps
   CompletionInput completion_input();
   void begin_completion();
   void complete_next(Candidate* done);
@@ -315,6 +344,16 @@ class Estimator {
   // Completion phase: the next of completion_order_ to re-score (-1: none).
   int completing_ = -1;
   bool known_ = false;  // this frame's shape is the caller's known one (no completion)
+  // Shape retrieval: the library in use, this frame's exemplars to try (by
+  // IoU) and the selection phase's state.
+  const ShapeLibrary* library_ = nullptr;
+  int select_idx_[kMaxRetrievalCandidates] = {};
+  float select_iou_[kMaxRetrievalCandidates] = {};
+  int select_n_ = 0;
+  int selecting_ = -1;  // next exemplar to try, -1: no phase
+  int select_best_ = -1;
+  float select_best_lp_ = 0.0f;
+  int exemplar_ = -1;  // the chosen one (Result::exemplar)
   int completion_order_[kMaxTopK] = {};
   kernels::CompleteState completion_state_{};
   bool refining_ = false;  // the refinement phase has begun

@@ -30,6 +30,8 @@ struct LayerDesc {
   const float* bias;        // [out_c]
 };
 
+struct ShapeLibrary;  // shape_library.h
+
 struct ModelDesc {
   uint32_t magic;           // kModelMagic; guards against a garbage pointer
   const char* name;
@@ -54,6 +56,10 @@ struct ModelDesc {
   // `pose_classes`): an object classified so ends begin() with
   // Status::kPoseUnsupported (Options::pose_classes_only). 0: every class.
   uint32_t no_pose_classes = 0;
+  // The model's shape library (shape_library.h; weights tensors library.bits
+  // and library.class), or null: Options::retrieval raycasts its exemplar
+  // of the predicted class that best overlaps the decoded shape.
+  const ShapeLibrary* library = nullptr;
 };
 
 constexpr uint32_t kModelMagic = 0x4842454Fu;  // "HBEO"

@@ -17,6 +17,7 @@
 namespace hbeo {
 
 constexpr int kMaxTopK = 16;
+constexpr int kMaxRetrievalCandidates = 16;
 constexpr int kMaxWorkers = 8;
 constexpr int kMaxRefineSteps = 256;
 
@@ -130,6 +131,20 @@ struct Options {
   // the network's, the MAP re-scored with it first.
   bool refine_completed = true;
 
+  // --- shape retrieval (hbeo/shape_library.h, docs/runtime.md "Shape
+  // retrieval") ---
+  // With a shape library (the model's, ModelDesc::library, or the caller's,
+  // Estimator::set_shape_library) and no known shape: begin() ranks the
+  // library's exemplars of the predicted class by their voxels' IoU with the
+  // decoded shape, and after the budget's sampling steps a selection phase
+  // renders the top k candidates with each of the first
+  // retrieval_candidates of them (one step() per exemplar); the exemplar
+  // with the highest ln posterior of any candidate becomes the verifier's
+  // shape, the top k re-scored and re-sorted with it, and the frame goes on
+  // as one with a known shape (no completion phase; the refinement moves
+  // against the exemplar). Without a library nothing changes. 0 is off.
+  int retrieval_candidates = 3;  // 0..kMaxRetrievalCandidates (val: 3 of 2, 3, 5, 8)
+
   // --- parallel steps (Estimator::run; docs/runtime.md "Parallel steps") ---
   // run() renders and scores `workers` candidates at a time through
   // parallel_for (each worker with its own scratch: the arena must hold
@@ -150,6 +165,7 @@ struct Options {
     o.rectify = false;
     o.refine_steps = 0;
     o.refine_completed = false;
+    o.retrieval_candidates = 0;
     return o;
   }
   // The defaults (docs/RESULTS.md, the rows marked "default").
