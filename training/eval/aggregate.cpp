@@ -218,8 +218,8 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   curve_rows("HBEO-MDN Likelihood", kLikelihood);
   curve_rows("HBEO-MDN Posterior", kPosteriorMap);
   final_row("Default options: Posterior + test-time mirror + depth residual + rectified pinhole crop + "
-             "shape-completion re-ranking of the top 8 + 8 refinement moves against the completed shape "
-             "(beyond the paper)",
+             "shape retrieval from the model's library (3 exemplars tried at the top 8) + 8 refinement moves "
+             "against the exemplar (beyond the paper)",
              kDefaultMap);
   {  // What Options() gives a user: a pose only where the predicted class has one.
     const bool declines = std::any_of(rs.begin(), rs.end(), [](const ViewRecord* r) { return r->pred_no_pose; });
