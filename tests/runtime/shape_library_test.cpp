@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "hbeo/shape_library.h"
@@ -18,28 +19,18 @@ namespace hk = hbeo::kernels;
 
 namespace {
 
-struct SplitMix64 {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-};
-
 // Deterministic random byte grid: a box of random extent (so that grids
 // overlap by varying amounts) with a sprinkle of noise voxels.
 std::vector<uint8_t> random_grid(int g, uint64_t seed) {
-  SplitMix64 r{seed};
-  auto uni = [&](int n) { return int(r.next() % uint64_t(n)); };
+  std::mt19937_64 r(seed);
+  auto uni = [&](int n) { return int(r() % uint64_t(n)); };
   std::vector<uint8_t> occ(std::size_t(g) * g * g, 0);
   const int x0 = uni(g / 2), y0 = uni(g / 2), z0 = uni(g / 2);
   const int x1 = x0 + uni(g - x0), y1 = y0 + uni(g - y0), z1 = z0 + uni(g - z0);
   for (int z = z0; z <= z1; ++z)
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) occ[(std::size_t(z) * g + y) * g + x] = 1;
-  for (int i = 0; i < g * g; ++i) occ[r.next() % occ.size()] ^= 1;
+  for (int i = 0; i < g * g; ++i) occ[r() % occ.size()] ^= 1;
   return occ;
 }
 
