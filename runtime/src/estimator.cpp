@@ -778,9 +778,15 @@ void Estimator::finish_select() {
       }
       top_[j] = c;
     }
+    // A candidate the exemplar cannot render is no answer (as in insert_top).
+    while (n_top_ > 1 && !(top_[n_top_ - 1].log_post > kNegInf)) --n_top_;
+    publish();
+    begin_refine();
+    return;
   }
+  // No exemplar rendered any candidate: the decoded shape's ranking stays,
+  // and no move runs (the grid no longer holds the shape it was scored with).
   publish();
-  begin_refine();
 }
 
 Status Estimator::set_shape_library(const ShapeLibrary* library) {

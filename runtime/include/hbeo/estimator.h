@@ -179,7 +179,8 @@ struct FrameState {
   kernels::RectifyInfo rectify{};      // Options::rectify on a pinhole view, else zeros
   // What the verifier raycasts, or null: the decoded (or known) shape; with
   // Options::refine_completed, from the end of the completion phase on, the
-  // MAP's completed shape.
+  // MAP's completed shape; with a shape library, during the selection phase
+  // the exemplar being tried and after it the one picked (Result::exemplar).
   const kernels::VoxelGrid* shape = nullptr;
   CropCamera camera{};                 // how the verifier renders candidates
 };
