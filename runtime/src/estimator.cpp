@@ -312,6 +312,7 @@ Status Estimator::build_shape(const k::VoxelGrid* known) {
   // Shape retrieval: the exemplars to try, by their IoU with the decoded
   // shape (the sampling steps still raycast the decoded one).
   select_n_ = 0;
+  select_lib_ = library_;  // the phase uses the library of this begin(), whatever is set later
   if (known == nullptr && library_ != nullptr && opt_.retrieval_candidates > 0)
     select_n_ = rank_exemplars(*library_, *grid, class_of_frame(), opt_.retrieval_candidates, select_idx_,
                                select_iou_);
@@ -746,7 +747,7 @@ void Estimator::select_next(Candidate* done) {
   const int t = selecting_;
   Candidate best{};
   best.log_post = kNegInf;
-  if (ok(exemplar_grid(*library_, select_idx_[t], grid))) {
+  if (ok(exemplar_grid(*select_lib_, select_idx_[t], grid))) {
     for (int i = 0; i < n_top_; ++i) {
       Candidate c = top_[i];
       score(&c, 0);
@@ -764,7 +765,7 @@ void Estimator::select_next(Candidate* done) {
 
 void Estimator::finish_select() {
   k::VoxelGrid* grid = buf<k::VoxelGrid>(kBufGrid);
-  if (select_best_ >= 0 && ok(exemplar_grid(*library_, select_idx_[select_best_], grid))) {
+  if (select_best_ >= 0 && ok(exemplar_grid(*select_lib_, select_idx_[select_best_], grid))) {
     exemplar_ = select_idx_[select_best_];
     result_.exemplar = exemplar_;
     result_.exemplar_iou = select_iou_[select_best_];

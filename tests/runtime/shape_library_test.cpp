@@ -389,6 +389,14 @@ TEST_CASE("shape retrieval: deadline, known shape, other classes, paper preset",
   REQUIRE(est.estimate(f.view(), hbeo::Budget{N}, 2, &full) == hbeo::Status::kOk);
   CHECK(full.retrieval_steps == 5);
   CHECK(full.exemplar >= 0);
+  // A library set after begin() leaves that frame's phase to the one it began with.
+  REQUIRE(est.begin(f.view(), 2, N) == hbeo::Status::kOk);
+  Library tiny{m.grid, {}, {}, {}, {}};
+  tiny.add(dec, uint8_t(cls));
+  REQUIRE(est.set_shape_library(&tiny.lib) == hbeo::Status::kOk);
+  REQUIRE(est.run() == hbeo::Status::kOk);
+  CHECK(hbeo::result_hash(est.result()) == hbeo::result_hash(full));
+  REQUIRE(est.set_shape_library(&L.lib) == hbeo::Status::kOk);
   // A known shape is the caller's: no selection.
   auto ex = std::make_unique<hk::VoxelGrid>();
   REQUIRE(hbeo::exemplar_grid(L.lib, 0, ex.get()) == hbeo::Status::kOk);

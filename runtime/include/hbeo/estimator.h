@@ -219,7 +219,8 @@ class Estimator {
   // begin() on, a frame without a known shape picks its exemplar
   // (Options::retrieval_candidates). Not copied: it must outlive its use.
   // Null: no library. One that does not fit the model -> kInvalidArgument,
-  // and the earlier one stays. Needs init() first (kNotReady).
+  // and the earlier one stays. Needs init() first (kNotReady). A frame
+  // already begun keeps the library it began with.
   Status set_shape_library(const ShapeLibrary* library);
   const ShapeLibrary* shape_library() const { return library_; }
   // One candidate: drawn by the proposal, scored by the verifier. drawn (may
@@ -348,6 +349,7 @@ class Estimator {
   // Shape retrieval: the library in use, this frame's exemplars to try (by
   // IoU) and the selection phase's state.
   const ShapeLibrary* library_ = nullptr;
+  const ShapeLibrary* select_lib_ = nullptr;  // the library this frame's ranking came from
   int select_idx_[kMaxRetrievalCandidates] = {};
   float select_iou_[kMaxRetrievalCandidates] = {};
   int select_n_ = 0;
