@@ -80,7 +80,7 @@ void check_generated(const WeightsFile& wf, const Generated& g) {
     ids.push_back(ident_of(t.name));
   }
   check_text(g.header, {"#pragma once", "#include <cstddef>", "#include <cstdint>",
-                        "#include \"hbeo/model.h\""});
+                        "#include \"hbeo/model.h\"", "#include \"hbeo/shape_library.h\""});
   check_text(g.source, {"#include \"fuzz_model.h\""});
   // Every declared array is one of the tensors, under its mapped name.
   const std::string decl = "alignas(64) extern const ";
