@@ -731,7 +731,7 @@ void Estimator::refine_next(Candidate* done) {
 // exemplar per step, in the order of its IoU with the decoded shape; each
 // renders the top k with it and keeps the best ln posterior. The last one
 // makes the best exemplar the verifier's shape (strictly higher wins, so the
-// higher-IoU exemplar on ties), re-scores the top k with it and re-sorts
+// higher-IoU exemplar on ties) and re-sorts the top k by the scores it gave
 // them (the MLE stays the best-density sample, with the score it was drawn
 // with). The frame then goes on as with a known shape: no completion, the
 // refinement against the exemplar. Until then result() keeps the decoded
@@ -749,7 +749,8 @@ void Estimator::select_next(Candidate* done) {
   best.log_post = kNegInf;
   if (ok(exemplar_grid(*select_lib_, select_idx_[t], grid))) {
     for (int i = 0; i < n_top_; ++i) {
-      Candidate c = top_[i];
+      Candidate& c = select_scored_[i];
+      c = top_[i];
       score(&c, 0);
       if (better(c.log_post, best.log_post)) best = c;
     }
@@ -757,6 +758,7 @@ void Estimator::select_next(Candidate* done) {
   if (better(best.log_post, select_best_lp_)) {
     select_best_lp_ = best.log_post;
     select_best_ = t;
+    for (int i = 0; i < n_top_; ++i) select_best_top_[i] = select_scored_[i];
   }
   result_.retrieval_steps = ++selecting_;
   if (done != nullptr) *done = best;
@@ -765,11 +767,13 @@ void Estimator::select_next(Candidate* done) {
 
 void Estimator::finish_select() {
   k::VoxelGrid* grid = buf<k::VoxelGrid>(kBufGrid);
-  if (select_best_ >= 0 && ok(exemplar_grid(*select_lib_, select_idx_[select_best_], grid))) {
+  // The grid holds the last exemplar tried; the best one's scores are kept.
+  const bool last = select_best_ == select_n_ - 1;
+  if (select_best_ >= 0 && (last || ok(exemplar_grid(*select_lib_, select_idx_[select_best_], grid)))) {
     exemplar_ = select_idx_[select_best_];
     result_.exemplar = exemplar_;
     result_.exemplar_iou = select_iou_[select_best_];
-    for (int i = 0; i < n_top_; ++i) score(&top_[i], 0);
+    for (int i = 0; i < n_top_; ++i) top_[i] = select_best_top_[i];
     for (int i = 1; i < n_top_; ++i) {  // stable: the earlier rank on ties
       const Candidate c = top_[i];
       int j = i;

@@ -79,14 +79,6 @@ int rank_exemplars(const ShapeLibrary& lib, const k::VoxelGrid& shape, int cls, 
   return n;
 }
 
-int retrieve_exemplar(const ShapeLibrary& lib, const k::VoxelGrid& shape, int cls, float* iou) {
-  int idx = -1;
-  float v = 0.0f;
-  const int n = rank_exemplars(lib, shape, cls, 1, &idx, &v);
-  if (iou != nullptr) *iou = n > 0 ? v : 0.0f;
-  return n > 0 ? idx : -1;
-}
-
 Status exemplar_grid(const ShapeLibrary& lib, int index, k::VoxelGrid* out) {
   if (out == nullptr || lib.bits == nullptr || index < 0 || index >= lib.count) return Status::kInvalidArgument;
   return k::voxel_grid_build_bits(lib.bits + std::size_t(index) * std::size_t(shape_library_bytes(lib.grid)),

@@ -101,7 +101,7 @@ TEST_CASE("shape library: packed exemplars build the byte grid's voxel grid", "[
   CHECK(hbeo::exemplar_grid(L.lib, -1, out.get()) == hbeo::Status::kInvalidArgument);
 }
 
-TEST_CASE("shape library: retrieval is the brute-force highest IoU of the class", "[shape_library]") {
+TEST_CASE("shape library: ranking is the brute-force IoU order of the class", "[shape_library]") {
   for (int g : {12, 32}) {
     for (uint64_t trial = 0; trial < 40; ++trial) {
       Library L{g, {}, {}, {}, {}};
@@ -118,9 +118,13 @@ TEST_CASE("shape library: retrieval is the brute-force highest IoU of the class"
         INFO("g " << g << " trial " << trial << " class " << cls);
         double want_iou = 0.0;
         const int want = brute_force(L, shape, cls, &want_iou);
-        float iou = -1.0f;
-        CHECK(hbeo::retrieve_exemplar(L.lib, *grid, cls, &iou) == want);
-        CHECK(double(iou) == Approx(want_iou).margin(1e-6));
+        int top = -1;
+        float iou = 0.0f;
+        CHECK(hbeo::rank_exemplars(L.lib, *grid, cls, 1, &top, &iou) == (want >= 0 ? 1 : 0));
+        if (want >= 0) {
+          CHECK(top == want);
+          CHECK(double(iou) == Approx(want_iou).margin(1e-6));
+        }
         // rank_exemplars: the class's overlapping exemplars by IoU, best
         // first, the lower index on ties (a stable sort of the brute force).
         std::vector<std::pair<double, int>> all;
@@ -155,9 +159,9 @@ TEST_CASE("shape library: retrieval is the brute-force highest IoU of the class"
   L.add(a, 1);
   auto grid = std::make_unique<hk::VoxelGrid>();
   REQUIRE(hk::voxel_grid_build_u8(b.data(), 32, grid.get()) == hbeo::Status::kOk);
-  float iou = -1.0f;
-  CHECK(hbeo::retrieve_exemplar(L.lib, *grid, 1, &iou) == -1);
-  CHECK(iou == 0.0f);
+  int top = -1;
+  CHECK(hbeo::rank_exemplars(L.lib, *grid, 1, 4, &top, nullptr) == 0);
+  CHECK(top == -1);
 }
 
 TEST_CASE("shape library: refusals", "[shape_library]") {

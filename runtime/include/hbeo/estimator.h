@@ -354,6 +354,8 @@ class Estimator {
   float select_iou_[kMaxRetrievalCandidates] = {};
   int select_n_ = 0;
   int selecting_ = -1;  // next exemplar to try, -1: no phase
+  Candidate select_scored_[kMaxTopK] = {};    // the top k scored with the exemplar being tried
+  Candidate select_best_top_[kMaxTopK] = {};  // ... with the best exemplar so far
   int select_best_ = -1;
   float select_best_lp_ = 0.0f;
   int exemplar_ = -1;  // the chosen one (Result::exemplar)

@@ -140,7 +140,7 @@ struct Options {
   // renders the top k candidates with each of the first
   // retrieval_candidates of them (one step() per exemplar); the exemplar
   // with the highest ln posterior of any candidate becomes the verifier's
-  // shape, the top k re-scored and re-sorted with it, and the frame goes on
+  // shape, the top k re-sorted by the scores it gave them, and the frame goes on
   // as one with a known shape (no completion phase; the refinement moves
   // against the exemplar). Without a library nothing changes. 0 is off.
   int retrieval_candidates = 3;  // 0..kMaxRetrievalCandidates (val: 3 of 2, 3, 5, 8)

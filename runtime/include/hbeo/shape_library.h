@@ -31,12 +31,6 @@ constexpr int shape_library_bytes(int g) { return (g * g * g + 7) / 8; }
 // is not the model's, no exemplar, a class index out of the model's range.
 Status validate_shape_library(const ShapeLibrary* lib, const ModelDesc& m, const char** why);
 
-// The exemplar of class cls whose voxels have the highest IoU with shape's
-// (the lower index on ties), or -1 when none of that class overlaps it at
-// all; *iou (may be null) receives its IoU (0 with -1). lib valid, shape of
-// lib.grid.
-int retrieve_exemplar(const ShapeLibrary& lib, const kernels::VoxelGrid& shape, int cls, float* iou);
-
 // The (up to) max_n (at most kMaxRetrievalCandidates) exemplars of class cls
 // with the highest IoU with shape,
 // best first (the lower index on ties), none with an IoU of 0: their indices
