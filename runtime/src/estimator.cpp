@@ -4,6 +4,7 @@
 // (pipeline.h, renderer.h). The parts are composed once, at init().
 #include "hbeo/estimator.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -143,6 +144,8 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   if (!ok(s = compose_refinement(options, &refine_, &why))) return fail(s, why);
   if (options.retrieval_candidates < 0 || options.retrieval_candidates > kMaxRetrievalCandidates)
     return fail(Status::kInvalidArgument, "init: retrieval_candidates out of 0..kMaxRetrievalCandidates");
+  if (!(options.top_k_separation_deg >= 0.0f && options.top_k_separation_deg <= 180.0f))
+    return fail(Status::kInvalidArgument, "init: top_k_separation_deg out of [0, 180]");
   if (options.backend != Backend::kReference && options.backend != Backend::kXnnpack)
     return fail(Status::kInvalidArgument, "init: unknown backend");
   if (options.backend == Backend::kXnnpack && detail::xnn_net_bytes(m) == 0)
@@ -160,6 +163,12 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   model_ = model;
   opt_ = options;
   library_ = m.library;  // validate_model checked it
+  // Two rotations are within the separation angle t when tr(R1^T R2) =
+  // 1 + 2 cos(angle) exceeds 1 + 2 cos t (computed once, in double).
+  separate_ = options.top_k_separation_deg > 0.0f;
+  separation_trace_ =
+      separate_ ? float(1.0 + 2.0 * std::cos(double(options.top_k_separation_deg) * 3.14159265358979323846 / 180.0))
+                : 3.0f;
   top_ = buf<Candidate>(kBufTop);
   if (completion_.enabled) {
     const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
@@ -588,6 +597,7 @@ void Estimator::insert_top(const Candidate& c) {
   if (!(c.log_post > kNegInf)) return;  // not scored: never an answer
   const int cap = opt_.top_k;
   if (n_top_ == cap && !better(c.log_post, top_[n_top_ - 1].log_post)) return;
+  if (separate_ && !separate_top(c)) return;
   int j = n_top_ < cap ? n_top_++ : cap - 1;
   // Strictly better moves up, so an earlier step wins ties.
   while (j > 0 && better(c.log_post, top_[j - 1].log_post)) {
@@ -595,6 +605,30 @@ void Estimator::insert_top(const Candidate& c) {
     --j;
   }
   top_[j] = c;
+}
+
+// Options::top_k_separation_deg: false when a kept candidate within the
+// angle scores at least as well as c (an earlier step wins ties); otherwise
+// drops the kept ones within the angle (all worse) and returns true. Every
+// entry is better than the one below it, so the best sample always stays.
+bool Estimator::separate_top(const Candidate& c) {
+  float Rc[9];
+  k::so3_exp(c.r_crop, Rc);
+  bool near[kMaxTopK] = {};
+  for (int i = 0; i < n_top_; ++i) {
+    float Ri[9];
+    k::so3_exp(top_[i].r_crop, Ri);
+    float tr = 0.0f;
+    for (int j = 0; j < 9; ++j) tr += Rc[j] * Ri[j];
+    if (!(tr > separation_trace_)) continue;
+    if (!better(c.log_post, top_[i].log_post)) return false;
+    near[i] = true;
+  }
+  int n = 0;
+  for (int i = 0; i < n_top_; ++i)
+    if (!near[i]) top_[n++] = top_[i];
+  n_top_ = n;
+  return true;
 }
 
 // The result after a step: a pose only from a scored candidate, and only one

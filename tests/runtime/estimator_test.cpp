@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include "codegen.h"
 #include "common/pose_check.h"
@@ -156,6 +157,90 @@ TEST_CASE("posterior candidates: e_R and ln posterior follow eqs. 7, 8, 10") {
     double e4 = std::pow(double(c.e_r), 4.0);
     CHECK(double(c.log_post) == Approx(double(c.log_lik) - std::log(e4 + 1.0)).margin(1e-3));
     CHECK(c.log_lik == Approx(k::gmm3_log_density(rig.est.frame().density.pass[0], c.r_crop)));
+  }
+}
+
+TEST_CASE("top-k separation: the kept poses are distinct modes, the MAP the same sample") {
+  const float seps[] = {10.0f, 40.0f, 120.0f};
+  int differs = 0;  // runs whose separated top k is not the plain one
+  for (int fi = 0; fi < 4; ++fi) {
+    Frame f;
+    REQUIRE(load_frame(kFrameNames[fi], &f));
+    for (float sep : seps) {
+      CAPTURE(fi, sep);
+      // Every candidate of a 16-step run (top 16, nothing pruned), in step order.
+      hbeo::Options all = hbeo::Options::paper();
+      all.top_k = hbeo::kMaxTopK;
+      all.prune = false;
+      Rig ra(all);
+      hbeo::Result r_all;
+      REQUIRE(ra.est.estimate(f.view(), hbeo::Budget{16}, 7 + fi, &r_all) == Status::kOk);
+      std::vector<hbeo::Candidate> stream(r_all.top, r_all.top + r_all.n_top);
+      std::sort(stream.begin(), stream.end(),
+                [](const hbeo::Candidate& a, const hbeo::Candidate& b) { return a.step < b.step; });
+      // The rule, by brute force: a candidate within sep of a kept one that
+      // scores at least as well is dropped; otherwise it drops the kept ones
+      // within sep and joins in score order (after equal scores); k at most.
+      const int k = 4;
+      auto angle = [](const hbeo::Candidate& a, const hbeo::Candidate& b) {
+        float Ra[9], Rb[9];
+        k::so3_exp(a.r_crop, Ra);
+        k::so3_exp(b.r_crop, Rb);
+        return k::so3_geodesic_deg(Ra, Rb);
+      };
+      std::vector<hbeo::Candidate> kept;
+      for (const hbeo::Candidate& c : stream) {
+        bool drop = false;
+        for (const hbeo::Candidate& e : kept) drop |= angle(c, e) < sep && e.log_post >= c.log_post;
+        if (drop) continue;
+        kept.erase(std::remove_if(kept.begin(), kept.end(), [&](const hbeo::Candidate& e) { return angle(c, e) < sep; }),
+                   kept.end());
+        auto at = std::upper_bound(kept.begin(), kept.end(), c, [](const hbeo::Candidate& a, const hbeo::Candidate& b) {
+          return a.log_post > b.log_post;
+        });
+        kept.insert(at, c);
+        if (int(kept.size()) > k) kept.resize(std::size_t(k));
+      }
+      hbeo::Options o = hbeo::Options::paper();
+      o.top_k = k;
+      o.top_k_separation_deg = sep;
+      Rig rs(o);
+      hbeo::Result r;
+      REQUIRE(rs.est.estimate(f.view(), hbeo::Budget{16}, 7 + fi, &r) == Status::kOk);
+      REQUIRE(r.n_top == int(kept.size()));
+      for (int i = 0; i < r.n_top; ++i) CHECK(r.top[i].step == kept[std::size_t(i)].step);
+      for (int i = 0; i < r.n_top; ++i) differs += r.top[i].step != r_all.top[i].step ? 1 : 0;
+      CHECK(std::memcmp(&r.top[0], &r_all.top[0], sizeof r.top[0]) == 0);
+
+      // A long run: the top k pairwise apart, best first, the MAP the same
+      // sample and the MLE the same as without the separation.
+      o.top_k = 8;
+      Rig rl(o);
+      hbeo::Options plain = o;
+      plain.top_k_separation_deg = 0.0f;
+      Rig rp(plain);
+      hbeo::Result a, b;
+      REQUIRE(rl.est.estimate(f.view(), hbeo::Budget{100}, 3 + fi, &a) == Status::kOk);
+      REQUIRE(rp.est.estimate(f.view(), hbeo::Budget{100}, 3 + fi, &b) == Status::kOk);
+      CHECK(std::memcmp(&a.top[0], &b.top[0], sizeof a.top[0]) == 0);
+      CHECK(std::memcmp(a.map.R, b.map.R, sizeof a.map.R) == 0);
+      CHECK(std::memcmp(&a.mle_candidate, &b.mle_candidate, sizeof a.mle_candidate) == 0);
+      CHECK(a.n_top >= 1);
+      for (int i = 0; i < a.n_top; ++i)
+        for (int j = i + 1; j < a.n_top; ++j) {
+          CHECK(a.top[i].log_post >= a.top[j].log_post);
+          CHECK(angle(a.top[i], a.top[j]) >= sep - 0.01f);
+        }
+    }
+  }
+  CHECK(differs > 0);
+  // Out of range: refused at init.
+  for (float bad : {-1.0f, 181.0f, std::numeric_limits<float>::quiet_NaN()}) {
+    hbeo::Options o;
+    o.top_k_separation_deg = bad;
+    Arena arena{model::kArenaBytes};
+    hbeo::Estimator est;
+    CHECK(est.init(arena.base, arena.size, &model::kModel, o) == Status::kInvalidArgument);
   }
 }
 

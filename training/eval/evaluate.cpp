@@ -128,6 +128,7 @@ Options slot_options(int id, const EvalOptions& e) {
     o.refine_step_deg = e.default_refine_step_deg;
     o.refine_completed = e.default_refine_completed;
     o.retrieval_candidates = e.default_retrieval_candidates;
+    o.top_k_separation_deg = e.default_top_k_separation_deg;
   }
   return o;
 }

@@ -99,6 +99,7 @@ struct EvalOptions {
   // hbeo-eval --default-shape-library train, library.h), or null: none, as
   // Options() alone. default_library_name says where it came from.
   int default_retrieval_candidates = Options{}.retrieval_candidates;  // hbeo::Options::retrieval_candidates
+  float default_top_k_separation_deg = Options{}.top_k_separation_deg;  // hbeo::Options::top_k_separation_deg
   const ShapeLibrary* default_library = nullptr;
   const std::vector<std::string>* default_library_names = nullptr;  // one per exemplar
   std::string default_library_name;

@@ -113,6 +113,11 @@ int main(int argc, char** argv) {
   app.add_option("--default-retrieval-candidates", o.default_retrieval_candidates,
                  "exemplars the default rows' shape retrieval tries (Options()'s own: the defaults)")
       ->capture_default_str();
+  app.add_option("--default-top-k-separation", o.default_top_k_separation_deg,
+                 "top-k separation of the default rows, degrees (hbeo::Options::top_k_separation_deg; Options()'s "
+                 "own: the defaults)")
+      ->check(CLI::Range(0.0, 180.0))
+      ->capture_default_str();
   std::string library_split;
   app.add_option("--default-shape-library", library_split,
                  "shape library of the default row (hbeo::Estimator::set_shape_library): 'train' voxelizes the "

@@ -72,6 +72,7 @@ json config_json(const RunInfo& info) {
             {"default_refine_step_deg", o.default_refine_step_deg},
             {"default_refine_completed", o.default_refine_completed},
             {"default_retrieval_candidates", o.default_retrieval_candidates},
+            {"default_top_k_separation_deg", o.default_top_k_separation_deg},
             {"default_shape_library", o.default_library_name},
             {"default_shape_library_exemplars", o.default_library ? o.default_library->count : 0},
             {"ortho", {{"render_res", o.render_res}, {"window", o.window}}},

@@ -297,6 +297,7 @@ class Estimator {
   Status run_parallel(ClockFn clock, void* clock_ctx, uint64_t deadline_ns);
   static void score_task(void* job, int index, int worker);
   void insert_top(const Candidate& c);
+  bool separate_top(const Candidate& c);
   void publish();
   bool completion_pending() const { return completing_ >= 0 && completing_ < n_top_; }
   bool select_pending() const { return selecting_ >= 0 && selecting_ < select_n_; }
@@ -343,6 +344,8 @@ class Estimator {
   int steps_ = 0;
   int pruned_ = 0;
   int n_top_ = 0;
+  bool separate_ = false;           // Options::top_k_separation_deg > 0
+  float separation_trace_ = 3.0f;   // 1 + 2 cos(separation)
   // Completion phase: the next of completion_order_ to re-score (-1: none).
   int completing_ = -1;
   bool known_ = false;  // this frame's shape is the caller's known one (no completion)

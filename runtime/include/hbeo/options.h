@@ -42,6 +42,14 @@ struct Options {
   Mode mode = Mode::kPosterior;
   Backend backend = Backend::kReference;
   int top_k = 8;  // candidates kept, 1..kMaxTopK
+  // Mode-separated top k (docs/runtime.md, "Options"): a sampled candidate
+  // within this angle of a better-scored one in the top k does not enter it,
+  // and one that enters drops the worse ones within the angle, so the k kept
+  // poses are pairwise at least this far apart and the later phases (shape
+  // retrieval, completion) re-score distinct modes, not one mode's
+  // neighbours. The MAP is the same sample either way. 0 keeps the k best
+  // scores; [0, 180] degrees.
+  float top_k_separation_deg = 0.0f;
   // An object the network classifies as a class the model gives no pose for
   // (ModelDesc::no_pose_classes, e.g. the default model's table and bed,
   // whose poses measured unusable: docs/RESULTS.md) ends begin() with
@@ -166,6 +174,7 @@ struct Options {
     o.refine_steps = 0;
     o.refine_completed = false;
     o.retrieval_candidates = 0;
+    o.top_k_separation_deg = 0.0f;
     return o;
   }
   // The defaults (docs/RESULTS.md, the rows marked "default").
