@@ -18,6 +18,7 @@
 //   u32 seed      also Options::refine_steps = seed >> 28 (0..15), with
 //                 refine_completed from bit 27 and retrieval_candidates
 //                 from bits 24-26 (0..7; the default model's shape library)
+//                 and top_k_separation_deg = 30 * (bits 16-18) (210: invalid)
 //   u8  kflags    bit0 known shape: a box from 6 x u8 below (each mod grid);
 //                 bit1 a bit beyond the grid in it; bit2 grid size + 1;
 //                 bit3 Options::completion; bits4-5 Options::workers - 1 (a
@@ -38,6 +39,7 @@
 #include "fuzz_view.h"
 #include "hbeo/estimator.h"
 #include "hbeo/kernels/raycast.h"
+#include "hbeo/kernels/so3.h"
 
 namespace k = hbeo::kernels;
 namespace model = hbeo::models::default_model;
@@ -113,6 +115,19 @@ int g_workers = 1;
 
 k::VoxelGrid g_shape;  // 34 KiB: static, not on the fuzzer's stack
 
+// Options::top_k_separation_deg: the sampling steps keep the top k pairwise
+// at least the angle apart (a hair less for the trace's rounding).
+void check_separation(const hbeo::Result& r, float sep) {
+  if (!(sep > 0.0f)) return;
+  for (int i = 0; i < r.n_top; ++i)
+    for (int j = i + 1; j < r.n_top; ++j) {
+      float a[9], b[9];
+      k::so3_exp(r.top[i].r_crop, a);
+      k::so3_exp(r.top[j].r_crop, b);
+      if (k::so3_geodesic_deg(a, b) < sep - 0.05f) fail("separation", "two top candidates closer than the angle");
+    }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
@@ -134,6 +149,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   opt.refine_steps = int(seed >> 28);  // dropped by init where it does not apply
   opt.refine_completed = (seed >> 27) & 1;
   opt.retrieval_candidates = int((seed >> 24) & 7);
+  opt.top_k_separation_deg = 30.0f * float((seed >> 16) & 7);
   const uint8_t kflags = rd.u8();
   opt.completion = kflags & 8;  // dropped by init where it does not apply
   opt.rectify = kflags & 64;
@@ -224,6 +240,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       s = est.step();
       if (s != Status::kOk) fail("step", "not kOk within the budget");
       check(est.result(), "after step");
+      check_separation(est.result(), opt.top_k_separation_deg);
     }
     if (est.result().steps_done != steps) fail("step", "steps_done differs from the steps run");
     // The selection or the completion phase (one step per exemplar or top

@@ -47,8 +47,9 @@ struct Options {
   // and one that enters drops the worse ones within the angle, so the k kept
   // poses are pairwise at least this far apart and the later phases (shape
   // retrieval, completion) re-score distinct modes, not one mode's
-  // neighbours. The MAP is the same sample either way. 0 keeps the k best
-  // scores; [0, 180] degrees.
+  // neighbours (alternative hypotheses for a caller). The MAP is the same
+  // sample either way. 0 keeps the k best scores; [0, 180] degrees. Off in
+  // both presets: 30 degrees lost on val with the shape retrieval.
   float top_k_separation_deg = 0.0f;
   // An object the network classifies as a class the model gives no pose for
   // (ModelDesc::no_pose_classes, e.g. the default model's table and bed,
