@@ -284,7 +284,7 @@ BENCHMARK_CAPTURE(BM_estimate, likelihood_N100, hbeo::Mode::kLikelihood, 100)
 BENCHMARK_CAPTURE(BM_estimate, posterior_mirror_N100, hbeo::Mode::kPosterior, 100, true)
     ->Name("estimate/posterior_mirror_tta/N100")->Unit(benchmark::kMillisecond);
 // The defaults (Options(): mirror, depth residual, shape retrieval from the
-// model's library (else completion of the top 8), 8 refinement moves, and
+// model's library (else completion of the top 8), 24 refinement moves, and
 // these pinhole frames rectified), against the paper's posterior above:
 // the cost bound of docs/runtime.md is a ratio of the two.
 void BM_estimate_default(benchmark::State& st, int steps, bool perspective, int top_k = 0,
@@ -310,12 +310,14 @@ BENCHMARK_CAPTURE(BM_estimate_default, top4_N100, 100, false, 4)
 // moves and the completed shape's decode cost.
 BENCHMARK_CAPTURE(BM_estimate_default, no_refine_N100, 100, false, 0, true, 0)
     ->Name("estimate/default_no_refine/N100")->Unit(benchmark::kMillisecond);
-// ... and with more moves than the defaults' 8 (the cost bound's choice,
-// docs/runtime.md "Refinement").
-BENCHMARK_CAPTURE(BM_estimate_default, refine12_N100, 100, false, 0, true, 12)
-    ->Name("estimate/default_refine12/N100")->Unit(benchmark::kMillisecond);
+// ... and with fewer or more moves than the defaults' 24 (8: the defaults
+// before; the cost bound's choice, docs/runtime.md "Refinement").
+BENCHMARK_CAPTURE(BM_estimate_default, refine8_N100, 100, false, 0, true, 8)
+    ->Name("estimate/default_refine8/N100")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_estimate_default, refine16_N100, 100, false, 0, true, 16)
     ->Name("estimate/default_refine16/N100")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_estimate_default, refine32_N100, 100, false, 0, true, 32)
+    ->Name("estimate/default_refine32/N100")->Unit(benchmark::kMillisecond);
 // The shape retrieval (docs/runtime.md, "Shape retrieval"): the defaults
 // without it (the model's library unused: the completion of the top 8
 // instead), and trying 3 or 8 exemplars instead of Options()'s.

@@ -113,12 +113,13 @@ TEST_CASE("golden result hash of the committed frames") {
 
 // The defaults (Options(): mirror, depth residual, these pinhole frames
 // rectified, shape retrieval from the model's library, 3 exemplars tried at the
-// top 8, 8 refinement moves against the exemplar), N = 100; and the same
+// top 8, 24 refinement moves against the exemplar), N = 100; and the same
 // without the library (the completion re-ranking of the top 8 and the moves
 // against the MAP's completed shape, the defaults of a model without one).
 // The first regenerated when the default model got its shape library (the
 // second kept the hashes the defaults had since 2c8cee3, when the
-// refinement joined them).
+// refinement joined them); both regenerated when the defaults' refinement
+// went from 8 to 24 moves (the moves after the first 8 change the MAP).
 TEST_CASE("golden result hash of the committed frames, default options") {
   Frame frames[4];
   for (int i = 0; i < 4; ++i) REQUIRE(load_frame(kFrameNames[i], &frames[i]));
@@ -128,7 +129,7 @@ TEST_CASE("golden result hash of the committed frames, default options") {
   hbeo::Estimator est;
   REQUIRE(est.init(a.base, a.size, &model::kModel) == hbeo::Status::kOk);
   REQUIRE(est.options().completion);
-  REQUIRE(est.options().refine_steps == 8);
+  REQUIRE(est.options().refine_steps == 24);
   REQUIRE(est.options().refine_completed);
   REQUIRE(est.options().retrieval_candidates == 3);
   REQUIRE(est.shape_library() != nullptr);

@@ -217,10 +217,15 @@ void add_table_rows(TrackAggregate* a, const Views& rs, int steps) {
   auto final_row = [&](const char* label, int curve) { add_curve(a, rs, steps, label, curve, steps); };
   curve_rows("HBEO-MDN Likelihood", kLikelihood);
   curve_rows("HBEO-MDN Posterior", kPosteriorMap);
-  final_row("Default options: Posterior + test-time mirror + depth residual + rectified pinhole crop + "
-             "shape retrieval from the model's library (3 exemplars tried at the top 8) + 8 refinement moves "
-             "against the exemplar (beyond the paper)",
-             kDefaultMap);
+  {  // Options()'s own counts (a run with other --default-* values says so in its report).
+    const Options d;
+    const std::string label = "Default options: Posterior + test-time mirror + depth residual + rectified pinhole "
+                              "crop + shape retrieval from the model's library (" +
+                              std::to_string(d.retrieval_candidates) + " exemplars tried at the top " +
+                              std::to_string(d.top_k) + ") + " + std::to_string(d.refine_steps) +
+                              " refinement moves against the exemplar (beyond the paper)";
+    final_row(label.c_str(), kDefaultMap);
+  }
   {  // What Options() gives a user: a pose only where the predicted class has one.
     const bool declines = std::any_of(rs.begin(), rs.end(), [](const ViewRecord* r) { return r->pred_no_pose; });
     auto answered = [&](const std::vector<float>& v, const ViewRecord* r) {

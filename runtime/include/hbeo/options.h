@@ -133,7 +133,7 @@ struct Options {
   // refine_step_deg). The MAP may then be a pose no sample drew
   // (Candidate::step >= the budget); the MLE stays the best-density sample.
   // Posterior and uniform modes (init drops it in the others); 0 is off.
-  int refine_steps = 8;          // 0..kMaxRefineSteps
+  int refine_steps = 24;         // 0..kMaxRefineSteps (val with the retrieval: 24 of 8, 20, 24)
   float refine_step_deg = 2.0f;  // (0, 45]
   // With the completion phase: the refinement raycasts the MAP's completed
   // shape (its coefficients solved from the observation, decoded) instead of
