@@ -4,13 +4,13 @@
 // (pipeline.h, renderer.h). The parts are composed once, at init().
 #include "hbeo/estimator.h"
 
-#include <cmath>
 #include <cstdint>
 #include <cstring>
 
 #include "hbeo/kernels/adapter.h"
 #include "hbeo/kernels/complete.h"
 #include "hbeo/kernels/depth.h"
+#include "hbeo/kernels/detmath.h"
 #include "hbeo/kernels/nn.h"
 #include "hbeo/kernels/sdf.h"
 #include "hbeo/kernels/so3.h"
@@ -164,11 +164,11 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   opt_ = options;
   library_ = m.library;  // validate_model checked it
   // Two rotations are within the separation angle t when tr(R1^T R2) =
-  // 1 + 2 cos(angle) exceeds 1 + 2 cos t (computed once, in double).
+  // 1 + 2 cos(angle) exceeds 1 + 2 cos t (computed once, with the kernels'
+  // own cosine: the same bits on every build, and no libm on the target).
   separate_ = options.top_k_separation_deg > 0.0f;
   separation_trace_ =
-      separate_ ? float(1.0 + 2.0 * std::cos(double(options.top_k_separation_deg) * 3.14159265358979323846 / 180.0))
-                : 3.0f;
+      separate_ ? 1.0f + 2.0f * k::cos_f32(options.top_k_separation_deg * (3.14159265358979f / 180.0f)) : 3.0f;
   top_ = buf<Candidate>(kBufTop);
   if (completion_.enabled) {
     const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
