@@ -155,6 +155,10 @@ void intro_md(std::ostream& md, const RunInfo& info) {
              ? "; default rows trying " + std::to_string(o.default_retrieval_candidates) +
                    " exemplars (not Options()'s)"
              : std::string())
+     << (o.default_top_k_separation_deg != Options{}.top_k_separation_deg
+             ? "; default rows with a top-k separation of " + fmt("%g", o.default_top_k_separation_deg) +
+                   "° (not Options()'s)"
+             : std::string())
      << (o.default_top_k != Options{}.top_k
              ? "; default rows with top k " + std::to_string(o.default_top_k) + " (not Options()'s)"
              : std::string())
