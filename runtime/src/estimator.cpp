@@ -166,9 +166,7 @@ Status Estimator::init(void* arena, std::size_t arena_size, const ModelDesc* mod
   // Two rotations are within the separation angle t when tr(R1^T R2) =
   // 1 + 2 cos(angle) exceeds 1 + 2 cos t (computed once, with the kernels'
   // own cosine: the same bits on every build, and no libm on the target).
-  separate_ = options.top_k_separation_deg > 0.0f;
-  separation_trace_ =
-      separate_ ? 1.0f + 2.0f * k::cos_f32(options.top_k_separation_deg * (3.14159265358979f / 180.0f)) : 3.0f;
+  separation_trace_ = 1.0f + 2.0f * k::cos_f32(options.top_k_separation_deg * (3.14159265358979f / 180.0f));
   top_ = buf<Candidate>(kBufTop);
   if (completion_.enabled) {
     const k::CompleteModel cm{m.grid, m.shape_dim, m.basis, m.basis_scale, m.shape_mean};
@@ -433,7 +431,6 @@ void Estimator::reset_candidates(uint64_t seed, int budget_steps) {
   n_top_ = 0;
   completing_ = -1;
   selecting_ = -1;
-  exemplar_ = -1;
   refining_ = false;
   refine_state_ = RefineState{};
   mle_ = Candidate{};
@@ -597,7 +594,7 @@ void Estimator::insert_top(const Candidate& c) {
   if (!(c.log_post > kNegInf)) return;  // not scored: never an answer
   const int cap = opt_.top_k;
   if (n_top_ == cap && !better(c.log_post, top_[n_top_ - 1].log_post)) return;
-  if (separate_ && !separate_top(c)) return;
+  if (opt_.top_k_separation_deg > 0.0f && !separate_top(c)) return;
   int j = n_top_ < cap ? n_top_++ : cap - 1;
   // Strictly better moves up, so an earlier step wins ties.
   while (j > 0 && better(c.log_post, top_[j - 1].log_post)) {
@@ -804,19 +801,10 @@ void Estimator::finish_select() {
   // The grid holds the last exemplar tried; the best one's scores are kept.
   const bool last = select_best_ == select_n_ - 1;
   if (select_best_ >= 0 && (last || ok(exemplar_grid(*select_lib_, select_idx_[select_best_], grid)))) {
-    exemplar_ = select_idx_[select_best_];
-    result_.exemplar = exemplar_;
+    result_.exemplar = select_idx_[select_best_];
     result_.exemplar_iou = select_iou_[select_best_];
     for (int i = 0; i < n_top_; ++i) top_[i] = select_best_top_[i];
-    for (int i = 1; i < n_top_; ++i) {  // stable: the earlier rank on ties
-      const Candidate c = top_[i];
-      int j = i;
-      while (j > 0 && better(c.log_post, top_[j - 1].log_post)) {
-        top_[j] = top_[j - 1];
-        --j;
-      }
-      top_[j] = c;
-    }
+    detail::sort_desc_stable(top_, n_top_, [](const Candidate& c) { return c.log_post; });  // ties: earlier rank
     // A candidate the exemplar cannot render is no answer (as in insert_top).
     while (n_top_ > 1 && !(top_[n_top_ - 1].log_post > kNegInf)) --n_top_;
     publish();

@@ -17,6 +17,22 @@ inline Status refuse(const char** why, const char* text) {
   return Status::kInvalidArgument;
 }
 
+// Stable insertion sort, the highest key(x) first (equal keys keep their
+// order): how a phase re-ranks the top k (the completion's residuals, the
+// selection's exemplar scores). No allocation, no libc.
+template <class T, class Key>
+void sort_desc_stable(T* a, int n, Key key) {
+  for (int i = 1; i < n; ++i) {
+    const T v = a[i];
+    int j = i;
+    while (j > 0 && key(v) > key(a[j - 1])) {
+      a[j] = a[j - 1];
+      --j;
+    }
+    a[j] = v;
+  }
+}
+
 // Bytes the XNNPACK network needs in the arena (an upper bound: XNNPACK's
 // packing is CPU-dependent); 0 when this build has no XNNPACK.
 std::size_t xnn_net_bytes(const ModelDesc& m);

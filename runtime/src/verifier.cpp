@@ -174,15 +174,7 @@ void completion_rerank(const Completion& c, Candidate* top, int n) {
     return c.weight > 0.0f ? x.log_post : -x.completion;  // higher first
   };
   for (int i = 0; i < n; ++i) completion_penalise(c, &top[i]);
-  for (int i = 1; i < n; ++i) {
-    const Candidate v = top[i];
-    int j = i;
-    while (j > 0 && key(v) > key(top[j - 1])) {
-      top[j] = top[j - 1];
-      --j;
-    }
-    top[j] = v;
-  }
+  detail::sort_desc_stable(top, n, key);
 }
 
 void verify(const Verifier& v, const ScoreInput& in, Candidate* c) {

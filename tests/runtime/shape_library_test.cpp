@@ -40,6 +40,7 @@ struct Library {
   std::vector<uint8_t> classes;
   std::vector<uint8_t> bits;
   hbeo::ShapeLibrary lib;
+  explicit Library(int grid) : g(grid) {}
   void add(const std::vector<uint8_t>& occ, uint8_t cls) {
     grids.push_back(occ);
     classes.push_back(cls);
@@ -71,13 +72,25 @@ int brute_force(const Library& L, const std::vector<uint8_t>& shape, int cls, do
   return best;
 }
 
+// Two estimators on the default model with options o: `plain` has no shape
+// library, `with` keeps the model's until a test sets its own.
+struct PlainAndWith {
+  Arena a{hbeo::arena_bytes(model::kModel)}, b{hbeo::arena_bytes(model::kModel)};
+  hbeo::Estimator plain, with;
+  explicit PlainAndWith(const hbeo::Options& o) {
+    REQUIRE(plain.init(a.base, a.size, &model::kModel, o) == hbeo::Status::kOk);
+    REQUIRE(plain.set_shape_library(nullptr) == hbeo::Status::kOk);
+    REQUIRE(with.init(b.base, b.size, &model::kModel, o) == hbeo::Status::kOk);
+  }
+};
+
 }  // namespace
 
 TEST_CASE("shape library: packed exemplars build the byte grid's voxel grid", "[shape_library]") {
   for (int g : {4, 12, 20, 32, 64}) {
     for (uint64_t seed = 1; seed <= 6; ++seed) {
       INFO("g " << g << " seed " << seed);
-      Library L{g, {}, {}, {}, {}};
+      Library L(g);
       const std::vector<uint8_t> occ = random_grid(g, seed * 977 + uint64_t(g));
       L.add(random_grid(g, seed), 0);  // a neighbour, so index 1 is not the first word
       L.add(occ, 0);
@@ -92,7 +105,7 @@ TEST_CASE("shape library: packed exemplars build the byte grid's voxel grid", "[
       CHECK(std::memcmp(got->brick_rows, want->brick_rows, sizeof want->brick_rows) == 0);
     }
   }
-  Library L{32, {}, {}, {}, {}};
+  Library L(32);
   L.add(random_grid(32, 3), 0);
   hk::VoxelGrid* none = nullptr;
   CHECK(hbeo::exemplar_grid(L.lib, 0, none) == hbeo::Status::kInvalidArgument);
@@ -104,7 +117,7 @@ TEST_CASE("shape library: packed exemplars build the byte grid's voxel grid", "[
 TEST_CASE("shape library: ranking is the brute-force IoU order of the class", "[shape_library]") {
   for (int g : {12, 32}) {
     for (uint64_t trial = 0; trial < 40; ++trial) {
-      Library L{g, {}, {}, {}, {}};
+      Library L(g);
       const int n = 1 + int(trial % 9);
       for (int e = 0; e < n; ++e) L.add(random_grid(g, trial * 131 + uint64_t(e)), uint8_t((trial + e) % 3));
       if (trial % 5 == 0) {  // a tie: the lower index wins
@@ -152,7 +165,7 @@ TEST_CASE("shape library: ranking is the brute-force IoU order of the class", "[
     }
   }
   // Nothing of the class overlaps: -1 and IoU 0.
-  Library L{32, {}, {}, {}, {}};
+  Library L(32);
   std::vector<uint8_t> a(32 * 32 * 32, 0), b(32 * 32 * 32, 0);
   a[0] = 1;
   b[1] = 1;
@@ -166,7 +179,7 @@ TEST_CASE("shape library: ranking is the brute-force IoU order of the class", "[
 
 TEST_CASE("shape library: refusals", "[shape_library]") {
   const auto& m = model::kModel;
-  Library L{m.grid, {}, {}, {}, {}};
+  Library L(m.grid);
   L.add(random_grid(m.grid, 9), 0);
   const char* why = nullptr;
   CHECK(hbeo::validate_shape_library(&L.lib, m, &why) == hbeo::Status::kOk);
@@ -250,11 +263,8 @@ TEST_CASE("shape retrieval: the decoded shape's own copy is picked and changes n
   const int N = 30;
   hbeo::Options o;
   o.completion = false;  // the plain run then has no phase the retrieval replaces
-  Arena a(hbeo::arena_bytes(m)), b(hbeo::arena_bytes(m));
-  hbeo::Estimator plain, with;
-  REQUIRE(plain.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
-  REQUIRE(plain.set_shape_library(nullptr) == hbeo::Status::kOk);  // not the model's
-  REQUIRE(with.init(b.base, b.size, &m, o) == hbeo::Status::kOk);
+  PlainAndWith pw(o);
+  hbeo::Estimator &plain = pw.plain, &with = pw.with;
   int checked = 0;
   for (const char* name : kFrameNames) {
     Frame f;
@@ -262,7 +272,7 @@ TEST_CASE("shape retrieval: the decoded shape's own copy is picked and changes n
     INFO(name);
     REQUIRE(plain.begin(f.view(), 3, N) == hbeo::Status::kOk);
     const int cls = plain.result().class_id;
-    Library L{m.grid, {}, {}, {}, {}};
+    Library L(m.grid);
     for (int e = 0; e < 9; ++e) L.add(random_grid(m.grid, 500 + uint64_t(e)), uint8_t(e % m.n_classes));
     L.add(decoded_bytes(plain), uint8_t(cls));
     const int copy = L.lib.count - 1;
@@ -288,11 +298,8 @@ TEST_CASE("shape retrieval: the phase picks the exemplar with the best candidate
   hbeo::Options o;
   o.refine_steps = 0;
   o.retrieval_candidates = 4;
-  Arena a(hbeo::arena_bytes(m)), b(hbeo::arena_bytes(m));
-  hbeo::Estimator est, plain;
-  REQUIRE(est.init(a.base, a.size, &m, o) == hbeo::Status::kOk);
-  REQUIRE(plain.init(b.base, b.size, &m, o) == hbeo::Status::kOk);
-  REQUIRE(plain.set_shape_library(nullptr) == hbeo::Status::kOk);  // not the model's
+  PlainAndWith pw(o);
+  hbeo::Estimator &plain = pw.plain, &est = pw.with;
   int differs = 0;
   for (const char* name : kFrameNames) {
     Frame f;
@@ -303,7 +310,7 @@ TEST_CASE("shape retrieval: the phase picks the exemplar with the best candidate
     const std::vector<uint8_t> dec = decoded_bytes(plain);
     // Exemplars of the class: the decoded shape thinned in three ways, and
     // random boxes; one of another class.
-    Library L{m.grid, {}, {}, {}, {}};
+    Library L(m.grid);
     L.add(random_grid(m.grid, 91), uint8_t((cls + 1) % m.n_classes));
     for (int k = 0; k < 3; ++k) {
       std::vector<uint8_t> v = dec;
@@ -374,7 +381,7 @@ TEST_CASE("shape retrieval: deadline, known shape, other classes, paper preset",
   REQUIRE(est.begin(f.view(), 2, N) == hbeo::Status::kOk);
   const int cls = est.result().class_id;
   const std::vector<uint8_t> dec = decoded_bytes(est);
-  Library L{m.grid, {}, {}, {}, {}};
+  Library L(m.grid);
   for (int e = 0; e < 5; ++e) L.add(random_grid(m.grid, 40 + uint64_t(e)), uint8_t(cls));
   L.add(dec, uint8_t(cls));
   REQUIRE(est.set_shape_library(&L.lib) == hbeo::Status::kOk);
@@ -395,7 +402,7 @@ TEST_CASE("shape retrieval: deadline, known shape, other classes, paper preset",
   CHECK(full.exemplar >= 0);
   // A library set after begin() leaves that frame's phase to the one it began with.
   REQUIRE(est.begin(f.view(), 2, N) == hbeo::Status::kOk);
-  Library tiny{m.grid, {}, {}, {}, {}};
+  Library tiny(m.grid);
   tiny.add(dec, uint8_t(cls));
   REQUIRE(est.set_shape_library(&tiny.lib) == hbeo::Status::kOk);
   REQUIRE(est.run() == hbeo::Status::kOk);
@@ -412,7 +419,7 @@ TEST_CASE("shape retrieval: deadline, known shape, other classes, paper preset",
   hbeo::Result none, other_r;
   REQUIRE(est.set_shape_library(nullptr) == hbeo::Status::kOk);
   REQUIRE(est.estimate(f.view(), hbeo::Budget{N}, 2, &none) == hbeo::Status::kOk);
-  Library other{m.grid, {}, {}, {}, {}};
+  Library other(m.grid);
   other.add(dec, uint8_t((cls + 1) % m.n_classes));
   REQUIRE(est.set_shape_library(&other.lib) == hbeo::Status::kOk);
   REQUIRE(est.estimate(f.view(), hbeo::Budget{N}, 2, &other_r) == hbeo::Status::kOk);

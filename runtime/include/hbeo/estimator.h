@@ -344,8 +344,7 @@ class Estimator {
   int steps_ = 0;
   int pruned_ = 0;
   int n_top_ = 0;
-  bool separate_ = false;           // Options::top_k_separation_deg > 0
-  float separation_trace_ = 3.0f;   // 1 + 2 cos(separation)
+  float separation_trace_ = 3.0f;  // 1 + 2 cos(Options::top_k_separation_deg)
   // Completion phase: the next of completion_order_ to re-score (-1: none).
   int completing_ = -1;
   bool known_ = false;  // this frame's shape is the caller's known one (no completion)
@@ -361,7 +360,6 @@ class Estimator {
   Candidate select_best_top_[kMaxTopK] = {};  // ... with the best exemplar so far
   int select_best_ = -1;
   float select_best_lp_ = 0.0f;
-  int exemplar_ = -1;  // the chosen one (Result::exemplar)
   int completion_order_[kMaxTopK] = {};
   kernels::CompleteState completion_state_{};
   bool refining_ = false;  // the refinement phase has begun
