@@ -28,8 +28,9 @@ const std::string kExe = HBEO_ESTIMATE_EXE;
 const std::string kS = HBEO_ESTIMATE_SAMPLES;
 const std::string kDepth = kS + "/car_depth.png", kMask = kS + "/car_mask.png", kCam = kS + "/camera_info.yaml";
 
-// Measured on the committed sample (docs/quickstart.md): MAP 4.46 deg
-// (recommended) and 1.77 deg (paper) from the true pose; every input path
+// Measured on the committed sample (docs/quickstart.md; map_error prints
+// them): MAP 3.09 deg (recommended) and 5.04 deg (paper) from the true
+// pose; every input path
 // below gives the same pose bits as the 16-bit PNG with its mask. The bound leaves room for a retrained default
 // model without letting a flipped (180 deg) or lost pose through.
 constexpr double kBoundDeg = 12.0;
